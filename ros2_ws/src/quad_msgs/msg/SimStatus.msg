@@ -1,0 +1,12 @@
+# Plant status, published every status period of simulated time.
+
+std_msgs/Header header          # stamp: simulated time
+uint64 step                     # control steps completed since the last reset
+float64 sim_time                # s, simulated time
+bool lockstep                   # true: the plant waits for one command per step
+bool waiting_for_command        # true while the plant waits on the command for `step`
+bool crashed                    # latched until reset
+string crash_reason             # empty unless crashed
+uint64 rejected_commands        # commands rejected (non-finite, wrong step) since start
+uint64 saturated_commands       # commands limited by the rotor speed bounds since start
+float64 real_time_factor        # simulated seconds per wall second over the last status period

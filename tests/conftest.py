@@ -1,0 +1,78 @@
+"""Fixtures for the graph tests: real nodes in separate processes, talking over DDS.
+
+Every test gets its own ROS_DOMAIN_ID (leased machine-wide, see quadstack.launch.DomainLease)
+and loopback-only discovery, so parallel workers and parallel CI runs never cross-talk.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'scripts'))
+
+from quadstack.launch import DomainLease, NodeProcess, group_alive, ros_environment  # noqa: E402
+from quadstack.waiting import spin_until, wait_for  # noqa: E402,F401  (helpers for tests: from quadstack.waiting import ...)
+
+
+def pytest_configure(config):
+    if not os.environ.get('AMENT_PREFIX_PATH') or 'quad_msgs' not in os.environ.get('AMENT_PREFIX_PATH', ''):
+        raise pytest.UsageError('the quadstack environment is not active: run the tests with '
+                                'scripts/test.sh, or `source scripts/env.sh` first')
+
+
+@pytest.fixture
+def ros_domain():
+    with DomainLease() as lease:
+        yield lease.domain_id
+
+
+@pytest.fixture
+def ros_env(ros_domain):
+    return ros_environment(ros_domain)
+
+
+@pytest.fixture
+def rclpy_node(ros_domain):
+    """An rclpy node in the test process, on the test's domain, in its own context.
+
+    Spin it with ``rclpy_node.executor.spin_once()`` or ``spin_until(rclpy_node.executor, ...)``.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain)
+    node = rclpy.create_node(f'test_probe_{os.getpid()}', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        yield node
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def launch(ros_env, tmp_path):
+    """launch(package, executable, *args) starts `ros2 run ...`; all are stopped at teardown.
+
+    Teardown also checks that no process of any started group is left behind.
+    """
+    started: list[NodeProcess] = []
+
+    def start(package: str, executable: str, *args: str, name: str | None = None) -> NodeProcess:
+        node = NodeProcess.ros2_run(name or f'{package}_{executable}_{len(started)}', package,
+                                    executable, list(args), tmp_path / 'logs', ros_env)
+        started.append(node.start())
+        return node
+
+    yield start
+    for node in started:
+        node.stop(timeout=10.0)
+    leftovers = [n.name for n in started if group_alive(n.pid)]
+    assert not leftovers, f'processes left behind: {leftovers}'
