@@ -1,0 +1,267 @@
+"""`ros2 run quad_control controller --ros-args -p controller_type:=ladrc`: a flight controller node.
+
+Topics (relative names):
+  sub  odom            nav_msgs/Odometry          from the plant (pose world ENU, twist base_link FLU)
+  sub  path            nav_msgs/Path              reference path (transient-local), with reference:=path
+  pub  cmd             quad_msgs/ThrustTorque     one command per odometry step, answering that step
+  pub  reference       geometry_msgs/PoseStamped  the reference pose tracked at this step
+  pub  tracking_error  geometry_msgs/Vector3Stamped  reference - measured position, world ENU, m
+
+Lockstep: each odometry message at stamp k*T (T = 1 / control_rate_hz) is answered by exactly one
+command with ``step = k`` and the same stamp; a repeated odometry for a step already answered is
+ignored, and a step counter going backwards (plant reset) resets the controller. The control law
+is the pure core (quad_control.registry); this node only converts messages.
+
+Safety: odometry containing NaN/inf never reaches the control law: the answer is the level,
+hover-thrust failsafe. With no odometry for ``odom_timeout`` s of wall time the node warns and
+publishes the failsafe command for the last step at ``failsafe_rate_hz`` (what a free-running
+plant then holds).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from nav_msgs.msg import Odometry, Path
+from quad_msgs.msg import ThrustTorque
+from quad_sim.ros_params import Param, ParameterError, declare
+from quad_sim.state import QuadState, quaternion_to_rotation_matrix
+from quad_sim.vehicle import load_vehicle
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .references import Hover, PathReference, Spiral, SpiralConfig, Step
+from .registry import CONTROLLERS, config_from_parameters, make_controller, parameter_table
+
+STREAM_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+ODOM_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+REFERENCES = ('spiral', 'hover', 'step', 'path')
+_SPIRAL = SpiralConfig()
+
+PARAMETERS = [
+    Param('controller_type', 'ladrc', 'control law', choices=tuple(sorted(CONTROLLERS))),
+    Param('control_rate_hz', 250.0, 'Hz, must equal the plant control_rate_hz (lockstep period)',
+          min=1.0, max=5000.0),
+    Param('vehicle_file', '', 'vehicle YAML for the nominal model; empty = the packaged default'),
+    Param('reference', 'spiral', 'what to track', choices=REFERENCES),
+    Param('spiral.radius', _SPIRAL.radius, 'm, spiral radius', min=0.1, max=1000.0),
+    Param('spiral.turns', _SPIRAL.turns, 'spiral revolutions', min=0.1, max=100.0),
+    Param('spiral.z_start', _SPIRAL.z_start, 'm, spiral start altitude', min=0.0, max=10000.0),
+    Param('spiral.z_end', _SPIRAL.z_end, 'm, spiral end altitude', min=0.0, max=10000.0),
+    Param('spiral.duration', _SPIRAL.duration, 's, spiral duration incl. ramps', min=1.0, max=1e5),
+    Param('spiral.ramp_time', _SPIRAL.ramp_time, 's, speed ramp at each end', min=0.0, max=1e4),
+    Param('spiral.center', [float(c) for c in _SPIRAL.center], 'm, (x, y) of the spiral axis'),
+    Param('hover.position', [0.0, 0.0, 1.0], 'm, world ENU hover point (reference:=hover)'),
+    Param('step.initial', [0.0, 0.0, 1.0], 'm, position before the step (reference:=step)'),
+    Param('step.final', [1.0, 0.0, 1.0], 'm, position after the step'),
+    Param('step.time', 1.0, 's, time of the step', min=0.0, max=1e5),
+    Param('yaw', 0.0, 'rad, reference heading', min=-math.pi, max=math.pi),
+    Param('path.max_speed', 8.0, 'm/s, speed limit of the path time parametrisation', min=0.1, max=100.0),
+    Param('path.max_acceleration', 3.0, 'm/s^2, acceleration limit along the path', min=0.1, max=50.0),
+    Param('odom_timeout', 0.5, 's wall, odometry silence before the failsafe', min=0.01, max=60.0),
+    Param('failsafe_rate_hz', 20.0, 'Hz wall, failsafe command rate while odometry is stale',
+          min=1.0, max=1000.0),
+]
+
+
+def gain_parameters() -> list[Param]:
+    """Every controller's gains as `<type>.<field>`, from the core's config dataclasses."""
+    table = []
+    for name in sorted(CONTROLLERS):
+        for spec in parameter_table(name):
+            default = spec.default
+            if isinstance(default, tuple):
+                default = [float(v) for v in default]
+            unit = f' [{spec.unit}]' if spec.unit else ''
+            table.append(Param(spec.key, default, f'{spec.description}{unit}'.strip()))
+    return table
+
+
+class ControllerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__('controller', **kwargs)
+        self.p = p = declare(self, PARAMETERS + gain_parameters())
+        self.kind = p['controller_type']
+        self.period_ns = round(1e9 / p['control_rate_hz'])
+        try:
+            vehicle = load_vehicle(p['vehicle_file'] or None).nominal()
+            config = config_from_parameters(self.kind, {k: tuple(v) if isinstance(v, list) else v
+                                                        for k, v in p.items() if k.startswith(self.kind + '.')})
+            self.controller = make_controller(self.kind, vehicle, p['control_rate_hz'], config)
+            self.reference = None if p['reference'] == 'path' else self._parameter_reference(p)
+        except (OSError, ValueError) as exc:
+            raise ParameterError(str(exc)) from None
+
+        self.cmd_pub = self.create_publisher(ThrustTorque, 'cmd', STREAM_QOS)
+        self.ref_pub = self.create_publisher(PoseStamped, 'reference', STREAM_QOS)
+        self.err_pub = self.create_publisher(Vector3Stamped, 'tracking_error', STREAM_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS)
+        if p['reference'] == 'path':
+            self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
+        self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
+
+        self.last_step = -1
+        self.last_stamp_ns = None
+        self.last_stamp = None
+        self.last_odom_wall = time.monotonic()
+        self.stale = False
+        self.invalid_odom = 0
+        self._last_invalid_log = -math.inf
+        self._said_waiting_for_path = False
+        self.get_logger().info(f'controller ready: {self.kind} at {p["control_rate_hz"]:g} Hz, '
+                               f'reference {p["reference"]}'
+                               + ('' if self.reference is None else f' ({self.reference.duration:g} s)'))
+
+    @staticmethod
+    def _parameter_reference(p):
+        yaw = p['yaw']
+        if p['reference'] == 'spiral':
+            return Spiral(SpiralConfig(radius=p['spiral.radius'], turns=p['spiral.turns'],
+                                       z_start=p['spiral.z_start'], z_end=p['spiral.z_end'],
+                                       duration=p['spiral.duration'], ramp_time=p['spiral.ramp_time'],
+                                       center=tuple(p['spiral.center']), yaw=yaw))
+        if p['reference'] == 'hover':
+            return Hover(p['hover.position'], yaw)
+        return Step(p['step.initial'], p['step.final'], step_time=p['step.time'], yaw=yaw)
+
+    # --- inputs ---------------------------------------------------------------------------
+    def _on_path(self, msg: Path) -> None:
+        points = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z] for ps in msg.poses])
+        try:
+            reference = PathReference(points, self.p['path.max_speed'], self.p['path.max_acceleration'],
+                                      yaw=self.p['yaw'])
+        except ValueError as exc:
+            self.get_logger().error(f'path refused ({len(msg.poses)} poses): {exc}')
+            return
+        self.reference = reference
+        # The path's clock starts at the next step answered.
+        self.path_t0 = None
+        self.get_logger().info(f'tracking a path of {reference.length:.1f} m in {reference.duration:.1f} s '
+                               f'(max {self.p["path.max_speed"]:g} m/s, {self.p["path.max_acceleration"]:g} m/s^2)')
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self.last_odom_wall = time.monotonic()
+        if self.stale:
+            self.stale = False
+            self.get_logger().info('odometry is back; failsafe cleared')
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        step = round(stamp_ns / self.period_ns)
+        if step == self.last_step and stamp_ns == self.last_stamp_ns:
+            return  # a re-sent odometry for a step already answered
+        if step < self.last_step:
+            self.get_logger().info(f'plant reset detected (step {self.last_step} -> {step}): resetting '
+                                   'the controller')
+            self.controller.reset()
+            if isinstance(self.reference, PathReference):
+                self.path_t0 = None
+        if self.reference is None:
+            if not self._said_waiting_for_path:
+                self._said_waiting_for_path = True
+                self.get_logger().info("waiting for a path on 'path' before answering odometry")
+            return
+        self.last_step, self.last_stamp_ns, self.last_stamp = step, stamp_ns, msg.header.stamp
+        t = stamp_ns * 1e-9
+        t_ref = t
+        if isinstance(self.reference, PathReference):
+            if self.path_t0 is None:
+                self.path_t0 = t
+            t_ref = t - self.path_t0
+        reference = self.reference(t_ref)
+        state = self._state(msg)
+        if state is None:
+            command = self.controller.safe_command()
+            self.invalid_odom += 1
+            now = time.monotonic()
+            if now - self._last_invalid_log > 2.0:
+                self._last_invalid_log = now
+                self.get_logger().warn(f'non-finite odometry at step {step} ({self.invalid_odom} so far): '
+                                       'sending the level hover failsafe')
+        else:
+            command = self.controller.update(t, state, reference)
+        self._publish(step, msg.header.stamp, command, reference, state)
+
+    @staticmethod
+    def _state(msg: Odometry) -> QuadState | None:
+        pose, twist = msg.pose.pose, msg.twist.twist
+        values = np.array([pose.position.x, pose.position.y, pose.position.z,
+                           pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w,
+                           twist.linear.x, twist.linear.y, twist.linear.z,
+                           twist.angular.x, twist.angular.y, twist.angular.z])
+        q = values[3:7]
+        norm = float(np.linalg.norm(q)) if np.all(np.isfinite(values)) else 0.0
+        if norm < 1e-6:
+            return None
+        q = q / norm
+        velocity_world = quaternion_to_rotation_matrix(q) @ values[7:10]
+        return QuadState(position=values[0:3], velocity=velocity_world, quaternion=q,
+                         angular_velocity=values[10:13], rotor_speeds=np.zeros(4))
+
+    # --- outputs --------------------------------------------------------------------------
+    def _publish(self, step, stamp, command, reference, state) -> None:
+        cmd = ThrustTorque()
+        cmd.header.stamp = stamp
+        cmd.header.frame_id = 'base_link'
+        cmd.step = step
+        cmd.thrust = float(command.thrust)
+        cmd.torque.x, cmd.torque.y, cmd.torque.z = (float(v) for v in command.torque)
+        self.cmd_pub.publish(cmd)
+
+        ref = PoseStamped()
+        ref.header.stamp = stamp
+        ref.header.frame_id = 'world'
+        ref.pose.position.x, ref.pose.position.y, ref.pose.position.z = (float(v) for v in reference.position)
+        ref.pose.orientation.z = math.sin(0.5 * reference.yaw)
+        ref.pose.orientation.w = math.cos(0.5 * reference.yaw)
+        self.ref_pub.publish(ref)
+
+        if state is not None:
+            err = Vector3Stamped()
+            err.header = ref.header
+            e = np.asarray(reference.position) - state.position
+            err.vector.x, err.vector.y, err.vector.z = (float(v) for v in e)
+            self.err_pub.publish(err)
+
+    def _watchdog(self) -> None:
+        if self.last_stamp is None or time.monotonic() - self.last_odom_wall < self.p['odom_timeout']:
+            return
+        if not self.stale:
+            self.stale = True
+            self.get_logger().warn(f'no odometry for {self.p["odom_timeout"]:g} s: failsafe (level attitude, '
+                                   'hover thrust)')
+        command = self.controller.safe_command()
+        cmd = ThrustTorque()
+        cmd.header.stamp = self.last_stamp
+        cmd.header.frame_id = 'base_link'
+        cmd.step = self.last_step
+        cmd.thrust = float(command.thrust)
+        self.cmd_pub.publish(cmd)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except ParameterError as exc:
+        rclpy.logging.get_logger('controller').fatal(f'invalid configuration: {exc}')
+        raise SystemExit(2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
