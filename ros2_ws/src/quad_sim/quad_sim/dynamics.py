@@ -1,0 +1,542 @@
+"""6-DOF Newton-Euler quadrotor plant (paper Section 2.1, eqs. 1-17) with rotor lag and ground.
+
+Frames and the paper's z-down equations
+---------------------------------------
+We integrate in world ENU (z up) with body FLU (z up). The paper writes Newton's law with
+z-down frames (eq. 4-5): ``v_dot = g e3 - (f/m) R e3``, e3 pointing down. Mapping both frames
+by a 180 deg rotation about x (y -> -y, z -> -z: FRD -> FLU, z-down world -> z-up world) turns
+``e3_down`` into ``-e3_up``, keeps roll and flips the sign of pitch and yaw, so eq. 5 becomes
+``v_dot = (f/m) (c_psi s_th c_phi + s_psi s_phi, s_psi s_th c_phi - c_psi s_phi, c_phi c_th)
+- g e3`` = ``(f/m) R e3 - g e3`` with our R. With disturbance and drag::
+
+    m v_dot = -m g e3 + R (f e3) + F_dist - R D R^T v          (ENU, e3 = up)
+
+``D = diag(linear_drag)`` acts on the body-frame velocity (a lumped airframe/rotor drag; set it
+to zero for the paper's assumption 4, "thrust and gravity only").
+
+The rotational dynamics (eq. 6 and 9) are written in body FLU::
+
+    J w_dot + w x J w = tau + tau_gyro + tau_dist - J_RP * W_dot * e3
+    tau_gyro = -w x (J_RP W e3) = J_RP W (-q, p, 0)
+
+with ``W = w1 - w2 + w3 - w4`` (``quad_sim.vehicle.net_rotor_speed``). The last term is the
+reaction of the motors accelerating their rotors (zero in steady state; the paper neglects it);
+it is what makes body + rotor angular momentum exactly conserved when no external torque acts.
+Attitude is a unit quaternion ``[x, y, z, w]`` (body -> world) with ``q_dot = 0.5 q (x) (w, 0)``,
+renormalised after every physics step. ``PlantConfig.small_angle=True`` instead integrates the
+paper's eq. 15 (Euler angle rates equal the body rates), a deliberately approximate option.
+
+Rotor speeds follow a first-order lag toward the mixed, saturated setpoint
+(``w_i_dot = (w_i_set - w_i) / motor_time_constant``) inside the same RK4 step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .disturbance import DisturbanceSchedule, Pulse
+from .state import QuadState, WrenchCommand
+from .vehicle import Mixer, VehicleParams, _allocation
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Integration and safety settings of the plant.
+
+    Attributes:
+        physics_rate_hz: Hz, fixed RK4 step rate; commands are held over a whole number of steps.
+        small_angle: use the paper's eq. 15 (Euler rates = body rates) for attitude kinematics
+            instead of exact quaternion kinematics. Off by default.
+        motor_lag: first-order rotor speed lag; False makes rotors reach their setpoint at once.
+        ground: ground plane z = 0 (the vehicle rests on it, hard impacts crash).
+        max_tilt: rad, tilt of body +z from world +z beyond which the vehicle counts as crashed.
+        max_body_rate: rad/s, norm of the body rates beyond which it counts as crashed.
+        max_impact_speed: m/s, downward speed at ground contact beyond which it crashed.
+    """
+
+    physics_rate_hz: float = 1000.0
+    small_angle: bool = False
+    motor_lag: bool = True
+    ground: bool = True
+    max_tilt: float = math.radians(80.0)
+    max_body_rate: float = 25.0
+    max_impact_speed: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("physics_rate_hz", "max_tilt", "max_body_rate", "max_impact_speed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+                raise ValueError(f"{name}: expected a number, got {value!r}")
+            if value <= 0.0:
+                raise ValueError(f"{name}: must be > 0, got {value!r}")
+        if not math.isfinite(self.physics_rate_hz):
+            raise ValueError(f"physics_rate_hz: must be finite, got {self.physics_rate_hz!r}")
+
+    @property
+    def dt(self) -> float:
+        """s, physics step."""
+        return 1.0 / self.physics_rate_hz
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What happened during one ``Simulator.step``.
+
+    Attributes:
+        time: s, simulated time at the end of the step.
+        physics_steps: number of RK4 steps taken.
+        disturbance_force: (3,) N world ENU, disturbance force averaged over the step.
+        disturbance_torque: (3,) N*m body FLU, disturbance torque averaged over the step.
+        saturated: the command did not fit the rotor limits and was reduced by the mixer.
+        rotor_setpoints: (4,) rad/s, setpoints the rotors were driven toward.
+        applied_thrust: N, thrust the setpoints produce in steady state (after saturation).
+        applied_torque: (3,) N*m body FLU, torque the setpoints produce in steady state.
+        on_ground: resting on the ground plane at the end of the step.
+        crashed: latched crash flag at the end of the step.
+        crash_reason: empty unless crashed.
+    """
+
+    time: float
+    physics_steps: int
+    disturbance_force: np.ndarray
+    disturbance_torque: np.ndarray
+    saturated: bool
+    rotor_setpoints: np.ndarray
+    applied_thrust: float
+    applied_torque: np.ndarray
+    on_ground: bool
+    crashed: bool
+    crash_reason: str = ""
+
+
+def _make_kernel(params: VehicleParams, config: PlantConfig):
+    """Build the RK4 step for fixed parameters.
+
+    The hot path is plain Python floats: with 17 states, numpy's per-call overhead would
+    cost more than the arithmetic itself.
+    """
+    m = params.true_mass
+    ixx, iyy, izz = params.true_inertia
+    jr = params.rotor_inertia
+    inv_m = 1.0 / m
+    inv_ixx, inv_iyy, inv_izz = 1.0 / ixx, 1.0 / iyy, 1.0 / izz
+    c_yz, c_zx, c_xy = iyy - izz, izz - ixx, ixx - iyy
+    dxb, dyb, dzb = params.linear_drag
+    a = _allocation(params)
+    kf = float(a[0, 0])
+    a10, a11, a12, a13 = (float(v) for v in a[1])
+    a20, a21, a22, a23 = (float(v) for v in a[2])
+    a30, a31, a32, a33 = (float(v) for v in a[3])
+    lag = bool(config.motor_lag)
+    inv_tau = 1.0 / params.motor_time_constant if lag else 0.0
+    # Rotor spin-up reaction: -J_RP * W_dot / Izz, W_dot = (W_set - W) / tau; the W part lives
+    # in the derivative, the setpoint part is a per-step constant added by the caller.
+    k_react = jr * inv_tau * inv_izz
+    small_angle = bool(config.small_angle)
+    h = config.dt
+    hh = 0.5 * h
+    h6 = h / 6.0
+
+    # Per-step inputs, set by step() before the four stages (closure cells are cheap to read).
+    c1 = c2 = c3 = c4 = 0.0
+    gx = gy = gz = 0.0
+    ex = ey = ez = 0.0
+
+    def deriv(vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4):
+        s1 = o1 * o1
+        s2 = o2 * o2
+        s3 = o3 * o3
+        s4 = o4 * o4
+        thrust = kf * (s1 + s2 + s3 + s4)
+        tx = a10 * s1 + a11 * s2 + a12 * s3 + a13 * s4
+        ty = a20 * s1 + a21 * s2 + a22 * s3 + a23 * s4
+        tz = a30 * s1 + a31 * s2 + a32 * s3 + a33 * s4
+        jw = jr * (o1 - o2 + o3 - o4)
+        x2 = qx + qx
+        y2 = qy + qy
+        z2 = qz + qz
+        xx = qx * x2
+        yy = qy * y2
+        zz = qz * z2
+        xy = qx * y2
+        xz = qx * z2
+        yz = qy * z2
+        wxq = qw * x2
+        wyq = qw * y2
+        wzq = qw * z2
+        r00 = 1.0 - yy - zz
+        r01 = xy - wzq
+        r02 = xz + wyq
+        r10 = xy + wzq
+        r11 = 1.0 - xx - zz
+        r12 = yz - wxq
+        r20 = xz - wyq
+        r21 = yz + wxq
+        r22 = 1.0 - xx - yy
+        # Body-frame forces: drag on the body-axis velocity, thrust along body +z.
+        fbx = -dxb * (r00 * vx + r10 * vy + r20 * vz)
+        fby = -dyb * (r01 * vx + r11 * vy + r21 * vz)
+        fbz = thrust - dzb * (r02 * vx + r12 * vy + r22 * vz)
+        dvx = (r00 * fbx + r01 * fby + r02 * fbz) * inv_m + gx
+        dvy = (r10 * fbx + r11 * fby + r12 * fbz) * inv_m + gy
+        dvz = (r20 * fbx + r21 * fby + r22 * fbz) * inv_m + gz
+        dwx = (tx + c_yz * wy * wz - jw * wy) * inv_ixx + ex
+        dwy = (ty + c_zx * wz * wx + jw * wx) * inv_iyy + ey
+        dwz = (tz + c_xy * wx * wy) * inv_izz + k_react * (o1 - o2 + o3 - o4) + ez
+        if small_angle:
+            # Paper eq. 15: Euler rates equal (p, q, r); map them back to the body rate that
+            # produces those Euler rates, then use exact quaternion kinematics with it.
+            roll = math.atan2(wxq + yz, 1.0 - xx - yy)
+            sp = wyq - xz
+            pitch = math.asin(-1.0 if sp < -1.0 else (1.0 if sp > 1.0 else sp))
+            cr, sr = math.cos(roll), math.sin(roll)
+            cp, spt = math.cos(pitch), math.sin(pitch)
+            ux = wx - spt * wz
+            uy = cr * wy + sr * cp * wz
+            uz = -sr * wy + cr * cp * wz
+        else:
+            ux, uy, uz = wx, wy, wz
+        ux *= 0.5
+        uy *= 0.5
+        uz *= 0.5
+        dqx = qw * ux + qy * uz - qz * uy
+        dqy = qw * uy + qz * ux - qx * uz
+        dqz = qw * uz + qx * uy - qy * ux
+        dqw = -(qx * ux + qy * uy + qz * uz)
+        return (dvx, dvy, dvz, dqx, dqy, dqz, dqw, dwx, dwy, dwz,
+                (c1 - o1) * inv_tau, (c2 - o2) * inv_tau, (c3 - o3) * inv_tau, (c4 - o4) * inv_tau)
+
+    def set_inputs(setpoints, force, torque):
+        """Hold rotor setpoints (rad/s), disturbance force (N world) and torque (N*m body)."""
+        nonlocal c1, c2, c3, c4, gx, gy, gz, ex, ey, ez
+        c1, c2, c3, c4 = setpoints
+        gx = force[0] * inv_m
+        gy = force[1] * inv_m
+        gz = force[2] * inv_m - params.gravity
+        ex = torque[0] * inv_ixx
+        ey = torque[1] * inv_iyy
+        ez = torque[2] * inv_izz - k_react * (c1 - c2 + c3 - c4)
+
+    def rk4(s):
+        px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4 = s
+        (av, bv, cv, aq, bq, cq, dq, aw, bw, cw, r1, r2, r3, r4) = deriv(
+            vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4)
+        v2x = vx + hh * av
+        v2y = vy + hh * bv
+        v2z = vz + hh * cv
+        (av2, bv2, cv2, aq2, bq2, cq2, dq2, aw2, bw2, cw2, r12, r22, r32, r42) = deriv(
+            v2x, v2y, v2z, qx + hh * aq, qy + hh * bq, qz + hh * cq, qw + hh * dq,
+            wx + hh * aw, wy + hh * bw, wz + hh * cw,
+            o1 + hh * r1, o2 + hh * r2, o3 + hh * r3, o4 + hh * r4)
+        v3x = vx + hh * av2
+        v3y = vy + hh * bv2
+        v3z = vz + hh * cv2
+        (av3, bv3, cv3, aq3, bq3, cq3, dq3, aw3, bw3, cw3, r13, r23, r33, r43) = deriv(
+            v3x, v3y, v3z, qx + hh * aq2, qy + hh * bq2, qz + hh * cq2, qw + hh * dq2,
+            wx + hh * aw2, wy + hh * bw2, wz + hh * cw2,
+            o1 + hh * r12, o2 + hh * r22, o3 + hh * r32, o4 + hh * r42)
+        v4x = vx + h * av3
+        v4y = vy + h * bv3
+        v4z = vz + h * cv3
+        (av4, bv4, cv4, aq4, bq4, cq4, dq4, aw4, bw4, cw4, r14, r24, r34, r44) = deriv(
+            v4x, v4y, v4z, qx + h * aq3, qy + h * bq3, qz + h * cq3, qw + h * dq3,
+            wx + h * aw3, wy + h * bw3, wz + h * cw3,
+            o1 + h * r13, o2 + h * r23, o3 + h * r33, o4 + h * r43)
+        qx += h6 * (aq + 2.0 * (aq2 + aq3) + aq4)
+        qy += h6 * (bq + 2.0 * (bq2 + bq3) + bq4)
+        qz += h6 * (cq + 2.0 * (cq2 + cq3) + cq4)
+        qw += h6 * (dq + 2.0 * (dq2 + dq3) + dq4)
+        n = 1.0 / math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        return (px + h6 * (vx + 2.0 * (v2x + v3x) + v4x),
+                py + h6 * (vy + 2.0 * (v2y + v3y) + v4y),
+                pz + h6 * (vz + 2.0 * (v2z + v3z) + v4z),
+                vx + h6 * (av + 2.0 * (av2 + av3) + av4),
+                vy + h6 * (bv + 2.0 * (bv2 + bv3) + bv4),
+                vz + h6 * (cv + 2.0 * (cv2 + cv3) + cv4),
+                qx * n, qy * n, qz * n, qw * n,
+                wx + h6 * (aw + 2.0 * (aw2 + aw3) + aw4),
+                wy + h6 * (bw + 2.0 * (bw2 + bw3) + bw4),
+                wz + h6 * (cw + 2.0 * (cw2 + cw3) + cw4),
+                o1 + h6 * (r1 + 2.0 * (r12 + r13) + r14),
+                o2 + h6 * (r2 + 2.0 * (r22 + r23) + r24),
+                o3 + h6 * (r3 + 2.0 * (r32 + r33) + r34),
+                o4 + h6 * (r4 + 2.0 * (r42 + r43) + r44))
+
+    return set_inputs, deriv, rk4
+
+
+def state_derivative(params: VehicleParams, state: QuadState, rotor_setpoints,
+                     force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0),
+                     config: PlantConfig = PlantConfig()) -> np.ndarray:
+    """Time derivative (17,) of ``state.as_vector()`` under the plant model (no ground contact).
+
+    Args:
+        params: vehicle; the true mass/inertia (with scales) are used.
+        state: current state.
+        rotor_setpoints: (4,) rad/s the rotors are driven toward (their speeds are the state's
+            unless ``config.motor_lag`` is False, in which case rotors are taken at setpoint).
+        force: (3,) N world ENU disturbance force; torque: (3,) N*m body FLU disturbance torque.
+
+    Useful for linearisation (e.g. LQR design) and for checking the model's signs.
+    """
+    set_inputs, deriv, _ = _make_kernel(params, config)
+    c = tuple(float(v) for v in np.asarray(rotor_setpoints, dtype=float).reshape(4))
+    set_inputs(c, tuple(float(v) for v in force), tuple(float(v) for v in torque))
+    x = state.as_vector()
+    rotors = x[13:17] if config.motor_lag else np.array(c)
+    d = deriv(*(float(v) for v in x[3:13]), *(float(v) for v in rotors))
+    out = np.empty(17)
+    out[0:3] = x[3:6]
+    out[3:17] = d
+    if not config.motor_lag:
+        out[13:17] = 0.0
+    return out
+
+
+class Simulator:
+    """Fixed-step RK4 quadrotor plant; deterministic (same inputs -> bit-identical outputs).
+
+    Args:
+        params: vehicle parameters; the plant uses ``true_mass`` / ``true_inertia``.
+        config: integration and crash settings.
+        disturbances: scheduled pulses (``DisturbanceSchedule``), applied by simulated time.
+        initial_state: state used by ``reset()`` without argument; default at rest at the origin.
+
+    Use: ``info = sim.step(WrenchCommand(thrust, (tx, ty, tz)), 0.004)`` holds the command for
+    4 ms (4 physics steps at 1 kHz). Once crashed (latched until ``reset``), the motors stop
+    and the airframe falls and comes to rest on the ground.
+    """
+
+    def __init__(self, params: VehicleParams, config: PlantConfig = PlantConfig(),
+                 disturbances: DisturbanceSchedule | None = None,
+                 initial_state: QuadState | None = None) -> None:
+        if not isinstance(params, VehicleParams):
+            raise ValueError(f"params: expected VehicleParams, got {type(params).__name__}")
+        if not isinstance(config, PlantConfig):
+            raise ValueError(f"config: expected PlantConfig, got {type(config).__name__}")
+        self.params = params
+        self.config = config
+        self.dt = config.dt
+        self.disturbances = disturbances if disturbances is not None else DisturbanceSchedule()
+        self.injected = DisturbanceSchedule()
+        self._initial_state = (initial_state.copy() if initial_state is not None
+                               else QuadState.at_rest())
+        self._set_inputs, _, self._rk4 = _make_kernel(params, config)
+        self._mixer = Mixer(params)
+        self._cos_max_tilt = math.cos(config.max_tilt)
+        self._max_rate_sq = config.max_body_rate ** 2
+        self.reset()
+
+    # --- state ------------------------------------------------------------------------------
+    def reset(self, state: QuadState | None = None, clear_injected: bool = False) -> None:
+        """Restart at ``state`` (default: the constructor's initial state) at time 0.
+
+        Clears the crash flag. Pulses added with ``add_pulse`` are kept unless
+        ``clear_injected`` (they fire again at their simulated times).
+        """
+        state = self._initial_state if state is None else state
+        x = state.as_vector()
+        if not np.all(np.isfinite(x)):
+            raise ValueError("reset: state must be finite")
+        if np.linalg.norm(x[6:10]) == 0.0:
+            raise ValueError("reset: quaternion must be non-zero")
+        if np.any(x[13:17] < 0.0):
+            raise ValueError(f"reset: rotor_speeds must be >= 0, got {x[13:17]}")
+        if self.config.ground and x[2] < 0.0:
+            raise ValueError(f"reset: position z = {x[2]} m is below the ground plane z = 0")
+        x[6:10] /= np.linalg.norm(x[6:10])
+        self._s = tuple(float(v) for v in x)
+        self._steps = 0
+        self._crashed = False
+        self._crash_reason = ""
+        self._on_ground = self.config.ground and x[2] == 0.0
+        if clear_injected:
+            self.injected.clear()
+
+    @property
+    def time(self) -> float:
+        """s, simulated time since reset (an integer number of physics steps)."""
+        return self._steps * self.dt
+
+    @property
+    def physics_steps(self) -> int:
+        return self._steps
+
+    @property
+    def state(self) -> QuadState:
+        """A copy of the current state."""
+        return QuadState.from_vector(self._s)
+
+    def state_vector(self) -> np.ndarray:
+        """(17,) copy of the state as ``QuadState.as_vector``."""
+        return np.array(self._s)
+
+    @property
+    def crashed(self) -> bool:
+        return self._crashed
+
+    @property
+    def crash_reason(self) -> str:
+        return self._crash_reason
+
+    @property
+    def on_ground(self) -> bool:
+        return self._on_ground
+
+    # --- disturbances -----------------------------------------------------------------------
+    def add_pulse(self, start, duration: float | None = None, force=(0.0, 0.0, 0.0),
+                  torque=(0.0, 0.0, 0.0)) -> Pulse:
+        """Inject a pulse at run time: ``add_pulse(Pulse(...))`` or ``add_pulse(start, duration,
+        force, torque)`` (s, s, N world ENU, N*m body FLU). A negative start means "now".
+
+        Returns the pulse as scheduled.
+        """
+        if isinstance(start, Pulse):
+            pulse = start
+        else:
+            if duration is None:
+                raise ValueError("add_pulse: duration is required")
+            pulse = Pulse(float(start), duration, force, torque)
+        if pulse.start < 0.0:
+            pulse = Pulse(self.time, pulse.duration, pulse.force, pulse.torque)
+        self.injected.add(pulse)
+        return pulse
+
+    def disturbance_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Total (force (3,) N world, torque (3,) N*m body) of scheduled and injected pulses."""
+        f1, t1 = self.disturbances.wrench_at(t)
+        f2, t2 = self.injected.wrench_at(t)
+        return f1 + f2, t1 + t2
+
+    # --- stepping ---------------------------------------------------------------------------
+    def _count_steps(self, duration: float) -> int:
+        duration = float(duration)
+        n = int(round(duration / self.dt))
+        if not math.isfinite(duration) or n < 1 or abs(n * self.dt - duration) > 1e-9 * max(1.0, duration):
+            raise ValueError(f"duration {duration!r} s must be a positive multiple of the physics "
+                             f"step {self.dt!r} s (physics_rate_hz={self.config.physics_rate_hz})")
+        return n
+
+    def step(self, command: WrenchCommand, duration: float) -> StepInfo:
+        """Hold ``command`` (thrust N body +z, torque N*m body FLU) for ``duration`` s.
+
+        The command goes through ``quad_sim.vehicle.mix`` (rotor limits, roll/pitch first,
+        then thrust, yaw last); ``StepInfo.saturated`` tells whether it was reduced.
+        Non-finite commands raise ValueError.
+        """
+        if not isinstance(command, WrenchCommand):
+            raise ValueError(f"command: expected WrenchCommand, got {type(command).__name__}")
+        if not command.is_finite():
+            raise ValueError(f"command must be finite, got {command!r}")
+        n = self._count_steps(duration)
+        if self._crashed:
+            setpoints, saturated = (0.0, 0.0, 0.0, 0.0), False
+        else:
+            setpoints, saturated = self._mixer.speeds(command.thrust, command.torque)
+        return self._advance(setpoints, n, saturated)
+
+    def step_rotors(self, rotor_setpoints, duration: float) -> StepInfo:
+        """Drive the rotors toward ``rotor_setpoints`` (4,) rad/s for ``duration`` s.
+
+        Setpoints are clipped to [rotor_speed_min, rotor_speed_max] (``saturated`` if clipped).
+        """
+        c = np.asarray(rotor_setpoints, dtype=float).reshape(-1)
+        if c.shape != (4,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"rotor_setpoints must be 4 finite values, got {rotor_setpoints!r}")
+        n = self._count_steps(duration)
+        if self._crashed:
+            return self._advance((0.0, 0.0, 0.0, 0.0), n, False)
+        clipped = np.clip(c, self.params.rotor_speed_min, self.params.rotor_speed_max)
+        return self._advance(tuple(float(v) for v in clipped), n, bool(np.any(clipped != c)))
+
+    def _advance(self, setpoints: tuple, n: int, saturated: bool) -> StepInfo:
+        cfg = self.config
+        dt = self.dt
+        rk4 = self._rk4
+        set_inputs = self._set_inputs
+        t0 = self._steps
+        zero = (0.0, 0.0, 0.0)
+        span0, span1 = t0 * dt, (t0 + n) * dt
+        varying = (self.disturbances.overlaps(span0, span1) or self.injected.overlaps(span0, span1))
+        if not cfg.motor_lag:
+            s = self._s
+            self._s = s[:13] + setpoints
+        if not varying:
+            set_inputs(setpoints, zero, zero)
+        fsum = [0.0, 0.0, 0.0]
+        tsum = [0.0, 0.0, 0.0]
+        ground = cfg.ground
+        cos_max_tilt = self._cos_max_tilt
+        max_rate_sq = self._max_rate_sq
+        s_start = s = self._s
+        for k in range(n):
+            if varying:
+                # Sampling at the step midpoint makes pulses on the physics grid exact and
+                # immune to rounding of start times such as 8.0 or 16.2.
+                f, tq = self.disturbance_at((t0 + k + 0.5) * dt)
+                f = (float(f[0]), float(f[1]), float(f[2]))
+                tq = (float(tq[0]), float(tq[1]), float(tq[2]))
+                set_inputs(setpoints, f, tq)
+                fsum[0] += f[0]
+                fsum[1] += f[1]
+                fsum[2] += f[2]
+                tsum[0] += tq[0]
+                tsum[1] += tq[1]
+                tsum[2] += tq[2]
+            s = rk4(s)
+            self._steps = t0 + k
+            if s[2] < 0.0 and ground:
+                s = self._touch_ground(s)
+            elif s[2] > 0.0 and self._on_ground:
+                self._on_ground = False
+            if not self._crashed:
+                qx, qy = s[6], s[7]
+                wx, wy, wz = s[10], s[11], s[12]
+                cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
+                rate_sq = wx * wx + wy * wy + wz * wz
+                if cos_tilt < cos_max_tilt or rate_sq > max_rate_sq:
+                    if cos_tilt < cos_max_tilt:
+                        self._crash(f"tilt {math.degrees(math.acos(max(-1.0, cos_tilt))):.1f} deg "
+                                    f"exceeds {math.degrees(cfg.max_tilt):.1f} deg", t0 + k + 1)
+                    else:
+                        self._crash(f"body rate {math.sqrt(rate_sq):.1f} rad/s exceeds "
+                                    f"{cfg.max_body_rate:.1f} rad/s", t0 + k + 1)
+                    setpoints = (0.0, 0.0, 0.0, 0.0)
+                    if not cfg.motor_lag:
+                        s = s[:13] + setpoints
+                    if not varying:
+                        set_inputs(setpoints, zero, zero)
+        self._steps = t0 + n
+        if not math.isfinite(sum(s)):
+            # Keep the last finite state rather than hand NaNs to every consumer.
+            s = s_start
+            self._crash("non-finite state (numerical blow-up)", t0 + n)
+        self._s = s
+        inv_n = 1.0 / n
+        thrust, torque = self._mixer.wrench(setpoints)
+        return StepInfo(
+            time=self.time, physics_steps=n,
+            disturbance_force=np.array(fsum) * inv_n, disturbance_torque=np.array(tsum) * inv_n,
+            saturated=saturated, rotor_setpoints=np.array(setpoints),
+            applied_thrust=thrust, applied_torque=np.array(torque),
+            on_ground=self._on_ground, crashed=self._crashed, crash_reason=self._crash_reason)
+
+    def _crash(self, reason: str, step: int) -> None:
+        if not self._crashed:
+            self._crashed = True
+            self._crash_reason = f"{reason} at t={step * self.dt:.3f} s"
+
+    def _touch_ground(self, s: tuple) -> tuple:
+        """Contact with z = 0: a hard impact crashes; the vehicle then rests level (keeping yaw)."""
+        impact = -s[5]
+        if not self._crashed and impact > self.config.max_impact_speed:
+            self._crash(f"ground impact at {impact:.2f} m/s exceeds "
+                        f"{self.config.max_impact_speed:.2f} m/s", self._steps + 1)
+        qx, qy, qz, qw = s[6], s[7], s[8], s[9]
+        half_yaw = 0.5 * math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        self._on_ground = True
+        # Inelastic contact with friction: no bounce, no sliding, no rotation while resting.
+        return (s[0], s[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, math.sin(half_yaw), math.cos(half_yaw),
+                0.0, 0.0, 0.0) + s[13:17]

@@ -1,0 +1,388 @@
+"""Vehicle parameters, rotor geometry, control allocation and the saturating mixer.
+
+Rotor numbering and spin (paper assumption 5: rotors 1 and 3 counter-clockwise)
+---------------------------------------------------------------------------------
+Body frame FLU, seen from above (+z towards the viewer). Rotor i sits at azimuth
+``theta_i = theta_0 + (i - 1) * 90 deg`` from body +x, counter-clockwise, at ``arm_length``
+from the centre:
+
+* layout ``"x"`` (default, theta_0 = 45 deg)::
+
+        front (+x)
+      1 (CCW)   4 (CW)          1: (+l, +l)   front-left
+          \\   /                2: (-l, +l)   rear-left
+           \\ /                 3: (-l, -l)   rear-right
+           / \\                 4: (+l, -l)   front-right
+          /   \\                with l = arm_length / sqrt(2)
+      2 (CW)    3 (CCW)
+
+* layout ``"+"`` (theta_0 = 0): 1 front, 2 left, 3 rear, 4 right.
+
+Rotors 1 and 3 turn counter-clockwise seen from above, so their angular velocity points along
+body +z; rotors 2 and 4 turn clockwise (along -z). Each rotor produces thrust
+``k_f * w_i**2`` along body +z and a reaction (drag) torque ``k_m * w_i**2`` opposite to its
+spin. Hence (FLU)::
+
+    thrust = k_f * (w1^2 + w2^2 + w3^2 + w4^2)
+    tau_x  = k_f * sum(y_i * w_i^2)          # a right-hand roll lifts the +y (left) side
+    tau_y  = -k_f * sum(x_i * w_i^2)
+    tau_z  = k_m * (-w1^2 + w2^2 - w3^2 + w4^2)
+
+Gyroscopic term
+---------------
+The rotors' angular momentum in the body is ``h_r = J_RP * W * e_z`` with the signed speed sum
+along body +z (FLU)::
+
+    W = w1 - w2 + w3 - w4      (``net_rotor_speed``)
+
+and the gyroscopic torque on the airframe is ``-omega x h_r = J_RP * W * (-q, p, 0)``, which is
+exactly the form of the paper's eq. 9 (``-q W J_RP`` in p-dot, ``+p W J_RP`` in q-dot). In the
+paper's z-down body frame the same physics reads ``W_down = -w1 + w2 - w3 + w4 = -W``; eq. 9
+keeps its form there because q, r and W all flip sign with the y and z axes while p does not. The paper prints
+``W = -w1 - w2 + w3 + w4``; that pairing (1, 2 against 3, 4) cannot hold for any numbering
+in which rotors 1 and 3 share a spin direction (its assumption 5), so we use the sum that
+follows from the stated spin directions.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import yaml
+
+from .paths import config_path
+
+#: Valid values of ``VehicleParams.rotor_layout`` and their first-rotor azimuth (rad).
+ROTOR_LAYOUTS = {"x": math.pi / 4.0, "+": 0.0}
+
+#: Spin sign of each rotor along body +z (FLU): rotors 1, 3 CCW from above, 2, 4 CW.
+ROTOR_SPIN = (1.0, -1.0, 1.0, -1.0)
+
+#: File name of the packaged default vehicle (resolved by ``quad_sim.paths.config_path``).
+DEFAULT_VEHICLE_FILE = "vehicle_default.yaml"
+
+
+def _finite_tuple(value, size: int, name: str) -> tuple:
+    try:
+        t = tuple(float(v) for v in np.asarray(value, dtype=float).reshape(-1))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected {size} numbers, got {value!r}") from exc
+    if len(t) != size:
+        raise ValueError(f"{name}: expected {size} numbers, got {len(t)} ({value!r})")
+    if not all(math.isfinite(v) for v in t):
+        raise ValueError(f"{name}: all entries must be finite, got {value!r}")
+    return t
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Physical parameters of the quadrotor, all SI.
+
+    The defaults describe a medium-size 450 mm-class quadrotor (about 1.5 kg, 10-inch
+    propellers, thrust-to-weight about 2.4, hover near 550 rad/s). The values are
+    representative of that class, not a measured airframe.
+
+    ``mass`` and ``inertia`` are the *nominal* values that controllers should use. The true
+    plant uses ``true_mass = mass * mass_scale`` and ``true_inertia = inertia * inertia_scale``,
+    so model uncertainty is expressed by the scales without the controller seeing it.
+    """
+
+    mass: float = 1.5                                   # kg, nominal
+    inertia: tuple[float, float, float] = (0.0185, 0.0185, 0.0320)  # kg*m^2, Ixx Iyy Izz (FLU)
+    arm_length: float = 0.225                           # m, centre to rotor axis
+    thrust_coefficient: float = 1.2e-5                  # N/(rad/s)^2, k_f
+    drag_coefficient: float = 1.9e-7                    # N*m/(rad/s)^2, k_m (rotor reaction torque)
+    rotor_inertia: float = 6.0e-5                       # kg*m^2, J_RP of one rotor+propeller
+    rotor_speed_min: float = 100.0                      # rad/s, idle speed when armed
+    rotor_speed_max: float = 850.0                      # rad/s
+    motor_time_constant: float = 0.03                   # s, first-order rotor speed lag
+    linear_drag: tuple[float, float, float] = (0.10, 0.10, 0.15)  # N/(m/s), BODY-frame axes
+    gravity: float = 9.81                               # m/s^2
+    rotor_layout: str = "x"                             # "x" or "+", see module docstring
+    mass_scale: float = 1.0                             # true mass / nominal mass
+    inertia_scale: float = 1.0                          # true inertia / nominal inertia
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "inertia", _finite_tuple(self.inertia, 3, "inertia"))
+        object.__setattr__(self, "linear_drag", _finite_tuple(self.linear_drag, 3, "linear_drag"))
+        for f in dataclasses.fields(self):
+            if f.name in ("inertia", "linear_drag", "rotor_layout"):
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ValueError(f"{f.name}: expected a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f"{f.name}: must be finite, got {value!r}")
+            object.__setattr__(self, f.name, value)
+
+        positive = ("mass", "arm_length", "thrust_coefficient", "drag_coefficient",
+                    "rotor_speed_max", "motor_time_constant", "mass_scale", "inertia_scale")
+        for name in positive:
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+        for name in ("rotor_inertia", "rotor_speed_min", "gravity"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        ixx, iyy, izz = self.inertia
+        if min(self.inertia) <= 0.0:
+            raise ValueError(f"inertia: all entries must be > 0, got {self.inertia!r}")
+        # A rigid body's principal moments obey the triangle inequality; violating it means a typo.
+        if ixx + iyy < izz or iyy + izz < ixx or izz + ixx < iyy:
+            raise ValueError(f"inertia: principal moments must satisfy the triangle inequality "
+                             f"(e.g. Ixx + Iyy >= Izz), got {self.inertia!r}")
+        if min(self.linear_drag) < 0.0:
+            raise ValueError(f"linear_drag: entries must be >= 0, got {self.linear_drag!r}")
+        if self.rotor_speed_min >= self.rotor_speed_max:
+            raise ValueError(f"rotor_speed_min: must be < rotor_speed_max "
+                             f"({self.rotor_speed_max!r}), got {self.rotor_speed_min!r}")
+        if self.rotor_layout not in ROTOR_LAYOUTS:
+            raise ValueError(f"rotor_layout: unknown layout {self.rotor_layout!r}; "
+                             f"valid: {sorted(ROTOR_LAYOUTS)}")
+        if self.max_thrust <= self.true_mass * self.gravity:
+            raise ValueError(
+                f"thrust_coefficient/rotor_speed_max: max thrust {self.max_thrust:.3g} N cannot "
+                f"lift the true weight {self.true_mass * self.gravity:.3g} N")
+
+    # --- derived quantities -------------------------------------------------------------
+    @property
+    def true_mass(self) -> float:
+        """kg, mass used by the simulated plant."""
+        return self.mass * self.mass_scale
+
+    @property
+    def true_inertia(self) -> tuple[float, float, float]:
+        """kg*m^2, (Ixx, Iyy, Izz) used by the simulated plant."""
+        return tuple(i * self.inertia_scale for i in self.inertia)
+
+    @property
+    def hover_thrust(self) -> float:
+        """N, nominal hover thrust m*g (what a controller believes)."""
+        return self.mass * self.gravity
+
+    @property
+    def true_hover_thrust(self) -> float:
+        """N, thrust that actually holds the simulated plant in hover."""
+        return self.true_mass * self.gravity
+
+    @property
+    def max_thrust(self) -> float:
+        """N, collective thrust with every rotor at rotor_speed_max."""
+        return 4.0 * self.thrust_coefficient * self.rotor_speed_max ** 2
+
+    @property
+    def min_thrust(self) -> float:
+        """N, collective thrust with every rotor at rotor_speed_min (armed idle)."""
+        return 4.0 * self.thrust_coefficient * self.rotor_speed_min ** 2
+
+    def nominal(self) -> "VehicleParams":
+        """The same vehicle without model uncertainty (mass_scale = inertia_scale = 1)."""
+        return dataclasses.replace(self, mass_scale=1.0, inertia_scale=1.0)
+
+    def replace(self, **changes) -> "VehicleParams":
+        """Copy with some fields changed (validated like the constructor)."""
+        _check_names(changes)
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """Plain mapping (lists for vectors), the YAML format of ``load_vehicle``."""
+        d = dataclasses.asdict(self)
+        d["inertia"] = list(self.inertia)
+        d["linear_drag"] = list(self.linear_drag)
+        return d
+
+
+def _field_names() -> list[str]:
+    return [f.name for f in dataclasses.fields(VehicleParams)]
+
+
+def _check_names(mapping: dict) -> None:
+    unknown = sorted(set(mapping) - set(_field_names()))
+    if unknown:
+        raise ValueError(f"unknown vehicle parameter(s) {unknown}; valid: {_field_names()}")
+
+
+def load_vehicle(path: str | None = None, **overrides) -> VehicleParams:
+    """Load vehicle parameters from a flat YAML mapping (``mass: 1.5  # kg`` ...).
+
+    Args:
+        path: YAML file; None loads the packaged ``config/vehicle_default.yaml``.
+        **overrides: field values that replace the file's (e.g. ``mass_scale=1.2``).
+
+    Keys missing from the file take the ``VehicleParams`` defaults. Unknown keys and
+    out-of-range values raise ValueError naming the field (and the file).
+    """
+    path = config_path(DEFAULT_VEHICLE_FILE) if path is None else os.fspath(path)
+    with open(path, "r", encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping of vehicle parameters, "
+                         f"got {type(data).__name__}")
+    data = dict(data)
+    data.update(overrides)
+    try:
+        _check_names(data)
+        return VehicleParams(**data)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+# --- geometry and allocation -----------------------------------------------------------
+def rotor_positions(params: VehicleParams) -> np.ndarray:
+    """(4, 3) rotor hub positions in the body FLU frame, m (rotor i in row i-1)."""
+    theta0 = ROTOR_LAYOUTS[params.rotor_layout]
+    out = np.zeros((4, 3))
+    for i in range(4):
+        th = theta0 + i * math.pi / 2.0
+        out[i, 0] = params.arm_length * math.cos(th)
+        out[i, 1] = params.arm_length * math.sin(th)
+    return out
+
+
+def allocation_matrix(params: VehicleParams) -> np.ndarray:
+    """(4, 4) matrix A with [thrust, tau_x, tau_y, tau_z] = A @ rotor_speeds**2.
+
+    Units: N and N*m per (rad/s)^2; body FLU axes; rows as in the module docstring.
+    """
+    return _allocation(params).copy()
+
+
+@lru_cache(maxsize=64)
+def _allocation(params: VehicleParams) -> np.ndarray:
+    pos = rotor_positions(params)
+    kf, km = params.thrust_coefficient, params.drag_coefficient
+    a = np.zeros((4, 4))
+    for i in range(4):
+        a[0, i] = kf
+        a[1, i] = kf * pos[i, 1]
+        a[2, i] = -kf * pos[i, 0]
+        a[3, i] = -km * ROTOR_SPIN[i]
+    # Rounded geometry (cos 90 deg = 6e-17) would leak tiny cross-coupling otherwise.
+    a[np.abs(a) < 1e-15 * np.abs(a).max()] = 0.0
+    return a
+
+
+@lru_cache(maxsize=64)
+def _mixer_columns(params: VehicleParams) -> tuple:
+    """Per-rotor thrust (N) per unit of each wrench component, as Python float tuples."""
+    b = _allocation(params) / params.thrust_coefficient  # per-rotor thrust -> wrench
+    inv = np.linalg.inv(b)
+    inv[np.abs(inv) < 1e-12 * np.abs(inv).max()] = 0.0
+    return tuple(tuple(float(v) for v in inv[:, j]) for j in range(4))
+
+
+def rotor_wrench(params: VehicleParams, rotor_speeds) -> tuple[float, np.ndarray]:
+    """Thrust (N, body +z) and torque (3,) N*m (body FLU) produced by ``rotor_speeds`` (rad/s)."""
+    w = np.asarray(rotor_speeds, dtype=float)
+    u = _allocation(params) @ (w * w)
+    return float(u[0]), u[1:].copy()
+
+
+def net_rotor_speed(rotor_speeds) -> float:
+    """W = w1 - w2 + w3 - w4 (rad/s): signed rotor speed sum along body +z (gyroscopic term)."""
+    w = rotor_speeds
+    return float(w[0] - w[1] + w[2] - w[3])
+
+
+def hover_rotor_speed(params: VehicleParams, true_plant: bool = True) -> float:
+    """rad/s per rotor for hover: of the true plant (default) or of the nominal model."""
+    weight = params.true_hover_thrust if true_plant else params.hover_thrust
+    return math.sqrt(weight / (4.0 * params.thrust_coefficient))
+
+
+class Mixer:
+    """Precomputed saturating mixer for one vehicle (see ``mix`` for the limiting rules)."""
+
+    def __init__(self, params: VehicleParams) -> None:
+        self.params = params
+        self._cols = _mixer_columns(params)
+        self._kf = params.thrust_coefficient
+        self._fmin = self._kf * params.rotor_speed_min ** 2
+        self._fmax = self._kf * params.rotor_speed_max ** 2
+        a = _allocation(params)
+        self._rows = tuple(tuple(float(v) for v in a[r]) for r in range(4))
+
+    def __call__(self, thrust: float, torque) -> tuple[np.ndarray, bool]:
+        speeds, saturated = self.speeds(thrust, torque)
+        return np.array(speeds), saturated
+
+    def wrench(self, speeds) -> tuple[float, tuple[float, float, float]]:
+        """(thrust N, (tau_x, tau_y, tau_z) N*m) of rotor speeds (rad/s), plain floats."""
+        s1, s2, s3, s4 = (w * w for w in speeds)
+        r0, r1, r2, r3 = self._rows
+        return (r0[0] * s1 + r0[1] * s2 + r0[2] * s3 + r0[3] * s4,
+                (r1[0] * s1 + r1[1] * s2 + r1[2] * s3 + r1[3] * s4,
+                 r2[0] * s1 + r2[1] * s2 + r2[2] * s3 + r2[3] * s4,
+                 r3[0] * s1 + r3[1] * s2 + r3[2] * s3 + r3[3] * s4))
+
+    def speeds(self, thrust: float, torque) -> tuple[tuple[float, float, float, float], bool]:
+        """Like ``__call__`` but returns the speeds as a tuple of floats (cheaper in loops)."""
+        tx, ty, tz = torque
+        thrust = float(thrust)
+        tx, ty, tz = float(tx), float(ty), float(tz)
+        if not (math.isfinite(thrust) and math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
+            raise ValueError(f"mix: non-finite command thrust={thrust!r} torque={torque!r}")
+        c_t, c_x, c_y, c_z = self._cols
+        fmin, fmax = self._fmin, self._fmax
+        tol = 1e-9 * fmax
+        saturated = False
+
+        rp = [c_x[i] * tx + c_y[i] * ty for i in range(4)]
+        lo, hi = min(rp), max(rp)
+        if hi - lo > fmax - fmin:
+            scale = (fmax - fmin) / (hi - lo)
+            rp = [v * scale for v in rp]
+            saturated = True
+        # Both supported layouts spread thrust evenly; c_t is kept general for the bounds below.
+        base = [c_t[i] * thrust + rp[i] for i in range(4)]
+        shift_lo = max(fmin - b for b in base)
+        shift_hi = min(fmax - b for b in base)
+        if shift_lo > shift_hi:  # only by rounding, when roll/pitch was scaled to the full range
+            shift = 0.5 * (shift_lo + shift_hi)
+        else:
+            shift = min(max(0.0, shift_lo), shift_hi)
+        if abs(shift) > tol:
+            saturated = True
+        f = [b + shift for b in base]
+
+        yaw = [c_z[i] * tz for i in range(4)]
+        alpha = 1.0
+        for i in range(4):
+            if yaw[i] > 0.0:
+                alpha = min(alpha, max(0.0, (fmax - f[i]) / yaw[i]))
+            elif yaw[i] < 0.0:
+                alpha = min(alpha, max(0.0, (fmin - f[i]) / yaw[i]))
+        if alpha < 1.0 and any(abs(y) * (1.0 - alpha) > tol for y in yaw):
+            saturated = True
+        kf = self._kf
+        out = tuple(math.sqrt(min(max(f[i] + alpha * yaw[i], fmin), fmax) / kf) for i in range(4))
+        return out, saturated
+
+
+@lru_cache(maxsize=64)
+def _mixer(params: VehicleParams) -> Mixer:
+    return Mixer(params)
+
+
+def mix(params: VehicleParams, thrust: float, torque) -> tuple[np.ndarray, bool]:
+    """Rotor speed setpoints (4,) rad/s realising (thrust N, torque N*m body FLU) within limits.
+
+    Works on per-rotor thrusts f_i in [k_f w_min^2, k_f w_max^2] and limits the way flight
+    stacks do when the request does not fit:
+
+    1. roll/pitch torque first: if its differential spread alone exceeds the rotor range it is
+       scaled down (direction kept) and thrust is centred in the range;
+    2. collective thrust next: shifted (clipped) just enough that the roll/pitch differential
+       fits; a thrust above ``max_thrust`` therefore never gets through;
+    3. yaw torque last: scaled by the largest factor in [0, 1] that keeps every rotor in range.
+
+    Returns ``(rotor_speeds, saturated)``; ``saturated`` is True when any component was reduced.
+    Non-finite inputs raise ValueError. For repeated calls, ``Mixer(params)`` skips the lookup.
+    """
+    return _mixer(params)(thrust, torque)
