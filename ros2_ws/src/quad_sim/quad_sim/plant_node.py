@@ -4,7 +4,8 @@ Topics (relative names, so ``--ros-args -r __ns:=/uav1`` namespaces a vehicle):
   sub  cmd           quad_msgs/ThrustTorque   thrust (N) and body torques (N*m) answering a step
   pub  odom          nav_msgs/Odometry        pose in ``world`` (ENU), twist in ``base_link`` (FLU)
   pub  /clock        rosgraph_msgs/Clock      simulated time, every step
-  pub  disturbance   geometry_msgs/WrenchStamped  applied pulse wrench, every step, in ``base_link``
+  pub  disturbance   geometry_msgs/WrenchStamped  mean pulse wrench over each step, in ``base_link``,
+                                                stamped at the step's start (acts for one period)
   pub  pose          geometry_msgs/PoseStamped    vehicle pose at ``pose_rate_hz`` (for Rerun's importer)
   pub  status        quad_msgs/SimStatus      step, time, crash, rejected commands, real-time factor
 Services: ``reset`` (quad_msgs/ResetSim), ``inject_disturbance`` (quad_msgs/InjectDisturbance).
@@ -125,7 +126,7 @@ class PlantNode(Node):
             f"control {p['control_rate_hz']:g} Hz, physics {p['physics_rate_hz']:g} Hz, "
             f"mass {vehicle.true_mass:.3f} kg (scale {vehicle.mass_scale:g}), "
             f"{len(schedule)} scheduled pulse(s)")
-        self._publish_step(self.sim_disturbance())
+        self._publish_step()
 
     # --- set-up helpers -------------------------------------------------------------------
     @staticmethod
@@ -151,9 +152,6 @@ class PlantNode(Node):
         self.step = 0
         self._crash_logged = False
         self.command = WrenchCommand(self.vehicle.hover_thrust if self.sim.state.position[2] > 0 else 0.0)
-
-    def sim_disturbance(self):
-        return self.sim.disturbance_at(self.sim.time)
 
     # --- stepping -------------------------------------------------------------------------
     def _on_command(self, msg: ThrustTorque) -> None:
@@ -183,14 +181,16 @@ class PlantNode(Node):
             self.get_logger().warn(f'rejected command ({self.rejected} so far): {why}')
 
     def _advance(self) -> None:
+        rotation = self._rotation  # attitude at the start of the step
         info = self.sim.step(self.command, self.period)
+        self._publish_disturbance(info, rotation)
         if info.saturated:
             self.saturated += 1
         if info.crashed and not self._crash_logged:
             self._crash_logged = True
             self.get_logger().error(f'vehicle crashed at t = {info.time:.3f} s: {info.crash_reason}')
         self.step += 1
-        self._publish_step((info.disturbance_force, info.disturbance_torque))
+        self._publish_step()
 
     def _free_run_tick(self) -> None:
         self._advance()
@@ -209,7 +209,7 @@ class PlantNode(Node):
         ns = self.step * self.period_ns
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
-    def _publish_step(self, disturbance) -> None:
+    def _publish_step(self) -> None:
         stamp = self._stamp()
         s = self.sim.state
         odom = Odometry()
@@ -219,7 +219,7 @@ class PlantNode(Node):
         pos, q = odom.pose.pose.position, odom.pose.pose.orientation
         pos.x, pos.y, pos.z = (float(v) for v in s.position)
         q.x, q.y, q.z, q.w = (float(v) for v in s.quaternion)
-        rotation = s.rotation_matrix()
+        rotation = self._rotation = s.rotation_matrix()
         v_body = rotation.T @ s.velocity
         lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
         lin.x, lin.y, lin.z = (float(v) for v in v_body)
@@ -227,16 +227,6 @@ class PlantNode(Node):
         self._odom = odom
         self.odom_pub.publish(odom)
         self.clock_pub.publish(Clock(clock=stamp))
-
-        force_world, torque_body = disturbance
-        wrench = WrenchStamped()
-        wrench.header.stamp = stamp
-        wrench.header.frame_id = 'base_link'
-        f = rotation.T @ np.asarray(force_world, dtype=float)
-        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = (float(v) for v in f)
-        t = wrench.wrench.torque
-        t.x, t.y, t.z = (float(v) for v in torque_body)
-        self.dist_pub.publish(wrench)
 
         if self.pose_every and self.step % self.pose_every == 0:
             pose = PoseStamped()
@@ -246,6 +236,20 @@ class PlantNode(Node):
         if self.step % self.status_every == 0:
             self._publish_status(waiting=self.p['lockstep'])
         self._last_publish_wall = time.monotonic()
+
+    def _publish_disturbance(self, info, rotation) -> None:
+        """The mean pulse wrench over the step just integrated, stamped at that step's start.
+
+        Force rotated into base_link (pulses define it in world), torque already in base_link.
+        """
+        wrench = WrenchStamped()
+        wrench.header.stamp = self._stamp()
+        wrench.header.frame_id = 'base_link'
+        f = rotation.T @ np.asarray(info.disturbance_force, dtype=float)
+        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = (float(v) for v in f)
+        t = wrench.wrench.torque
+        t.x, t.y, t.z = (float(v) for v in info.disturbance_torque)
+        self.dist_pub.publish(wrench)
 
     def _publish_status(self, waiting: bool) -> None:
         now = time.monotonic()
@@ -280,7 +284,7 @@ class PlantNode(Node):
             return response
         self._reset_loop()
         self._rtf_mark = (time.monotonic(), 0)
-        self._publish_step(self.sim_disturbance())
+        self._publish_step()
         response.success = True
         response.message = f'reset to {position} m, yaw {request.yaw:.3f} rad at step 0'
         self.get_logger().info(response.message)

@@ -1,0 +1,187 @@
+"""The plant node through ROS: lockstep determinism, disturbances on time, bad commands survived."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from quadstack.waiting import spin_until, wait_for
+
+HOVER = ['--ros-args', '-p', 'initial_position:=[0.0, 0.0, 2.0]']
+
+
+def odom_row(msg) -> tuple:
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    return (stamp, p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z)
+
+
+class Responder:
+    """The test process as a minimal lockstep controller: answers each odometry step once."""
+
+    def __init__(self, node, thrust: float, torque=(0.0, 0.0, 0.0), period_ns: int = 4_000_000):
+        from nav_msgs.msg import Odometry
+        from quad_msgs.msg import ThrustTorque
+        from quad_msgs.msg import SimStatus
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.node, self.thrust, self.torque, self.period_ns = node, thrust, torque, period_ns
+        self.ThrustTorque = ThrustTorque
+        self.odom = {}
+        self.status = []
+        self.answering = True
+        self.pub = node.create_publisher(ThrustTorque, 'cmd', qos)
+        node.create_subscription(Odometry, 'odom', self.on_odom, qos)
+        node.create_subscription(SimStatus, 'status', self.status.append, qos)
+
+    def command(self, stamp, step, thrust=None, torque=None):
+        msg = self.ThrustTorque()
+        msg.header.stamp = stamp
+        msg.step = step
+        msg.thrust = self.thrust if thrust is None else thrust
+        msg.torque.x, msg.torque.y, msg.torque.z = self.torque if torque is None else torque
+        return msg
+
+    def on_odom(self, msg):
+        row = odom_row(msg)
+        if row[0] in self.odom:
+            return
+        self.odom[row[0]] = row
+        if self.answering:
+            self.pub.publish(self.command(msg.header.stamp, row[0] // self.period_ns))
+
+    def steps(self) -> int:
+        return len(self.odom)
+
+
+def test_lockstep_runs_are_bit_identical(launch, rclpy_node):
+    """Two plant+controller runs give the same odometry, bit for bit, whatever the load."""
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    runs = []
+    for run in range(2):
+        rows = {}
+        sub = rclpy_node.create_subscription(
+            Odometry, 'odom', lambda m: rows.setdefault(odom_row(m)[0], odom_row(m)),
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]', '-p',
+                       'disturbance_file:=paper', name=f'plant{run}')
+        # The controller starts after the plant has matched our probe, so the plant is waiting.
+        wait_for(lambda: rclpy_node.count_publishers('odom') == 1, 30.0, what='the plant')
+        controller = launch('quad_control', 'controller', '--ros-args', '-p', 'controller_type:=ladrc', name=f'controller{run}')
+        spin_until(rclpy_node.executor, lambda: len(rows) >= 600, 60.0, what='600 lockstep steps')
+        controller.stop()
+        plant.stop()
+        rclpy_node.destroy_subscription(sub)
+        runs.append(np.array([rows[k] for k in sorted(rows)[:600]]))
+    a, b = runs
+    assert a.shape == b.shape == (600, 14)
+    assert np.array_equal(np.diff(a[:, 0]), np.full(599, 4_000_000)), 'one odometry per 4 ms step'
+    assert np.array_equal(a, b), f'max difference {np.max(np.abs(a - b))}'
+    assert np.linalg.norm(a[-1, 1:4] - a[0, 1:4]) > 0.05, 'the vehicle moved along the spiral'
+
+
+def test_disturbance_schedule_is_applied_on_time_and_published(launch, rclpy_node, tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    schedule = tmp_path / 'pulses.yaml'
+    schedule.write_text('pulses:\n  - {start: 0.2, duration: 0.1, torque: [0.3, 0.0, 0.0]}\n'
+                        '  - {start: 0.5, duration: 0.04, torque: [0.0, 0.0, 0.05], force: [0.0, 0.0, 2.0]}\n')
+    wrenches = {}
+    rclpy_node.create_subscription(
+        WrenchStamped, 'disturbance',
+        lambda m: wrenches.__setitem__(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    responder = Responder(rclpy_node, thrust=1.5 * 9.81)
+    launch('quad_sim', 'plant', *HOVER, '-p', f'disturbance_file:={schedule}')
+    spin_until(rclpy_node.executor, lambda: len(wrenches) >= 200, 60.0, what='200 disturbance messages')
+    responder.answering = False
+    stamps = sorted(wrenches)[:200]
+    assert stamps == [k * 4_000_000 for k in range(200)], 'one wrench per step, stamped at the step start'
+    roll = {s for s in stamps if wrenches[s].wrench.torque.x != 0.0}
+    assert roll == {s for s in stamps if 200_000_000 <= s < 300_000_000}
+    assert all(wrenches[s].wrench.torque.x == pytest.approx(0.3) for s in roll)
+    second = [s for s in stamps if wrenches[s].wrench.torque.z != 0.0]
+    assert second == list(range(500_000_000, 540_000_000, 4_000_000))
+    # The world-frame force arrives in base_link: rotating it back with the attitude at the
+    # step's start gives the scheduled world force.
+    from quad_sim.state import quaternion_to_rotation_matrix
+    f = wrenches[second[0]].wrench.force
+    attitude = quaternion_to_rotation_matrix(responder.odom[second[0]][4:8])
+    assert attitude @ np.array([f.x, f.y, f.z]) == pytest.approx([0.0, 0.0, 2.0], abs=1e-9)
+    assert wrenches[second[0]].header.frame_id == 'base_link'
+
+
+def test_bad_commands_are_rejected_counted_and_survived(launch, rclpy_node):
+    responder = Responder(rclpy_node, thrust=1.5 * 9.81)
+    responder.answering = False
+    plant = launch('quad_sim', 'plant', *HOVER)
+    spin_until(rclpy_node.executor, lambda: responder.odom, 30.0, what='the first odometry')
+    first = min(responder.odom)
+    stamp = _stamp(first)
+    pub = responder.pub
+    pub.publish(responder.command(stamp, 0, thrust=float('nan')))            # non-finite: hold previous
+    spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 2, 30.0, what='step after a NaN command')
+    pub.publish(responder.command(stamp, 0))                                 # stale step: ignored
+    pub.publish(responder.command(_stamp(first + 40_000_000), 10))          # future step: rejected
+    pub.publish(responder.command(_stamp(4_000_000), 1, thrust=1e6, torque=(1e3, -1e3, 1e3)))  # saturated
+    spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 3, 30.0, what='step after a huge command')
+    spin_until(rclpy_node.executor,
+               lambda: responder.status and responder.status[-1].rejected_commands >= 3
+               and responder.status[-1].saturated_commands >= 1, 30.0, what='status counts')
+    assert plant.alive(), plant.log_tail()
+    assert 'rejected command' in plant.log_tail(50)
+    # The loop goes on with valid commands.
+    responder.answering = True
+    pub.publish(responder.command(_stamp(8_000_000), 2))
+    spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 20, 30.0, what='lockstep resuming')
+    assert plant.alive()
+
+
+def test_reset_and_inject_services(launch, rclpy_node):
+    from quad_msgs.srv import InjectDisturbance, ResetSim
+
+    responder = Responder(rclpy_node, thrust=1.5 * 9.81)
+    launch('quad_sim', 'plant', *HOVER)
+    spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 50, 30.0, what='50 steps')
+    inject = rclpy_node.create_client(InjectDisturbance, 'inject_disturbance')
+    reset = rclpy_node.create_client(ResetSim, 'reset')
+    assert inject.wait_for_service(timeout_sec=20.0) and reset.wait_for_service(timeout_sec=20.0)
+
+    bad = InjectDisturbance.Request()
+    bad.pulse.duration = -1.0
+    answer = _call(rclpy_node, inject, bad)
+    assert not answer.success and 'duration' in answer.message
+
+    request = ResetSim.Request()
+    request.position.x, request.position.y, request.position.z = 1.0, 2.0, 3.0
+    answer = _call(rclpy_node, reset, request)
+    assert answer.success, answer.message
+    responder.odom.clear()
+    spin_until(rclpy_node.executor, lambda: 0 in responder.odom, 30.0, what='odometry of step 0 after reset')
+    assert responder.odom[0][1:4] == (1.0, 2.0, 3.0)
+
+    request.position.z = -1.0
+    assert not _call(rclpy_node, reset, request).success
+
+
+def test_invalid_parameter_fails_at_start_naming_it(launch):
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'physics_rate_hz:=-5.0')
+    wait_for(lambda: plant.poll() is not None, 30.0, what='the plant to refuse its parameter')
+    assert plant.poll() != 0
+    assert "parameter 'physics_rate_hz' is out of range: allowed in [50.0, 20000.0]" in plant.log_tail()
+
+
+def _stamp(ns: int):
+    from builtin_interfaces.msg import Time
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _call(node, client, request):
+    future = client.call_async(request)
+    spin_until(node.executor, future.done, 30.0, what=f'{client.srv_name} answer')
+    return future.result()
