@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -43,7 +42,7 @@ from rosgraph_msgs.msg import Clock
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
 from .ros_params import Param, ParameterError, declare
-from .state import QuadState, WrenchCommand
+from .state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
 from .vehicle import hover_rotor_speed, load_vehicle
 
 # Deep, reliable queues: the recorder must see every step even when it lags behind.
@@ -103,6 +102,7 @@ class PlantNode(Node):
         self.dist_pub = self.create_publisher(WrenchStamped, 'disturbance', STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, 'pose', STREAM_QOS)
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
+        self._make_messages()
         self.create_subscription(ThrustTorque, 'cmd', self._on_command, COMMAND_QOS)
         self.create_service(ResetSim, 'reset', self._on_reset)
         self.create_service(InjectDisturbance, 'inject_disturbance', self._on_inject)
@@ -205,34 +205,44 @@ class PlantNode(Node):
             self._publish_status(waiting=True)
 
     # --- publishing -----------------------------------------------------------------------
-    def _stamp(self):
+    # One message object per topic, refilled each step: building an Odometry from scratch costs
+    # more than integrating the step (publish() serialises at once, so reuse is safe).
+    def _make_messages(self) -> None:
+        self._odom = Odometry()
+        self._odom.header.frame_id = 'world'
+        self._odom.child_frame_id = 'base_link'
+        self._clock_msg = Clock()
+        self._wrench = WrenchStamped()
+        self._wrench.header.frame_id = 'base_link'
+        self._pose = PoseStamped()
+        self._pose.header.frame_id = 'world'
+
+    def _stamp(self) -> Time:
         ns = self.step * self.period_ns
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
     def _publish_step(self) -> None:
         stamp = self._stamp()
-        s = self.sim.state
-        odom = Odometry()
+        x = self.sim.state_vector()
+        self._rotation = rotation = quaternion_to_rotation_matrix(x[6:10])
+        px, py, pz, _, _, _, qx, qy, qz, qw, wx, wy, wz = x[:13].tolist()
+        bx, by, bz = (rotation.T @ x[3:6]).tolist()   # twist in base_link (nav_msgs convention)
+        odom = self._odom
         odom.header.stamp = stamp
-        odom.header.frame_id = 'world'
-        odom.child_frame_id = 'base_link'
-        pos, q = odom.pose.pose.position, odom.pose.pose.orientation
-        pos.x, pos.y, pos.z = (float(v) for v in s.position)
-        q.x, q.y, q.z, q.w = (float(v) for v in s.quaternion)
-        rotation = self._rotation = s.rotation_matrix()
-        v_body = rotation.T @ s.velocity
+        pose = odom.pose.pose
+        pos, q = pose.position, pose.orientation
+        pos.x, pos.y, pos.z = px, py, pz
+        q.x, q.y, q.z, q.w = qx, qy, qz, qw
         lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
-        lin.x, lin.y, lin.z = (float(v) for v in v_body)
-        ang.x, ang.y, ang.z = (float(v) for v in s.angular_velocity)
-        self._odom = odom
+        lin.x, lin.y, lin.z = bx, by, bz
+        ang.x, ang.y, ang.z = wx, wy, wz
         self.odom_pub.publish(odom)
-        self.clock_pub.publish(Clock(clock=stamp))
-
+        self._clock_msg.clock = stamp
+        self.clock_pub.publish(self._clock_msg)
         if self.pose_every and self.step % self.pose_every == 0:
-            pose = PoseStamped()
-            pose.header = odom.header
-            pose.pose = odom.pose.pose
-            self.pose_pub.publish(pose)
+            self._pose.header.stamp = stamp
+            self._pose.pose = pose
+            self.pose_pub.publish(self._pose)
         if self.step % self.status_every == 0:
             self._publish_status(waiting=self.p['lockstep'])
         self._last_publish_wall = time.monotonic()
@@ -242,13 +252,11 @@ class PlantNode(Node):
 
         Force rotated into base_link (pulses define it in world), torque already in base_link.
         """
-        wrench = WrenchStamped()
+        wrench = self._wrench
         wrench.header.stamp = self._stamp()
-        wrench.header.frame_id = 'base_link'
-        f = rotation.T @ np.asarray(info.disturbance_force, dtype=float)
-        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = (float(v) for v in f)
-        t = wrench.wrench.torque
-        t.x, t.y, t.z = (float(v) for v in info.disturbance_torque)
+        force, torque = wrench.wrench.force, wrench.wrench.torque
+        force.x, force.y, force.z = (rotation.T @ info.disturbance_force).tolist()
+        torque.x, torque.y, torque.z = info.disturbance_torque.tolist()
         self.dist_pub.publish(wrench)
 
     def _publish_status(self, waiting: bool) -> None:

@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""Lockstep loop speed through ROS: plant <-> controller nodes against a bare rclpy ping-pong.
+
+Both are measured in the same run, alternating, on this machine's loopback (own leased
+ROS_DOMAIN_ID):
+
+* ping-pong: two bare rclpy processes (default executor) bouncing the loop's message types,
+  nav_msgs/Odometry one way and quad_msgs/ThrustTorque back: the middleware's own limit;
+* lockstep: `ros2 run quad_sim plant` and `ros2 run quad_control controller` (LADRC, spiral)
+  in lockstep, everything they publish included (odom, /clock, disturbance, pose, status,
+  cmd, reference, tracking_error), steps counted from the odometry stamps.
+
+Goal (issue: plant node): the lockstep loop within 1.5x of the ping-pong (ratio >= 0.67).
+Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 3]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'scripts'))
+
+from quadstack.launch import DomainLease, NodeProcess, ros_environment, stop_all  # noqa: E402
+
+PONG = textwrap.dedent('''
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import ThrustTorque
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    rclpy.init()
+    node = rclpy.create_node('pong')
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(ThrustTorque, 'cmd', qos)
+    def answer(msg):
+        out = ThrustTorque()
+        out.header = msg.header
+        pub.publish(out)
+    node.create_subscription(Odometry, 'odom', answer, qos)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+''')
+
+PING = textwrap.dedent('''
+    import sys, time
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import ThrustTorque
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    rclpy.init()
+    node = rclpy.create_node('ping')
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(Odometry, 'odom', qos)
+    got = [0]
+    def on_cmd(msg):
+        got[0] += 1
+        msg_out.header.stamp.nanosec = got[0]
+        pub.publish(msg_out)
+    msg_out = Odometry()
+    node.create_subscription(ThrustTorque, 'cmd', on_cmd, qos)
+    while pub.get_subscription_count() == 0 or node.count_publishers('cmd') == 0:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    n = int(sys.argv[1])
+    pub.publish(msg_out)
+    while got[0] < 50:
+        rclpy.spin_once(node, timeout_sec=1.0)
+    start, t0 = got[0], time.perf_counter()
+    while got[0] < start + n:
+        rclpy.spin_once(node, timeout_sec=1.0)
+    print(n / (time.perf_counter() - t0))
+''')
+
+
+def ping_pong(env: dict, n: int) -> float:
+    pong = subprocess.Popen([sys.executable, '-c', PONG], env=env, start_new_session=True)
+    try:
+        out = subprocess.run([sys.executable, '-c', PING, str(n)], env=env, capture_output=True, text=True,
+                             timeout=300, check=True)
+        return float(out.stdout.strip())
+    finally:
+        NodeProcess('pong', [], Path('/dev/null'), env, pong).stop()
+
+
+def lockstep(env: dict, n: int, log_dir: Path) -> float:
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
+    node = rclpy.create_node('bench_probe', context=context)
+    stamps = []
+    node.create_subscription(Odometry, 'odom', lambda m: stamps.append((time.perf_counter(), m.header.stamp)),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    nodes = [NodeProcess.ros2_run('plant', 'quad_sim', 'plant',
+                                  ['--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]'], log_dir, env).start(),
+             NodeProcess.ros2_run('controller', 'quad_control', 'controller',
+                                  ['--ros-args', '-p', 'spiral.duration:=600.0'], log_dir, env).start()]
+    try:
+        deadline = time.monotonic() + 300
+        while len(stamps) < n + 100 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        # Steps from the stamps, wall time from our receive times, skipping the start-up.
+        (t0, s0), (t1, s1) = stamps[50], stamps[-1]
+        steps = ((s1.sec - s0.sec) * 1e9 + (s1.nanosec - s0.nanosec)) / 4e6
+        return steps / (t1 - t0)
+    finally:
+        stop_all(nodes)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--steps', type=int, default=3000, help='round trips / steps per measurement')
+    parser.add_argument('--repeats', type=int, default=3, help='alternating measurements of each')
+    args = parser.parse_args()
+    rows = {'bare ping-pong (Odometry -> ThrustTorque)': [], 'plant <-> controller lockstep': []}
+    with DomainLease() as lease:
+        env = ros_environment(lease.domain_id)
+        log_dir = ROOT / 'bench' / 'results' / 'lockstep_logs'
+        for r in range(args.repeats):
+            rows['bare ping-pong (Odometry -> ThrustTorque)'].append(ping_pong(env, args.steps))
+            rows['plant <-> controller lockstep'].append(lockstep(env, args.steps, log_dir))
+            print(f'repeat {r + 1}/{args.repeats}: ping-pong {rows["bare ping-pong (Odometry -> ThrustTorque)"][-1]:.0f}/s, '
+                  f'lockstep {rows["plant <-> controller lockstep"][-1]:.0f} steps/s', flush=True)
+    print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  RTF at 250 Hz')
+    medians = {}
+    for name, values in rows.items():
+        medians[name] = statistics.median(values)
+        print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  {medians[name] / 250:.2f}x')
+    ratio = medians['plant <-> controller lockstep'] / medians['bare ping-pong (Odometry -> ThrustTorque)']
+    print(f'\nlockstep / ping-pong = {ratio:.2f} (goal >= {1 / 1.5:.2f}: {"met" if ratio >= 1 / 1.5 else "NOT met"})')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Controllers as ROS processes: flying the spiral with the plant, and refusing bad configuration."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from quadstack.waiting import spin_until, wait_for
+
+SPIRAL_S = 12.0
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+@pytest.mark.parametrize('controller_type', ['ladrc', 'pid', 'lqr'])
+def test_controller_flies_the_spiral_through_ros(controller_type, launch, rclpy_node):
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    odom, ref = {}, {}
+    rclpy_node.create_subscription(Odometry, 'odom', lambda m: odom.setdefault(stamp_ns(m), m.pose.pose.position), qos)
+    rclpy_node.create_subscription(PoseStamped, 'reference', lambda m: ref.setdefault(stamp_ns(m), m.pose.position), qos)
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]')
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', f'controller_type:={controller_type}',
+                        '-p', f'spiral.duration:={SPIRAL_S}', '-p', 'spiral.ramp_time:=2.0',
+                        '-p', 'spiral.turns:=1.0')
+    steps = int(SPIRAL_S * 250)
+
+    def done():
+        assert plant.alive() and controller.alive(), plant.log_tail() + controller.log_tail()
+        return len(ref) >= steps
+
+    spin_until(rclpy_node.executor, done, 120.0, what=f'{steps} controlled steps')
+    common = sorted(set(odom) & set(ref))[:steps]
+    assert len(common) >= steps - 1
+    p = np.array([[odom[k].x, odom[k].y, odom[k].z] for k in common])
+    r = np.array([[ref[k].x, ref[k].y, ref[k].z] for k in common])
+    mae = np.mean(np.abs(p - r), axis=0)
+    assert np.all(mae < 0.25), f'{controller_type} MAE per axis {mae}'
+    assert np.ptp(p[:, 2]) > 2.0, 'the vehicle climbed along the spiral'
+
+
+def test_unknown_controller_type_fails_listing_the_valid_ones(launch):
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'controller_type:=mpc')
+    wait_for(lambda: controller.poll() is not None, 30.0, what='the controller to refuse mpc')
+    assert controller.poll() != 0
+    assert "'controller_type' = 'mpc' is invalid: allowed values are one of 'ladrc', 'lqr', 'pid'" \
+        in controller.log_tail()
+
+
+def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
+    from builtin_interfaces.msg import Time
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import ThrustTorque
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    commands = []
+    rclpy_node.create_subscription(ThrustTorque, 'cmd', commands.append, qos)
+    odom_pub = rclpy_node.create_publisher(Odometry, 'odom', qos)
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover')
+    wait_for(lambda: odom_pub.get_subscription_count() > 0, 30.0, what='the controller subscribing odom')
+    for k, value in enumerate([float('nan'), 1.0, float('inf')]):
+        msg = Odometry()
+        msg.header.stamp = Time(nanosec=4_000_000 * k)
+        msg.pose.pose.position.z = value
+        msg.pose.pose.orientation.w = 1.0
+        odom_pub.publish(msg)
+        spin_until(rclpy_node.executor, lambda: len(commands) > k, 30.0, what=f'answer to odometry {k}')
+    assert [c.step for c in commands] == [0, 1, 2]
+    assert all(np.isfinite([c.thrust, c.torque.x, c.torque.y, c.torque.z]).all() for c in commands)
+    # The failsafe is level hover thrust: zero torque.
+    assert (commands[0].torque.x, commands[0].torque.y, commands[0].torque.z) == (0.0, 0.0, 0.0)
+    assert controller.alive()
+    assert 'non-finite odometry' in controller.log_tail()
