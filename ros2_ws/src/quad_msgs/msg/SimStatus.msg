@@ -5,8 +5,12 @@ uint64 step                     # control steps completed since the last reset
 float64 sim_time                # s, simulated time
 bool lockstep                   # true: the plant waits for one command per step
 bool waiting_for_command        # true while the plant waits on the command for `step`
+bool started                    # false until the `start` service is called (autostart false)
+bool finished                   # reached stop_time: no further steps until reset
 bool crashed                    # latched until reset
 string crash_reason             # empty unless crashed
 uint64 rejected_commands        # commands rejected (non-finite, wrong step) since start
 uint64 saturated_commands       # commands limited by the rotor speed bounds since start
+uint32 odom_subscribers         # subscriptions matched to odom (the controller, a recorder, ...)
+uint32 cmd_publishers           # publishers matched to cmd
 float64 real_time_factor        # simulated seconds per wall second over the last status period

@@ -8,7 +8,9 @@ Topics (relative names, so ``--ros-args -r __ns:=/uav1`` namespaces a vehicle):
                                                 stamped at the step's start (acts for one period)
   pub  pose          geometry_msgs/PoseStamped    vehicle pose at ``pose_rate_hz`` (for Rerun's importer)
   pub  status        quad_msgs/SimStatus      step, time, crash, rejected commands, real-time factor
-Services: ``reset`` (quad_msgs/ResetSim), ``inject_disturbance`` (quad_msgs/InjectDisturbance).
+Services: ``reset`` (quad_msgs/ResetSim), ``inject_disturbance`` (quad_msgs/InjectDisturbance),
+``start`` (std_srvs/Trigger: begins the run when ``autostart`` is false, so an orchestrator can
+first connect a recorder to every topic).
 
 Lockstep (default, the PX4 SITL scheme): odometry for step k carries the stamp k*T (T = 1 /
 control_rate_hz); the plant advances one period only when a command for step k arrives (its
@@ -34,6 +36,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import SimStatus, ThrustTorque
 from quad_msgs.srv import InjectDisturbance, ResetSim
+from std_srvs.srv import Trigger
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -68,6 +71,8 @@ PARAMETERS = [
     Param('start_in_hover', True, 'start with rotors at hover speed when initial z > 0'),
     Param('small_angle', False, "use the paper's small-angle attitude kinematics (eq. 15)"),
     Param('motor_lag', True, 'first-order rotor speed lag'),
+    Param('autostart', True, 'publish and step at once; false: wait for the start service'),
+    Param('stop_time', 0.0, 's simulated, stop stepping at this time (0: run forever)', min=0.0, max=1e7),
     Param('pose_rate_hz', 50.0, 'Hz of simulated time, PoseStamped on pose (0 disables)', min=0.0, max=5000.0),
     Param('status_rate_hz', 10.0, 'Hz of simulated time, SimStatus on status', min=0.1, max=1000.0),
 ]
@@ -103,9 +108,12 @@ class PlantNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, 'pose', STREAM_QOS)
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
         self._make_messages()
-        self.create_subscription(ThrustTorque, 'cmd', self._on_command, COMMAND_QOS)
+        self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, COMMAND_QOS)
         self.create_service(ResetSim, 'reset', self._on_reset)
         self.create_service(InjectDisturbance, 'inject_disturbance', self._on_inject)
+        self.create_service(Trigger, 'start', self._on_start)
+        self.started = p['autostart']
+        self.stop_step = round(p['stop_time'] / self.period) if p['stop_time'] > 0.0 else None
 
         self.pose_every = self._decimation(p['pose_rate_hz'])
         self.status_every = max(1, self._decimation(p['status_rate_hz']))
@@ -125,8 +133,9 @@ class PlantNode(Node):
             f"plant ready: {'lockstep' if p['lockstep'] else 'free-running x%.2f' % p['real_time_factor']}, "
             f"control {p['control_rate_hz']:g} Hz, physics {p['physics_rate_hz']:g} Hz, "
             f"mass {vehicle.true_mass:.3f} kg (scale {vehicle.mass_scale:g}), "
-            f"{len(schedule)} scheduled pulse(s)")
-        self._publish_step()
+            f"{len(schedule)} scheduled pulse(s)" + ('' if self.started else "; waiting for the 'start' service"))
+        if self.started:
+            self._publish_step()
 
     # --- set-up helpers -------------------------------------------------------------------
     @staticmethod
@@ -154,7 +163,13 @@ class PlantNode(Node):
         self.command = WrenchCommand(self.vehicle.hover_thrust if self.sim.state.position[2] > 0 else 0.0)
 
     # --- stepping -------------------------------------------------------------------------
+    @property
+    def finished(self) -> bool:
+        return self.stop_step is not None and self.step >= self.stop_step
+
     def _on_command(self, msg: ThrustTorque) -> None:
+        if not self.started or self.finished:
+            return
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if self.p['lockstep'] and (msg.step != self.step or stamp_ns != self.step * self.period_ns):
             # A duplicate answer to a re-sent odometry, or a controller on another rate.
@@ -191,11 +206,18 @@ class PlantNode(Node):
             self.get_logger().error(f'vehicle crashed at t = {info.time:.3f} s: {info.crash_reason}')
         self.step += 1
         self._publish_step()
+        if self.finished:
+            self._publish_status(waiting=False)
+            self.get_logger().info(f'stop_time reached at step {self.step} ({self.step * self.period:.3f} s)')
 
     def _free_run_tick(self) -> None:
-        self._advance()
+        if self.started and not self.finished:
+            self._advance()
 
     def _resend_pending(self) -> None:
+        if not self.started or self.finished:
+            self._publish_status(waiting=False)
+            return
         if self.step == 0 and not self._said_waiting:
             self._said_waiting = True
             self.get_logger().info("lockstep: waiting for the first command on 'cmd' (publishing odometry "
@@ -271,11 +293,15 @@ class PlantNode(Node):
         status.step = self.step
         status.sim_time = self.step * self.period
         status.lockstep = self.p['lockstep']
-        status.waiting_for_command = waiting
+        status.waiting_for_command = waiting and self.started and not self.finished
+        status.started = self.started
+        status.finished = self.finished
         status.crashed = self.sim.crashed
         status.crash_reason = self.sim.crash_reason
         status.rejected_commands = self.rejected
         status.saturated_commands = self.saturated
+        status.odom_subscribers = self.odom_pub.get_subscription_count()
+        status.cmd_publishers = self.cmd_sub.get_publisher_count()
         status.real_time_factor = float(self.rtf)
         self.status_pub.publish(status)
 
@@ -295,6 +321,17 @@ class PlantNode(Node):
         self._publish_step()
         response.success = True
         response.message = f'reset to {position} m, yaw {request.yaw:.3f} rad at step 0'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_start(self, request: Trigger.Request, response: Trigger.Response):
+        if self.started:
+            response.success, response.message = True, 'already started'
+            return response
+        self.started = True
+        self._rtf_mark = (time.monotonic(), self.step)
+        self._publish_step()
+        response.success, response.message = True, f'started at step {self.step}'
         self.get_logger().info(response.message)
         return response
 
