@@ -30,7 +30,7 @@ def test_controller_flies_the_spiral_through_ros(controller_type, launch, rclpy_
 
     def done():
         assert plant.alive() and controller.alive(), plant.log_tail() + controller.log_tail()
-        return len(ref) >= steps
+        return len(ref) >= steps and len(odom) >= steps
 
     spin_until(rclpy_node.executor, done, 120.0, what=f'{steps} controlled steps')
     common = sorted(set(odom) & set(ref))[:steps]

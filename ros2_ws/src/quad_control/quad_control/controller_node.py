@@ -23,14 +23,12 @@ import math
 import time
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
-from quad_sim.ros_params import Param, ParameterError, declare
+from quad_sim.ros_support import Param, ParameterError, declare, run_node
 from quad_sim.state import QuadState, quaternion_to_rotation_matrix
 from quad_sim.vehicle import load_vehicle
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -247,20 +245,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except ParameterError as exc:
-        rclpy.logging.get_logger('controller').fatal(f'invalid configuration: {exc}')
-        raise SystemExit(2)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(ControllerNode, 'controller', args)
 
 
 if __name__ == '__main__':

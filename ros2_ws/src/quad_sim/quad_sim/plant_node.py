@@ -30,21 +30,19 @@ from __future__ import annotations
 import math
 import time
 
-import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import SimStatus, ThrustTorque
 from quad_msgs.srv import InjectDisturbance, ResetSim
 from std_srvs.srv import Trigger
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
-from .ros_params import Param, ParameterError, declare
+from .ros_support import Param, ParameterError, declare, run_node
 from .state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
 from .vehicle import hover_rotor_speed, load_vehicle
 
@@ -352,20 +350,7 @@ class PlantNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlantNode()
-        rclpy.spin(node)
-    except ParameterError as exc:
-        rclpy.logging.get_logger('plant').fatal(f'invalid configuration: {exc}')
-        raise SystemExit(2)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PlantNode, 'plant', args)
 
 
 if __name__ == '__main__':

@@ -1,6 +1,9 @@
-"""Declare a node's ROS parameters once, from a table, with descriptions and ranges.
+"""The ROS side shared by the quadstack nodes (plant, controller, planner).
 
-Shared by the quadstack nodes (plant, controller, planner). Each entry gives the name, the
+``run_node`` is their standard ``main`` (ros2/demos shape: shutdown on Ctrl-C or an external
+shutdown, a clear fatal message and exit code 2 for an invalid configuration).
+
+Parameters are declared once, from a table, with descriptions and ranges. Each entry gives the name, the
 default, a description with units, and an optional numeric range or list of choices. Ranges
 go into the ParameterDescriptor (so `ros2 param describe` shows them and later sets are
 checked by rclpy) and are also checked at start-up, where an invalid value raises
@@ -144,3 +147,30 @@ def dataclass_from_params(config_type, prefix: str, values: dict[str, Any], base
             v = values[key]
             changes[f.name] = tuple(v) if isinstance(v, list) else v
     return dataclasses.replace(base, **changes)
+
+
+def run_node(factory, name: str, args=None, executor_factory=None) -> None:
+    """Create the node with `factory()` and spin it until Ctrl-C / shutdown.
+
+    A ParameterError while creating it logs ``invalid configuration: ...`` and exits with 2.
+    `executor_factory` builds the executor (default: rclpy's single-threaded one).
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        executor = (executor_factory or SingleThreadedExecutor)()
+        executor.add_node(node)
+        executor.spin()
+    except ParameterError as exc:
+        rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
+        raise SystemExit(2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
