@@ -8,8 +8,9 @@ tracking MAE and maximum error per axis, simulated and wall time and the real-ti
 flight's folder holds run.mcap, run.rrd (Rerun), the figures (PNG), metrics.json and the node
 logs; summary.json collects the numbers.
 
-Open the results with `rerun <folder>/run.rrd`, or the raw recording with
-`rerun <folder>/run.mcap scripts/quadstack/quadstack.rbl`.
+Open the results with `rerun <folder>/run.rrd` (3D scene and time series on simulated time).
+The raw MCAP opens in Rerun's own importer with the shipped layout:
+`python scripts/replay.py <folder>/run.mcap --importer --save run_mcap.rrd && rerun run_mcap.rrd`.
 """
 import argparse
 import sys

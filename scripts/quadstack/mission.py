@@ -341,7 +341,7 @@ class Flight:
         figures = make_figures(run, self.out, convergence=convergence)
         self.result.figures = figures.paths
         rrd = self.out / 'run.rrd'
-        converted = convert(self.result.recording, rrd)
+        converted = convert(self.result.recording, rrd, run=run)
         self.result.rrd = str(rrd) if converted.success else ''
         if not converted.success:
             self.result.notes.append(f'rerun conversion: {converted.message}')

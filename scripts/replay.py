@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Replay a quadstack MCAP recording in Rerun, and draw its figures.
+
+  python scripts/replay.py run.mcap --save run.rrd     # full conversion to a Rerun recording
+  python scripts/replay.py run.mcap                    # the same, straight into a viewer
+  python scripts/replay.py run.mcap --importer --save run_mcap.rrd   # Rerun's own importer + layout
+  python scripts/replay.py run.mcap --save run.rrd --figures --screenshot run.png
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog='replay.py', description='Convert a quadstack MCAP recording '
+                                'into a Rerun recording (3D scene, time series on sim_time) and '
+                                'matplotlib figures.')
+    p.add_argument('mcap', help='recording written by scripts/record.py')
+    p.add_argument('--save', metavar='RRD', help='write an .rrd instead of opening a viewer')
+    p.add_argument('--importer', action='store_true',
+                   help="use Rerun's own MCAP importer (no quadstack decoding) with the shipped layout")
+    p.add_argument('--figures', nargs='?', const='', metavar='DIR',
+                   help='also write the matplotlib figures and metrics.json (default: beside the recording)')
+    p.add_argument('--convergence', metavar='JSON',
+                   help="planner convergence for the figures: a list of costs or {algorithm: list}")
+    p.add_argument('--screenshot', metavar='PNG',
+                   help='render the saved .rrd headless to PNG (needs --save and a Vulkan driver)')
+    p.add_argument('--screenshot-time', type=float, default=None, metavar='S',
+                   help='simulated time shown in the screenshot (default: 70%% of the run)')
+    args = p.parse_args(argv)
+
+    from quadstack import rerun_convert
+
+    if not Path(args.mcap).is_file():
+        p.error(f'{args.mcap}: no such file')
+    if args.screenshot and not args.save:
+        p.error('--screenshot needs --save')
+    if args.importer:
+        result = rerun_convert.import_with_rerun(args.mcap, args.save, spawn=args.save is None)
+    else:
+        result = rerun_convert.convert(args.mcap, args.save, spawn=args.save is None)
+    target = result.rrd or 'viewer'
+    print(f'{args.mcap} -> {target}: {len(result.entities)} entities, {result.samples} samples, '
+          f'read {result.read_seconds:.2f} s, log {result.log_seconds:.2f} s; {result.message}')
+    if args.figures is not None:
+        from quadstack.figures import make_figures
+
+        convergence = json.loads(Path(args.convergence).read_text()) if args.convergence else None
+        figures = make_figures(args.mcap, args.figures or None, convergence=convergence)
+        for name, path in figures.paths.items():
+            print(f'  {name}: {path}')
+        print(f'  figures: {figures.message}')
+    if args.screenshot:
+        when = args.screenshot_time
+        if when is None:
+            when = 0.7 * rerun_convert.read_run(args.mcap).duration
+        problems = rerun_convert.screenshot(
+            args.save, args.screenshot, sim_time=when,
+            timeline='ros2_timestamp' if args.importer else rerun_convert.SIM_TIME)
+        print(f'  screenshot: {args.screenshot}' + (f' (view problems: {problems})' if problems else ''))
+    return 0 if result.success else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,404 @@
+"""The MCAP recorder: file format (pure) and, over DDS, nothing lost, latched topics, signals.
+
+Graph tests start the recorder (scripts/record.py) and a publisher helper as separate processes
+on the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
+"""
+from __future__ import annotations
+
+import re
+import signal
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from quadstack.launch import NodeProcess, group_alive
+from quadstack.mcap_schema import (DELIMITER, QosOffer, ament_share_directory,
+                                   build_message_definition, message_definition,
+                                   offered_qos_yaml, parse_message_definition,
+                                   parse_offered_qos_yaml)
+from quadstack.recorder import (McapRecording, RecorderConfig, RecorderStatus, TopicStatus,
+                                recorder_command, request_qos, select_topics)
+from quadstack.waiting import spin_until, wait_for
+
+ROOT = Path(__file__).resolve().parents[1]
+STREAMS = {'/odom': 'nav_msgs/msg/Odometry', '/cmd': 'quad_msgs/msg/ThrustTorque',
+           '/tracking_error': 'geometry_msgs/msg/Vector3Stamped'}
+LATCHED = {'/path': 'nav_msgs/msg/Path'}
+
+# A publisher process: one latched Path at start (before any recorder runs), then, once every
+# stream publisher sees a subscriber, `steps` lockstep-like steps each publishing one message on
+# every stream topic at `rate` steps/s; a second burst of `second` steps after `go` appears.
+PUBLISHER = textwrap.dedent('''
+    import os, sys, time
+    import rclpy
+    from rclpy.qos import QoSProfile, DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+    from geometry_msgs.msg import PoseStamped, Vector3Stamped
+    from nav_msgs.msg import Odometry, Path
+    from quad_msgs.msg import ThrustTorque
+
+    steps, rate, depth, second, go = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
+    awaited = sys.argv[6].split(',')
+    rclpy.init()
+    node = rclpy.create_node('burst_publisher')
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    stream = QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+    path_pub = node.create_publisher(Path, 'path', latched)
+    plan = Path()
+    plan.header.frame_id = 'world'
+    for i in range(7):
+        pose = PoseStamped()
+        pose.pose.position.x = float(i)
+        plan.poses.append(pose)
+    path_pub.publish(plan)
+    print('latched published', flush=True)
+    pubs = [node.create_publisher(Odometry, 'odom', stream), node.create_publisher(ThrustTorque, 'cmd', stream),
+            node.create_publisher(Vector3Stamped, 'tracking_error', stream)]
+    while any(p.get_subscription_count() < 1 for p in pubs if p.topic_name in awaited):
+        rclpy.spin_once(node, timeout_sec=0.01)
+    odom, cmd, err = Odometry(), ThrustTorque(), Vector3Stamped()
+    odom.header.frame_id, odom.child_frame_id, err.header.frame_id = 'world', 'base_link', 'world'
+    sent = 0
+
+    def burst(n, first):
+        global sent
+        start = time.perf_counter()
+        for k in range(first, first + n):
+            ns = k * 4_000_000
+            for msg in (odom, cmd, err):
+                msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+            odom.pose.pose.position.x = float(k)
+            cmd.step, cmd.thrust = k, 9.81 + k * 1e-3
+            err.vector.z = float(k)
+            for pub, msg in zip(pubs, (odom, cmd, err)):
+                pub.publish(msg)
+            sent += 1
+            delay = start + (k - first + 1) / rate - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+        print(f'sent {sent} per topic', flush=True)
+
+    burst(steps, 0)
+    if second:
+        while not os.path.exists(go):
+            time.sleep(0.01)
+        burst(second, steps)
+    try:
+        rclpy.spin(node)
+    except BaseException:
+        pass
+''')
+
+
+# --- pure: schema, QoS, selection ------------------------------------------------------------
+
+def test_message_definition_has_rosbag2_layout():
+    text = message_definition('geometry_msgs/msg/PoseStamped').text
+    share = {pkg: ament_share_directory(pkg) for pkg in ('geometry_msgs', 'std_msgs', 'builtin_interfaces')}
+    read = lambda pkg, name: (share[pkg] / 'msg' / f'{name}.msg').read_text()  # noqa: E731
+    # Depth-first, each level's dependencies sorted, every type once, names as written.
+    expected = read('geometry_msgs', 'PoseStamped')
+    for dep in ('geometry_msgs/Pose', 'geometry_msgs/Point', 'geometry_msgs/Quaternion',
+                'std_msgs/Header', 'builtin_interfaces/Time'):
+        pkg, name = dep.split('/')
+        expected += '\n' + '=' * 80 + '\n' + f'MSG: {dep}\n' + read(pkg, name)
+    assert text == expected
+    sections = parse_message_definition(message_definition('quad_msgs/ThrustTorque').text)
+    assert set(sections) == {'', 'std_msgs/Header', 'builtin_interfaces/Time', 'geometry_msgs/Vector3'}
+
+
+def test_message_definition_reports_missing_files():
+    with pytest.raises(LookupError, match='no_such_pkg'):
+        build_message_definition('no_such_pkg/msg/Thing')
+    with pytest.raises(ValueError, match='pkg/msg/Type'):
+        message_definition('not a type')
+    # A package-relative field type resolves in the referring package.
+    texts = {('p', 'msg', 'A'): 'B b\nuint8 K = 1\n# C comment\nstring s\n', ('p', 'msg', 'B'): 'float64 x\n'}
+    text = build_message_definition('p/A', read=lambda *key: texts[key]).text
+    assert text == texts['p', 'msg', 'A'] + '\n' + DELIMITER + 'MSG: p/B\n' + 'float64 x\n'
+
+
+def test_offered_qos_yaml_layout_and_round_trip():
+    offers = [QosOffer(), QosOffer(durability='transient_local', reliability='best_effort', depth=1,
+                                   history='keep_last', deadline_ns=1_500_000_000)]
+    text = offered_qos_yaml(offers)
+    assert text.splitlines()[:6] == ['- history: unknown', '  depth: 0', '  reliability: reliable',
+                                    '  durability: volatile', '  deadline:', '    sec: 9223372036']
+    assert '  deadline:\n    sec: 1\n    nsec: 500000000' in text
+    assert parse_offered_qos_yaml(text) == offers
+    # rosbag2 before Jazzy wrote the policies as integers.
+    old = text.replace('history: unknown', 'history: 3').replace('reliability: reliable', 'reliability: 1') \
+        .replace('durability: volatile', 'durability: 2').replace('liveliness: automatic', 'liveliness: 1')
+    assert parse_offered_qos_yaml(old)[0] == offers[0]
+    assert offered_qos_yaml([]) == '[]'
+    with pytest.raises(ValueError, match='transient_local'):
+        QosOffer(durability='latched')
+
+
+def test_request_qos_follows_every_publisher():
+    reliable, latched, best = QosOffer(), QosOffer(durability='transient_local'), QosOffer(reliability='best_effort')
+    def policies(q):
+        return q.reliability, q.durability, q.depth
+
+    assert policies(request_qos([latched, latched], 50)) == ('reliable', 'transient_local', 50)
+    assert policies(request_qos([latched, reliable], 50)) == ('reliable', 'volatile', 50)
+    assert policies(request_qos([reliable, best], 5)) == ('best_effort', 'volatile', 5)
+    assert policies(request_qos([], 5))[:2] == ('best_effort', 'volatile')
+
+
+def test_select_topics_honours_hidden_exclude_explicit_and_own():
+    graph = [('/odom', ['nav_msgs/msg/Odometry']), ('/_hidden/x', ['std_msgs/msg/String']),
+             ('/recorder/status', ['diagnostic_msgs/msg/DiagnosticStatus']),
+             ('/rosout', ['rcl_interfaces/msg/Log']), ('/pose', ['geometry_msgs/PoseStamped'])]
+    own = ['/recorder/status']
+    assert select_topics(graph, RecorderConfig(), own) == [
+        ('/odom', 'nav_msgs/msg/Odometry'), ('/rosout', 'rcl_interfaces/msg/Log'),
+        ('/pose', 'geometry_msgs/msg/PoseStamped')]
+    assert [t for t, _ in select_topics(graph, RecorderConfig(exclude='^/rosout$'), own)] == ['/odom', '/pose']
+    assert [t for t, _ in select_topics(graph, RecorderConfig(topics=('odom', '/_hidden/x')), own)] == \
+        ['/odom', '/_hidden/x']
+    with pytest.raises(ValueError, match='zstd, lz4, none'):
+        RecorderConfig(compression='gzip')
+
+
+def test_recorder_status_round_trip_and_coverage():
+    status = RecorderStatus('recording', 'run.mcap', 12, {
+        '/odom': TopicStatus('nav_msgs/msg/Odometry', 1, 10), '/path': TopicStatus('nav_msgs/msg/Path', 0, 2)})
+    assert RecorderStatus.from_key_values(status.to_key_values()) == status
+    assert status.covers(['odom'])
+    assert not status.covers(['/odom', '/path'])           # /path has no matched publisher
+    assert not status.covers(['/odom'], {'/odom': 2})
+    assert not RecorderStatus('finished', '', 0, status.topics).covers(['/odom'])
+
+
+def test_recording_writes_profile_schemas_and_channels(tmp_path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    path = tmp_path / 'small.mcap'
+    rec = McapRecording(path, compression='lz4')
+    channel = rec.add_channel('/chatter', 'std_msgs/String', [QosOffer()], 'RIHS01_00')
+    for i in range(3):
+        rec.write(channel, serialize_message(String(data=f'hello {i}')), 1000 + i, 500 + i)
+    with pytest.raises(ValueError, match='already'):
+        rec.add_channel('/chatter', 'std_msgs/msg/String')
+    summary = rec.close()
+    assert summary.messages == 3 and summary.topics[0].messages == 3
+    with pytest.raises(FileExistsError):
+        McapRecording(path)
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == 'ros2'
+        (schema,) = reader.get_summary().schemas.values()
+        assert (schema.name, schema.encoding) == ('std_msgs/msg/String', 'ros2msg')
+        (ch,) = reader.get_summary().channels.values()
+        assert ch.message_encoding == 'cdr' and ch.metadata['topic_type_hash'] == 'RIHS01_00'
+        assert reader.get_summary().chunk_indexes[0].compression == 'lz4'
+        got = [(m.log_time, m.publish_time, m.sequence, d.data) for _, _, m, d in reader.iter_decoded_messages()]
+    assert got == [(1000 + i, 500 + i, i + 1, f'hello {i}') for i in range(3)]
+
+
+# --- graph tests ---------------------------------------------------------------------------
+
+@pytest.fixture
+def processes(ros_env, tmp_path):
+    """start(name, argv) runs a process in its own group; all are stopped and checked at teardown."""
+    started: list[NodeProcess] = []
+
+    def start(name: str, argv: list[str]) -> NodeProcess:
+        node = NodeProcess(name, argv, tmp_path / 'logs' / f'{name}.log', ros_env)
+        started.append(node.start())
+        return node
+
+    yield start
+    for node in started:
+        node.stop(timeout=10.0)
+    leftovers = [n.name for n in started if group_alive(n.pid)]
+    assert not leftovers, f'processes left behind: {leftovers}'
+
+
+def _publisher(tmp_path, start, steps, rate, depth=1000, second=0, awaited=tuple(STREAMS)):
+    script = tmp_path / 'burst_publisher.py'
+    script.write_text(PUBLISHER)
+    go = tmp_path / 'go_second_burst'
+    node = start('publisher', [sys.executable, str(script), str(steps), str(rate), str(depth),
+                               str(second), str(go), ','.join(awaited)])
+    wait_for(lambda: 'latched published' in node.log_tail(), 20, what='the latched publication')
+    return node, go
+
+
+def _status_listener(rclpy_node):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    latest = {}
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    rclpy_node.create_subscription(DiagnosticStatus, '/recorder/status',
+                                   lambda msg: latest.update(status=RecorderStatus.from_message(msg),
+                                                             text=msg.message), qos)
+    return latest
+
+
+def _recorder(tmp_path, start, name='run.mcap', *extra):
+    output = tmp_path / name
+    cmd = recorder_command(output, (), '--max-chunk-age', '0.5', '--status-period', '0.2', *extra)
+    return start('recorder', cmd), output
+
+
+def _messages(path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return reader.get_header(), reader.get_summary(), [
+            (channel.topic, message, decoded) for _, channel, message, decoded in reader.iter_decoded_messages()]
+
+
+def test_records_every_message_latched_topic_and_finalises_on_sigint(tmp_path, processes, rclpy_node):
+    steps = 1700                         # x 3 topics = 5100 messages, at 3000 messages/s
+    publisher, _ = _publisher(tmp_path, processes, steps, rate=1000.0)
+    status = _status_listener(rclpy_node)
+    started = time.time_ns()
+    recorder, output = _recorder(tmp_path, processes)
+    # The orchestrator's readiness check: every topic subscribed with its publisher matched.
+    spin_until(rclpy_node.executor, lambda: 'status' in status and status['status'].covers([*STREAMS, *LATCHED]),
+               30, what='the recorder to match all publishers')
+    assert re.fullmatch(r'recording \d+ topics', status['text'])
+    wait_for(lambda: f'sent {steps} per topic' in publisher.log_tail(), 30, what='the burst to be sent')
+    spin_until(rclpy_node.executor, lambda: all(status['status'].topics[t].messages == steps for t in STREAMS),
+               20, what='the recorder to receive every message')
+    assert recorder.stop(timeout=10.0) == 0
+    assert 'total' in recorder.log_tail(30) and 'finished' in recorder.log_tail(30)
+    finished = time.time_ns()
+
+    header, summary, messages = _messages(output)
+    assert header.profile == 'ros2'
+    by_topic = {}
+    for topic, message, decoded in messages:
+        by_topic.setdefault(topic, []).append((message, decoded))
+    counts = {summary.channels[cid].topic: n for cid, n in summary.statistics.channel_message_counts.items()}
+    for topic in STREAMS:
+        assert counts[topic] == len(by_topic[topic]) == steps, topic
+    assert counts['/path'] == 1 and [p.pose.position.x for p in by_topic['/path'][0][1].poses] == list(range(7))
+    # Each stream arrives complete, once, in order; sequence counts per channel from 1.
+    assert [d.pose.pose.position.x for _, d in by_topic['/odom']] == list(range(steps))
+    assert [d.step for _, d in by_topic['/cmd']] == list(range(steps))
+    assert [m.sequence for m, _ in by_topic['/tracking_error']] == list(range(1, steps + 1))
+    for topic, pairs in by_topic.items():
+        for message, _ in pairs:
+            assert started - 60e9 < message.publish_time <= message.log_time + 5_000_000 and \
+                message.log_time <= finished, topic
+    channels = {c.topic: c for c in summary.channels.values()}
+    for topic, type_name in {**STREAMS, **LATCHED}.items():
+        schema = summary.schemas[channels[topic].schema_id]
+        assert (schema.name, schema.encoding) == (type_name, 'ros2msg')
+        assert schema.data == message_definition(type_name).data
+        assert channels[topic].message_encoding == 'cdr'
+        assert channels[topic].metadata['topic_type_hash'].startswith('RIHS01_')
+        (offer,) = parse_offered_qos_yaml(channels[topic].metadata['offered_qos_profiles'])
+        assert offer.reliability == 'reliable'
+        assert offer.durability == ('transient_local' if topic in LATCHED else 'volatile')
+    assert len(summary.chunk_indexes) > 1 and {c.compression for c in summary.chunk_indexes} == {'zstd'}
+    assert summary.statistics.message_count == len(messages)
+
+
+def _read_prefix(path):
+    """Messages a non-seeking reader gets from a file without a summary, and why it stopped."""
+    from mcap.reader import NonSeekingReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    got, stop = [], None
+    with open(path, 'rb') as f:
+        try:
+            for _, channel, message, decoded in NonSeekingReader(
+                    f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(log_time_order=False):
+                got.append((channel.topic, decoded))
+        except Exception as error:  # the record the kill cut through
+            stop = error
+    return got, stop
+
+
+def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
+    from quadstack.rerun_convert import read_run
+
+    first, second = 400, 3000
+    publisher, go = _publisher(tmp_path, processes, first, rate=1000.0, second=second)
+    status = _status_listener(rclpy_node)
+    recorder, output = _recorder(tmp_path, processes)
+    spin_until(rclpy_node.executor, lambda: 'status' in status and status['status'].covers(STREAMS), 30,
+               what='the recorder to match the publishers')
+    wait_for(lambda: f'sent {first} per topic' in publisher.log_tail(), 30, what='the first burst')
+    # Within max_chunk_age (0.5 s) of arriving, the first burst is in a written chunk.
+    wait_for(lambda: sum(t == '/odom' for t, _ in _read_prefix(output)[0]) == first, 10,
+             what='the first burst to reach the file')
+    go.touch()
+    spin_until(rclpy_node.executor, lambda: status['status'].topics['/odom'].messages > first + 200, 20,
+               what='the second burst to start arriving')
+    recorder.signal(signal.SIGKILL)
+    wait_for(lambda: recorder.poll() is not None, 10, what='the recorder to die')
+
+    got, _ = _read_prefix(output)
+    odom = [d.pose.pose.position.x for t, d in got if t == '/odom']
+    assert len(odom) >= first
+    assert odom == list(range(len(odom)))          # a prefix: nothing missing before the cut
+    assert any(t == '/path' for t, _ in got)
+    run = read_run(output)                          # the replay reads it too
+    assert len(run.odom) == len(odom) and any('no summary' in n for n in run.notes)
+
+
+def test_sigterm_finalises_the_file(tmp_path, processes, rclpy_node):
+    steps = 300
+    publisher, _ = _publisher(tmp_path, processes, steps, rate=2000.0, awaited=['/odom'])
+    status = _status_listener(rclpy_node)
+    recorder, output = _recorder(tmp_path, processes, 'term.mcap', '--topics', '/odom', '/path',
+                                 '--compression', 'lz4')
+    wait_for(lambda: f'sent {steps} per topic' in publisher.log_tail(), 40, what='the burst')
+    spin_until(rclpy_node.executor, lambda: 'status' in status and status['status'].topics.get('/odom')
+               and status['status'].topics['/odom'].messages == steps, 20, what='all messages')
+    assert set(status['status'].topics) == {'/odom', '/path'}
+    recorder.signal(signal.SIGTERM)
+    wait_for(lambda: recorder.poll() is not None, 15, what='the recorder to exit')
+    assert recorder.poll() == 0
+    _, summary, messages = _messages(output)
+    assert {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()} == \
+        {'/odom': steps, '/path': 1}
+    assert {c.compression for c in summary.chunk_indexes} == {'lz4'}
+
+
+def test_record_cli_help_and_refuses_to_overwrite(tmp_path, ros_env):
+    import subprocess
+
+    out = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'record.py'), '--help'],
+                         capture_output=True, text=True, env=ros_env, timeout=60)
+    assert out.returncode == 0 and '--topics' in out.stdout and '/<node>/status' in out.stdout
+    existing = tmp_path / 'exists.mcap'
+    existing.write_bytes(b'')
+    out = subprocess.run(recorder_command(existing), capture_output=True, text=True, env=ros_env, timeout=60)
+    assert out.returncode == 2 and '--overwrite' in out.stderr
+    assert existing.read_bytes() == b''
+
+
+def test_recorder_module_imports_without_rclpy():
+    import subprocess
+
+    code = textwrap.dedent('''
+        import sys
+        class Block:
+            def find_spec(self, name, path=None, target=None):
+                if name == 'rclpy' or name.startswith('rclpy.'):
+                    raise ImportError('rclpy blocked')
+        sys.meta_path.insert(0, Block())
+        sys.path.insert(0, sys.argv[1])
+        import quadstack.mcap_schema, quadstack.recorder, quadstack.rerun_convert, quadstack.figures
+        import quadstack.blueprint
+        assert 'rclpy' not in sys.modules
+        print('ok')
+    ''')
+    out = subprocess.run([sys.executable, '-c', code, str(Path(ROOT) / 'scripts')], capture_output=True,
+                         text=True, timeout=60)
+    assert out.stdout.strip() == 'ok', out.stderr
