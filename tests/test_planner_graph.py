@@ -1,0 +1,144 @@
+"""The planner service answers another process, including every kind of bad request."""
+from __future__ import annotations
+
+import math
+import subprocess
+
+import pytest
+from quadstack.waiting import spin_until
+
+DEFAULT_START = (100.0, 100.0, 20.0)
+DEFAULT_GOAL = (740.0, 720.0, 40.0)
+
+
+@pytest.fixture
+def planner(launch, rclpy_node):
+    from quad_msgs.srv import PlanPath
+
+    process = launch('quad_planner', 'planner')
+    client = rclpy_node.create_client(PlanPath, 'plan_path')
+    assert client.wait_for_service(timeout_sec=30.0), process.log_tail()
+    return process, client
+
+
+def request(start=DEFAULT_START, goal=DEFAULT_GOAL, algorithm='', seed=0, **fields):
+    from geometry_msgs.msg import Point
+    from quad_msgs.srv import PlanPath
+
+    r = PlanPath.Request(start=Point(x=start[0], y=start[1], z=start[2]),
+                         goal=Point(x=goal[0], y=goal[1], z=goal[2]), algorithm=algorithm, seed=seed)
+    for key, value in fields.items():
+        setattr(r, key, value)
+    return r
+
+
+def call(node, client, req, timeout=60.0):
+    future = client.call_async(req)
+    spin_until(node.executor, future.done, timeout, what='the plan_path answer')
+    return future.result()
+
+
+def test_plan_path_returns_a_smoothed_collision_free_path(planner, rclpy_node):
+    from quad_msgs.srv import PlanPath
+
+    _, client = planner
+    answer = call(rclpy_node, client, request(seed=4))
+    assert answer.success, answer.message
+    assert answer.error_code == PlanPath.Response.SUCCESS
+    assert answer.path.header.frame_id == 'world' and len(answer.path.poses) == 200
+    first, last = answer.path.poses[0].pose.position, answer.path.poses[-1].pose.position
+    assert (first.x, first.y, first.z) == pytest.approx(DEFAULT_START)
+    assert (last.x, last.y, last.z) == pytest.approx(DEFAULT_GOAL)
+    assert len(answer.waypoints) == 12
+    assert answer.min_clearance > 0.0 and answer.length >= math.dist(DEFAULT_START, DEFAULT_GOAL)
+    assert len(answer.convergence) == 50 and answer.evaluations > 0 and answer.planning_time > 0.0
+    assert list(answer.convergence) == sorted(answer.convergence, reverse=True)
+    again = call(rclpy_node, client, request(seed=4))
+    assert [(p.x, p.y, p.z) for p in again.waypoints] == [(p.x, p.y, p.z) for p in answer.waypoints]
+
+
+def _obstacle(kind, center, radius, height=0.0):
+    from geometry_msgs.msg import Point
+    from quad_msgs.msg import Obstacle
+    return Obstacle(type=kind, center=Point(x=center[0], y=center[1], z=center[2]), radius=radius, height=height)
+
+
+def bad_requests():
+    from geometry_msgs.msg import Point
+    from quad_msgs.msg import Obstacle
+    from quad_msgs.srv import PlanPath as P
+
+    R = P.Response
+    box = dict(bounds_min=Point(x=0.0, y=0.0, z=0.0), bounds_max=Point(x=100.0, y=100.0, z=50.0))
+    return [
+        ('start inside an obstacle', request(start=(382.0, 312.0, 20.0)), R.START_OCCUPIED),
+        ('goal inside an obstacle', request(goal=(382.0, 312.0, 20.0)), R.GOAL_OCCUPIED),
+        ('start out of bounds', request(start=(-50.0, 100.0, 20.0)), R.START_OUT_OF_BOUNDS),
+        ('goal out of bounds', request(goal=(740.0, 720.0, 900.0)), R.GOAL_OUT_OF_BOUNDS),
+        ('start equals goal', request(goal=DEFAULT_START), R.INVALID_REQUEST),
+        ('NaN', request(start=(math.nan, 100.0, 20.0)), R.INVALID_REQUEST),
+        ('unknown algorithm', request(algorithm='dijkstra'), R.UNKNOWN_ALGORITHM),
+        ('budget beyond the cap', request(max_iterations=10**6), R.BUDGET_EXCEEDED),
+        ('empty map override', request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0), override_map=True,
+                                       **box), R.EMPTY_MAP),
+        ('unknown obstacle type', request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0), override_map=True,
+                                          obstacles=[_obstacle(7, (50.0, 50.0, 0.0), 10.0)], **box),
+         R.INVALID_REQUEST),
+        ('override with a real obstacle', request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0),
+                                                  override_map=True, obstacles=[
+                                                      _obstacle(Obstacle.CYLINDER, (50.0, 50.0, 0.0), 10.0, 30.0)],
+                                                  **box), R.SUCCESS),
+    ]
+
+
+def test_every_bad_request_gets_its_code_and_the_node_stays_up(planner, rclpy_node):
+    process, client = planner
+    for what, req, code in bad_requests():
+        answer = call(rclpy_node, client, req)
+        assert answer.error_code == code, f'{what}: {answer.error_code} {answer.message!r}'
+        assert answer.success == (code == 0), what
+        assert answer.message, f'{what}: an error without a message'
+        assert process.alive(), f'planner died on {what}:\n{process.log_tail()}'
+    assert call(rclpy_node, client, request(seed=1)).success
+
+
+def test_latched_obstacles_and_path_reach_a_late_subscriber(planner, rclpy_node):
+    from nav_msgs.msg import Path
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from visualization_msgs.msg import MarkerArray
+
+    _, client = planner
+    assert call(rclpy_node, client, request(seed=2)).success
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = {}
+    rclpy_node.create_subscription(MarkerArray, 'obstacles', lambda m: got.setdefault('obstacles', m), latched)
+    rclpy_node.create_subscription(Path, 'path', lambda m: got.setdefault('path', m), latched)
+    spin_until(rclpy_node.executor, lambda: len(got) == 2, 30.0, what='latched obstacles and path')
+    assert len(got['path'].poses) == 200
+    assert len(got['obstacles'].markers) > 24  # DELETEALL + a marker per hemisphere, two per dome-cylinder
+
+
+def test_plan_client_calls_the_service_from_another_process(planner, ros_env, tmp_path):
+    out = tmp_path / 'plan.json'
+    result = subprocess.run(['ros2', 'run', 'quad_planner', 'plan_client', '--algorithm', 'pso', '--seed', '3',
+                             '--json', str(out)], capture_output=True, text=True, env=ros_env, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith('SUCCESS: cost ')
+    assert '"path"' in out.read_text()
+    bad = subprocess.run(['ros2', 'run', 'quad_planner', 'plan_client', '--algorithm', 'nope'],
+                         capture_output=True, text=True, env=ros_env, timeout=120)
+    assert bad.returncode != 0 and 'UNKNOWN_ALGORITHM' in bad.stderr
+
+
+def test_a_long_plan_does_not_block_parameter_calls(planner, rclpy_node):
+    from rcl_interfaces.srv import ListParameters
+
+    _, client = planner
+    params = rclpy_node.create_client(ListParameters, '/planner/list_parameters')
+    assert params.wait_for_service(timeout_sec=20.0)
+    future = client.call_async(request(seed=5, max_iterations=400, population_size=400))
+    answer = call(rclpy_node, params, ListParameters.Request(), timeout=10.0)
+    assert 'map' in answer.result.names
+    assert not future.done(), 'the long plan should still be running while parameters answer'
+    spin_until(rclpy_node.executor, future.done, 180.0, what='the long plan')
+    assert future.result().success
