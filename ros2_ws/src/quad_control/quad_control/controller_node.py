@@ -26,7 +26,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
-from quad_sim.ros_support import Param, ParameterError, declare, run_node
+from quad_sim.ros_support import HotPathExecutor, Param, ParameterError, declare, run_node
 from quad_sim.state import QuadState, quaternion_to_rotation_matrix
 from quad_sim.vehicle import load_vehicle
 from rclpy.node import Node
@@ -102,7 +102,8 @@ class ControllerNode(Node):
         self.cmd_pub = self.create_publisher(ThrustTorque, 'cmd', STREAM_QOS)
         self.ref_pub = self.create_publisher(PoseStamped, 'reference', STREAM_QOS)
         self.err_pub = self.create_publisher(Vector3Stamped, 'tracking_error', STREAM_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS)
+        self._make_messages()
+        self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS)
         if p['reference'] == 'path':
             self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
         self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
@@ -189,43 +190,52 @@ class ControllerNode(Node):
 
     @staticmethod
     def _state(msg: Odometry) -> QuadState | None:
+        """The message as a QuadState (velocity rotated into world), or None if non-finite."""
         pose, twist = msg.pose.pose, msg.twist.twist
-        values = np.array([pose.position.x, pose.position.y, pose.position.z,
-                           pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w,
-                           twist.linear.x, twist.linear.y, twist.linear.z,
-                           twist.angular.x, twist.angular.y, twist.angular.z])
-        q = values[3:7]
-        norm = float(np.linalg.norm(q)) if np.all(np.isfinite(values)) else 0.0
+        p, o, v, w = pose.position, pose.orientation, twist.linear, twist.angular
+        values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.x, v.y, v.z, w.x, w.y, w.z)
+        if not math.isfinite(sum(values)):  # a NaN or inf anywhere propagates into the sum
+            return None
+        norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
         if norm < 1e-6:
             return None
-        q = q / norm
-        velocity_world = quaternion_to_rotation_matrix(q) @ values[7:10]
-        return QuadState(position=values[0:3], velocity=velocity_world, quaternion=q,
-                         angular_velocity=values[10:13], rotor_speeds=np.zeros(4))
+        q = np.array(values[3:7]) / norm
+        velocity_world = quaternion_to_rotation_matrix(q) @ np.array(values[7:10])
+        return QuadState(position=np.array(values[0:3]), velocity=velocity_world, quaternion=q,
+                         angular_velocity=np.array(values[10:13]), rotor_speeds=np.zeros(4))
 
     # --- outputs --------------------------------------------------------------------------
+    def _make_messages(self) -> None:
+        # One message per topic, refilled each step (publish() serialises at once).
+        self._cmd = ThrustTorque()
+        self._cmd.header.frame_id = 'base_link'
+        self._ref = PoseStamped()
+        self._ref.header.frame_id = 'world'
+        self._err = Vector3Stamped()
+        self._err.header.frame_id = 'world'
+
     def _publish(self, step, stamp, command, reference, state) -> None:
-        cmd = ThrustTorque()
+        cmd = self._cmd
         cmd.header.stamp = stamp
-        cmd.header.frame_id = 'base_link'
         cmd.step = step
         cmd.thrust = float(command.thrust)
-        cmd.torque.x, cmd.torque.y, cmd.torque.z = (float(v) for v in command.torque)
+        cmd.torque.x, cmd.torque.y, cmd.torque.z = command.torque
         self.cmd_pub.publish(cmd)
 
-        ref = PoseStamped()
+        ref = self._ref
         ref.header.stamp = stamp
-        ref.header.frame_id = 'world'
-        ref.pose.position.x, ref.pose.position.y, ref.pose.position.z = (float(v) for v in reference.position)
+        rx, ry, rz = reference.position.tolist()
+        position = ref.pose.position
+        position.x, position.y, position.z = rx, ry, rz
         ref.pose.orientation.z = math.sin(0.5 * reference.yaw)
         ref.pose.orientation.w = math.cos(0.5 * reference.yaw)
         self.ref_pub.publish(ref)
 
         if state is not None:
-            err = Vector3Stamped()
-            err.header = ref.header
-            e = np.asarray(reference.position) - state.position
-            err.vector.x, err.vector.y, err.vector.z = (float(v) for v in e)
+            err = self._err
+            err.header.stamp = stamp
+            px, py, pz = state.position.tolist()
+            err.vector.x, err.vector.y, err.vector.z = rx - px, ry - py, rz - pz
             self.err_pub.publish(err)
 
     def _watchdog(self) -> None:
@@ -245,7 +255,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    run_node(ControllerNode, 'controller', args)
+    run_node(ControllerNode, 'controller', args, executor_factory=lambda node: HotPathExecutor(node.odom_sub))
 
 
 if __name__ == '__main__':

@@ -171,7 +171,7 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    run_node(PlannerNode, 'planner', args, executor_factory=lambda: MultiThreadedExecutor(num_threads=2))
+    run_node(PlannerNode, 'planner', args, executor_factory=lambda node: MultiThreadedExecutor(num_threads=2))
 
 
 if __name__ == '__main__':

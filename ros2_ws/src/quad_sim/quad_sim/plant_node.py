@@ -36,13 +36,14 @@ from nav_msgs.msg import Odometry
 from quad_msgs.msg import SimStatus, ThrustTorque
 from quad_msgs.srv import InjectDisturbance, ResetSim
 from std_srvs.srv import Trigger
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
-from .ros_support import Param, ParameterError, declare, run_node
+from .ros_support import HotPathExecutor, Param, ParameterError, declare, run_node
 from .state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
 from .vehicle import hover_rotor_speed, load_vehicle
 
@@ -349,8 +350,13 @@ class PlantNode(Node):
         return response
 
 
+def _executor(node: PlantNode):
+    # In lockstep the command subscription is the loop; free-running, the step timer is.
+    return HotPathExecutor(node.cmd_sub) if node.p['lockstep'] else SingleThreadedExecutor()
+
+
 def main(args=None):
-    run_node(PlantNode, 'plant', args)
+    run_node(PlantNode, 'plant', args, executor_factory=_executor)
 
 
 if __name__ == '__main__':

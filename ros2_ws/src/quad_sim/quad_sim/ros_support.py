@@ -2,6 +2,8 @@
 
 ``run_node`` is their standard ``main`` (ros2/demos shape: shutdown on Ctrl-C or an external
 shutdown, a clear fatal message and exit code 2 for an invalid configuration).
+``HotPathExecutor`` serves a lockstep loop's one hot subscription without the executor's
+per-message overhead.
 
 Parameters are declared once, from a table, with descriptions and ranges. Each entry gives the name, the
 default, a description with units, and an optional numeric range or list of choices. Ranges
@@ -153,7 +155,7 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     """Create the node with `factory()` and spin it until Ctrl-C / shutdown.
 
     A ParameterError while creating it logs ``invalid configuration: ...`` and exits with 2.
-    `executor_factory` builds the executor (default: rclpy's single-threaded one).
+    `executor_factory(node)` builds the executor (default: rclpy's single-threaded one).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -162,7 +164,7 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     node = None
     try:
         node = factory()
-        executor = (executor_factory or SingleThreadedExecutor)()
+        executor = executor_factory(node) if executor_factory else SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except ParameterError as exc:
@@ -174,3 +176,59 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+class HotPathExecutor:
+    """A single-threaded executor with a fast lane for one subscription.
+
+    A lockstep step is a round trip between two processes, and rclpy's executor spends more
+    time rebuilding its wait set over every timer, service and parameter service than the
+    plant or the controller spends computing. This waits on the hot subscription alone (the
+    pattern of ``rclpy.wait_for_message``), takes its messages and runs its callback directly,
+    and gives every other entity (timers, services, parameters, the other subscriptions) an
+    ordinary ``spin_once`` at least every ``service_period`` seconds and whenever the hot lane
+    is idle. Callbacks run on this one thread, so the node sees the same semantics.
+    """
+
+    def __init__(self, hot_subscription, service_period: float = 0.01, context=None):
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+        self._inner = SingleThreadedExecutor(context=context)
+        self._hot = hot_subscription
+        self._period = service_period
+        self._context = self._inner.context
+        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self._context.handle)
+
+    def add_node(self, node) -> bool:
+        return self._inner.add_node(node)
+
+    def _take_hot(self, timeout_ns: int) -> bool:
+        ws, sub = self._wait_set, self._hot
+        ws.clear_entities()
+        with sub.handle:
+            ws.add_subscription(sub.handle)
+        ws.wait(timeout_ns)
+        if not ws.is_ready('subscription', 0):
+            return False
+        with sub.handle:
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+        if taken is not None:
+            sub.callback(taken[0])
+        return True
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        import time
+        deadline = time.monotonic() + self._period
+        while self._context.ok():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0 or not self._take_hot(int(remaining * 1e9)):
+                break
+        self._inner.spin_once(timeout_sec=0.0)
+
+    def spin(self) -> None:
+        while self._context.ok():
+            self.spin_once()
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        return self._inner.shutdown(timeout_sec)
