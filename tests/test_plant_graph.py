@@ -185,3 +185,21 @@ def _call(node, client, request):
     future = client.call_async(request)
     spin_until(node.executor, future.done, 30.0, what=f'{client.srv_name} answer')
     return future.result()
+
+
+def test_free_running_advances_at_its_real_time_factor(launch, rclpy_node):
+    """Without lockstep the plant steps on a wall timer, holding the last command (hover)."""
+    import time
+
+    from quad_msgs.msg import SimStatus
+    statuses = []
+    rclpy_node.create_subscription(SimStatus, 'status', statuses.append, 100)
+    launch('quad_sim', 'plant', *HOVER, '-p', 'lockstep:=false', '-p', 'real_time_factor:=0.5')
+    spin_until(rclpy_node.executor, lambda: statuses and statuses[-1].sim_time > 0.2, 30.0, what='free running')
+    first, t0 = statuses[-1], time.monotonic()
+    spin_until(rclpy_node.executor, lambda: statuses[-1].sim_time >= first.sim_time + 1.0, 30.0,
+               what='one more simulated second')
+    wall = time.monotonic() - t0
+    assert not statuses[-1].lockstep and not statuses[-1].crashed
+    # 1 s simulated at x0.5 takes about 2 s of wall time (timer jitter and status decimation aside).
+    assert 1.5 < wall < 3.0, wall

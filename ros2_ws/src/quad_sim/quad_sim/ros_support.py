@@ -186,11 +186,12 @@ class HotPathExecutor:
     plant or the controller spends computing. This waits on the hot subscription alone (the
     pattern of ``rclpy.wait_for_message``), takes its messages and runs its callback directly,
     and gives every other entity (timers, services, parameters, the other subscriptions) an
-    ordinary ``spin_once`` at least every ``service_period`` seconds and whenever the hot lane
-    is idle. Callbacks run on this one thread, so the node sees the same semantics.
+    ordinary ``spin_once`` at least every ``service_period`` seconds (services and parameter
+    calls answer within that) and whenever the hot lane is idle. Callbacks run on this one
+    thread, so the node sees the same semantics.
     """
 
-    def __init__(self, hot_subscription, service_period: float = 0.01, context=None):
+    def __init__(self, hot_subscription, service_period: float = 0.05, context=None):
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
