@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .encoding import SphericalEncoding, wrap_angle
-from .problem import PlanningProblem, obstacle_clearance
+from .problem import ObstacleCores, PlanningProblem
 
 __all__ = ["PathCost", "CostTerms", "evaluate_polylines"]
 
@@ -108,7 +108,11 @@ class PathCost:
         self.nfev = 0
         self.terrain_samples = int(max(terrain_samples, 2))
         self.distance = self.encoding.distance
-        self._bottom, self._top, self._radius = problem.obstacle_arrays()
+        self._cores = ObstacleCores(problem)
+        self._radius = self._cores.radius
+        # Clearances at or beyond the margin add neither threat nor penalty, so
+        # the swarm evaluation skips pairs a bounding-box test puts that far.
+        self._threat_reach = max(problem.safety_margin, 0.0)
         diag = float(np.linalg.norm(problem.bounds_max - problem.bounds_min))
         longest = self.encoding.n_free * self.encoding.rho_max + diag
         n_threats = len(problem.obstacles) + (problem.terrain is not None)
@@ -122,7 +126,7 @@ class PathCost:
         if X.shape[1] != self.dim:
             raise ValueError(f"X must have {self.dim} columns, got {X.shape[1]}")
         self.nfev += X.shape[0]
-        return self.terms(self.encoding.decode(X)).cost
+        return self._terms(self.encoding.decode(X), exact_min_clearance=False).cost
 
     __call__ = evaluate
 
@@ -136,6 +140,14 @@ class PathCost:
         Works for any number of points per polyline, so it also scores
         polylines that did not come from the encoding.  Does not count nfev.
         """
+        return self._terms(waypoints, exact_min_clearance=True)
+
+    def _terms(self, waypoints: np.ndarray, exact_min_clearance: bool) -> CostTerms:
+        # One code path for evaluate() and terms(), so they cannot disagree.
+        # Obstacle clearances come from ObstacleCores.near_pairs, exact below
+        # the safety margin -- all that threat and violation need.  Without
+        # exact_min_clearance, min_clearance is only exact where it is below
+        # the margin (+inf or some value >= the margin elsewhere).
         W = np.asarray(waypoints, dtype=float)
         if W.ndim == 2:
             W = W[None]
@@ -151,16 +163,34 @@ class PathCost:
         min_clear = np.full(n, np.inf)
 
         if p.obstacles:
-            clear = obstacle_clearance(p, a, b)  # (N, S, g)
-            per_obstacle = clear.min(axis=1)  # eq. 20's L_k - r_k
+            # Sparse clearances, exact for every (segment, obstacle) pair closer
+            # than the margin; the others add neither threat nor penalty.
+            g = self._cores.count
+            n_seg = a.shape[1]
+            pair_seg, pair_ob, clear = self._cores.near_pairs(a.reshape(-1, 3), b.reshape(-1, 3), self._threat_reach)
+            per_obstacle = np.full((n, g), np.inf)  # eq. 20's L_k - r_k (inf: beyond the margin)
+            np.minimum.at(per_obstacle.reshape(-1), (pair_seg // n_seg) * g + pair_ob, clear)
             threat += _threat(per_obstacle, p.safety_margin).sum(axis=1)
-            violation += (np.maximum(-clear, 0.0) / self._radius).sum(axis=(1, 2))
-            min_clear = np.minimum(min_clear, per_obstacle.min(axis=1))
+            inside = clear < 0.0
+            if np.any(inside):
+                # Same dense (N, S, g) array and reduction as a dense
+                # computation would sum, so the result is bit-for-bit equal.
+                depth = np.zeros((n, n_seg, g))
+                ob_in = pair_ob[inside]
+                depth.reshape(-1)[pair_seg[inside] * g + ob_in] = -clear[inside] / self._radius[ob_in]
+                violation += depth.sum(axis=(1, 2))
+            nearest = per_obstacle.min(axis=1)
+            if exact_min_clearance:
+                far = ~(nearest < self._threat_reach)
+                if np.any(far):
+                    nearest[far] = self._cores.clearance(a[far], b[far]).min(axis=(1, 2))
+            min_clear = np.minimum(min_clear, nearest)
 
         if p.terrain is not None:
             s = np.linspace(0.0, 1.0, self.terrain_samples)
-            pts = a[:, :, None, :] + s[None, None, :, None] * seg[:, :, None, :]
-            gap = pts[..., 2] - p.terrain.height(pts[..., 0], pts[..., 1])
+            # (N, S, samples) per coordinate; only z - h(x, y) is needed.
+            px, py, pz = (a[:, :, None, j] + s * seg[:, :, None, j] for j in range(3))
+            gap = pz - p.terrain.height(px, py)
             gap_min = gap.min(axis=(1, 2))
             threat += _threat(gap_min, p.safety_margin)
             violation += np.maximum(-gap_min, 0.0) / max(p.safety_margin, 1.0)
@@ -170,8 +200,12 @@ class PathCost:
         # waypoints alone decide the box and altitude limits exactly.
         lo = np.array([p.bounds_min[0], p.bounds_min[1], p.z_min])
         hi = np.array([p.bounds_max[0], p.bounds_max[1], p.z_max])
-        excess = np.maximum(lo - W, 0.0) + np.maximum(W - hi, 0.0)
-        violation += excess.sum(axis=(1, 2)) / self.distance
+        out = np.any(W < lo, axis=(1, 2)) | np.any(W > hi, axis=(1, 2))
+        if np.any(out):
+            # Rows inside the box add exactly 0; the others get the full sum.
+            Wo = W[out]
+            excess = np.maximum(lo - Wo, 0.0) + np.maximum(Wo - hi, 0.0)
+            violation[out] += excess.sum(axis=(1, 2)) / self.distance
 
         # Flyability of every junction.  Free segments respect the limits by
         # construction; checking all of them also covers arbitrary polylines.

@@ -33,7 +33,7 @@ import numpy as np
 
 from .cost import PathCost
 from .optimizers import OPTIMIZERS, get_optimizer
-from .problem import ErrorCode, PlanningError, PlanningProblem, obstacle_clearance, validate
+from .problem import ErrorCode, ObstacleCores, PlanningError, PlanningProblem, validate
 from .smoothing import N_SAMPLES, SmoothPath, smooth_path
 
 __all__ = [
@@ -220,6 +220,30 @@ def make_config(algorithm: str | None, config: Any = None, max_iterations: int =
     return cfg
 
 
+def _nearest_chord(problem: PlanningProblem, pts: np.ndarray, required_clearance: float) -> tuple[tuple, float]:
+    """``((chord, obstacle), clearance)`` of the closest chord/obstacle pair, exact.
+
+    Same pair and value as the argmin of the dense ``obstacle_clearance`` of
+    the chords; pairs that a bounding-box test puts beyond the safety margin
+    (or the required clearance) are skipped, and the dense computation is the
+    fallback when nothing is that close.
+    """
+    cores = ObstacleCores(problem)
+    a, b = pts[:-1], pts[1:]
+    limit = max(problem.safety_margin, float(required_clearance), 0.0)
+    seg, ob, clear = cores.near_pairs(a, b, limit)
+    if clear.size and clear.min() < limit:
+        # Every pair left out is >= limit, so the minimum is among these; on a
+        # tie take the first in (chord, obstacle) order, as argmin would.
+        best = clear.min()
+        flat = seg * cores.count + ob
+        j = int(flat[clear == best].min())
+        return divmod(j, cores.count), float(best)
+    dense = cores.clearance(a, b)  # (m-1, g), exact per chord
+    k = np.unravel_index(int(np.argmin(dense)), dense.shape)
+    return k, float(dense[k])
+
+
 def check_path(problem: PlanningProblem, smooth: SmoothPath, samples: int = 2000,
                required_clearance: float = 0.0) -> PathCheck:
     """Dense collision, box and altitude check of a smoothed path (see :class:`PathCheck`)."""
@@ -228,9 +252,7 @@ def check_path(problem: PlanningProblem, smooth: SmoothPath, samples: int = 2000
     min_clear = math.inf
     reasons = []
     if problem.obstacles:
-        clear = obstacle_clearance(problem, pts[:-1], pts[1:])  # (m-1, g), exact per chord
-        k = np.unravel_index(int(np.argmin(clear)), clear.shape)
-        min_clear = float(clear[k])
+        k, min_clear = _nearest_chord(problem, pts, required_clearance)
         if min_clear < required_clearance:
             reasons.append(f"smoothed path comes within {min_clear:.2f} m of obstacles[{k[1]}] "
                            f"at {np.round(pts[k[0]], 1).tolist()}")

@@ -61,6 +61,7 @@ __all__ = [
     "point_clearance",
     "segment_segment_distance",
     "segment_vertical_distance",
+    "ObstacleCores",
 ]
 
 
@@ -191,9 +192,20 @@ class Terrain:
         """Ground height at ``(x, y)`` (any broadcastable shapes), m."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        h = np.zeros(np.broadcast(x, y).shape)
+        shape = np.broadcast(x, y).shape
+        h = np.zeros(shape)
         for hill in self.hills:
-            h = h + hill.height * np.exp(-((x - hill.x) ** 2 + (y - hill.y) ** 2) / (2.0 * hill.sigma**2))
+            # In place (explicit out= so 0-d inputs stay arrays), but the same
+            # IEEE operations as h + height * exp(-((x - hx)**2 + (y - hy)**2) / (2 sigma^2)).
+            r2 = np.subtract(x, hill.x, out=np.empty(x.shape))
+            r2 *= r2
+            dy = np.subtract(y, hill.y, out=np.empty(y.shape))
+            dy *= dy
+            r2 = np.add(r2, dy, out=np.empty(shape))
+            r2 /= -(2.0 * hill.sigma**2)
+            np.exp(r2, out=r2)
+            r2 *= hill.height
+            h += r2
         return h
 
 
@@ -364,13 +376,72 @@ def segment_segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1:
     return best
 
 
+def _clip_projection(num: np.ndarray, den: np.ndarray, out: np.ndarray) -> None:
+    """``out[...] = clip(-num / den, 0, 1)``, and 0 where ``den <= 0`` (den broadcasts)."""
+    pos = den > 0.0
+    np.divide(num, np.where(pos, den, 1.0), out=out)
+    # -(a / b) == (-a) / b exactly in IEEE arithmetic.
+    np.negative(out, out=out)
+    np.copyto(out, 0.0, where=~pos)
+    np.clip(out, 0.0, 1.0, out=out)
+
+
+def _vertical_distance_sq(ex, ey, zz0, dx, dy, dz, z0, z1) -> np.ndarray:
+    """Squared distance from segments to vertical segments (the kernel of :func:`segment_vertical_distance`).
+
+    The first segment starts at ``(cx + ex, cy + ey, zz0)`` and has direction
+    ``(dx, dy, dz)``; the vertical one is ``{(cx, cy, z): z0 <= z <= z1}``.
+    All inputs broadcast.  The seven candidate parameters are stacked on a
+    leading axis so that each step is one array operation; every element goes
+    through the same IEEE operations as the scalar formula, so batching and
+    pruning do not change any value.
+    """
+    shape = np.broadcast_shapes(np.shape(ex), np.shape(ey), np.shape(zz0), np.shape(dx), np.shape(dy),
+                                np.shape(dz), np.shape(z0), np.shape(z1))
+    h2 = dx * dx
+    h2 += dy * dy
+    l2 = h2 + dz * dz
+    axis_num = ex * dx
+    axis_num += ey * dy
+    s = np.empty((7,) + shape)
+    s[0] = 0.0
+    s[1] = 1.0
+    _clip_projection(axis_num, h2, s[2, ...])
+    _clip_projection(axis_num + (zz0 - z0) * dz, l2, s[3, ...])
+    _clip_projection(axis_num + (zz0 - z1) * dz, l2, s[4, ...])
+    flat = np.abs(dz) > 0.0
+    safe_dz = np.where(flat, dz, 1.0)
+    for row, zc in ((5, z0), (6, z1)):
+        cross = s[row, ...]
+        np.divide(zc - zz0, safe_dz, out=cross)
+        np.copyto(cross, 0.0, where=~flat)
+        np.clip(cross, 0.0, 1.0, out=cross)
+    qx = s * dx
+    qx += ex
+    qy = s * dy
+    qy += ey
+    qz = s
+    qz *= dz
+    qz += zz0
+    over = z0 - qz
+    qz -= z1
+    np.maximum(over, qz, out=over)
+    np.maximum(over, 0.0, out=over)
+    qx *= qx
+    qy *= qy
+    qx += qy
+    over *= over
+    qx += over
+    return qx.min(axis=0)
+
+
 def segment_vertical_distance(p0: np.ndarray, p1: np.ndarray, cx: np.ndarray, cy: np.ndarray,
                               z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
     """Exact distance from segments ``[p0, p1]`` to vertical segments ``{(cx, cy, z): z0 <= z <= z1}``.
 
     ``p0``, ``p1``: ``(..., 3)``; ``cx, cy, z0, z1`` broadcast against
     ``p0[..., 0]``.  Same result as :func:`segment_segment_distance` for a
-    vertical second segment, about three times faster.  Along the first
+    vertical second segment, several times faster.  Along the first
     segment the squared distance is convex and, on each of the three intervals
     where the point is below ``z0``, within ``[z0, z1]`` or above ``z1``, a
     quadratic (3D distance to the bottom end, horizontal distance to the axis,
@@ -378,31 +449,117 @@ def segment_vertical_distance(p0: np.ndarray, p1: np.ndarray, cx: np.ndarray, cy
     quadratics' minimisers or at an interval end, and the true distance is
     evaluated at all seven candidates.
     """
+    p0 = np.asarray(p0, dtype=float)
+    p1 = np.asarray(p1, dtype=float)
     x0, y0, zz0 = p0[..., 0], p0[..., 1], p0[..., 2]
     dx, dy, dz = p1[..., 0] - x0, p1[..., 1] - y0, p1[..., 2] - zz0
-    ex, ey = x0 - cx, y0 - cy
-    h2 = dx * dx + dy * dy
-    l2 = h2 + dz * dz
+    return np.sqrt(_vertical_distance_sq(x0 - cx, y0 - cy, zz0, dx, dy, dz, z0, z1))
 
-    def proj(num, den):
-        return np.clip(np.where(den > 0.0, -num / np.where(den > 0.0, den, 1.0), 0.0), 0.0, 1.0)
 
-    s_axis = proj(ex * dx + ey * dy, h2)
-    s_bottom = proj(ex * dx + ey * dy + (zz0 - z0) * dz, l2)
-    s_top = proj(ex * dx + ey * dy + (zz0 - z1) * dz, l2)
-    flat = np.abs(dz) > 0.0
-    safe_dz = np.where(flat, dz, 1.0)
-    s_cross0 = np.clip(np.where(flat, (z0 - zz0) / safe_dz, 0.0), 0.0, 1.0)
-    s_cross1 = np.clip(np.where(flat, (z1 - zz0) / safe_dz, 0.0), 0.0, 1.0)
-    best = None
-    for s in (0.0, 1.0, s_axis, s_bottom, s_top, s_cross0, s_cross1):
-        qx = ex + s * dx
-        qy = ey + s * dy
-        qz = zz0 + s * dz
-        over = np.maximum(np.maximum(z0 - qz, qz - z1), 0.0)
-        d2 = qx * qx + qy * qy + over * over
-        best = d2 if best is None else np.minimum(best, d2)
-    return np.sqrt(best)
+#: Absolute slack (m) of the bounding-box test in :meth:`ObstacleCores.near_pairs`:
+#: far above the rounding of the test and of the exact distance for map
+#: coordinates up to ~1e6 m (so a skipped pair would also have *computed* to
+#: at least the limit), far below anything physical.
+_PRUNE_SLACK = 1e-6
+#: Pairs per block of the dense clearance (the kernel's temporaries are 7x that).
+_DENSE_CHUNK = 4096
+
+
+class ObstacleCores:
+    """The obstacles of a problem as flat arrays, for repeated clearance queries.
+
+    ``cx, cy`` (m): core axis; ``z0, z1`` (m): core bottom and top; ``radius``
+    (m).  Built once per problem by the cost; :func:`obstacle_clearance` is the
+    one-shot equivalent.
+    """
+
+    def __init__(self, problem: PlanningProblem):
+        bottom, top, radius = problem.obstacle_arrays()
+        self.cx = np.ascontiguousarray(bottom[:, 0])
+        self.cy = np.ascontiguousarray(bottom[:, 1])
+        self.z0 = np.ascontiguousarray(bottom[:, 2])
+        self.z1 = np.ascontiguousarray(top[:, 2])
+        self.radius = np.ascontiguousarray(radius)
+        self.count = int(radius.size)
+
+    def clearance(self, seg_start: np.ndarray, seg_end: np.ndarray) -> np.ndarray:
+        """Exact clearances ``(..., g)``, as :func:`obstacle_clearance`."""
+        a, b, lead = self._flat_segments(seg_start, seg_end)
+        g = self.count
+        out = np.empty((a.shape[0], g))
+        d = b - a
+        # Obstacles on the first axis, so numpy's inner loops run over the many
+        # segments rather than the few obstacles; chunks keep the kernel's
+        # temporaries in cache.
+        col = (slice(None), None)
+        step = max(_DENSE_CHUNK // max(g, 1), 1)
+        for lo in range(0, a.shape[0], step):
+            sl = slice(lo, lo + step)
+            best = _vertical_distance_sq(a[sl, 0] - self.cx[col], a[sl, 1] - self.cy[col], a[sl, 2], d[sl, 0],
+                                         d[sl, 1], d[sl, 2], self.z0[col], self.z1[col])
+            clear = np.sqrt(best)
+            clear -= self.radius[col]
+            out[sl] = clear.T
+        return out.reshape(lead + (g,))
+
+    def clearance_within(self, seg_start: np.ndarray, seg_end: np.ndarray, limit: float) -> np.ndarray:
+        """Clearances ``(..., g)`` that are exact wherever the clearance is below ``limit``.
+
+        Pairs (segment, obstacle) whose axis-aligned bounding boxes are more
+        than ``radius + limit`` apart along some axis (plus a micrometre of
+        slack for rounding) cannot come closer, so their clearance is reported
+        as ``+inf`` instead of being computed; every other pair gets exactly
+        the value :meth:`clearance` gives.  Anything that only depends on
+        ``min(clearance, limit)`` -- the threat inside a safety margin of
+        ``limit`` and the penetration penalty -- is therefore unchanged, at a
+        fraction of the cost on maps where each segment is near few obstacles.
+        """
+        a, b, lead = self._flat_segments(seg_start, seg_end)
+        out = np.full((a.shape[0], self.count), np.inf)
+        seg, ob, clear = self.near_pairs(a, b, limit)
+        out.reshape(-1)[seg * self.count + ob] = clear
+        return out.reshape(lead + (self.count,))
+
+    def near_pairs(self, a: np.ndarray, b: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sparse form of :meth:`clearance_within` for flat segments ``a, b`` ``(m, 3)``.
+
+        Returns ``(seg, ob, clear)``: the pairs not ruled out by the bounding
+        box test, in increasing ``(ob, seg)`` order, and their exact
+        clearances.  Every pair with a clearance below ``limit`` is included.
+        """
+        m, g = a.shape[0], self.count
+        if g == 0 or m == 0:
+            empty = np.zeros(0, dtype=np.intp)
+            return empty, empty, np.zeros(0)
+        reach = np.maximum(self.radius + float(limit), 0.0) + _PRUNE_SLACK
+        col = (slice(None), None)
+        lo = np.minimum(a, b)
+        hi = np.maximum(a, b)
+        # (g, m) boolean tests: cheap, and inner loops over the many segments.
+        keep = lo[:, 0] <= (self.cx + reach)[col]
+        keep &= hi[:, 0] >= (self.cx - reach)[col]
+        keep &= lo[:, 1] <= (self.cy + reach)[col]
+        keep &= hi[:, 1] >= (self.cy - reach)[col]
+        keep &= lo[:, 2] <= (self.z1 + reach)[col]
+        keep &= hi[:, 2] >= (self.z0 - reach)[col]
+        ob, seg = np.divmod(np.flatnonzero(keep), m)
+        if seg.size == 0:
+            return seg, ob, np.zeros(0)
+        a0 = a[seg]
+        d = b[seg]
+        d -= a0
+        best = _vertical_distance_sq(a0[:, 0] - self.cx[ob], a0[:, 1] - self.cy[ob], a0[:, 2], d[:, 0], d[:, 1],
+                                     d[:, 2], self.z0[ob], self.z1[ob])
+        clear = np.sqrt(best)
+        clear -= self.radius[ob]
+        return seg, ob, clear
+
+    @staticmethod
+    def _flat_segments(seg_start, seg_end):
+        a, b = np.broadcast_arrays(np.asarray(seg_start, dtype=float), np.asarray(seg_end, dtype=float))
+        if a.shape[-1:] != (3,):
+            raise ValueError(f"segment end points must have 3 components, got shape {a.shape}")
+        return a.reshape(-1, 3), b.reshape(-1, 3), a.shape[:-1]
 
 
 def obstacle_clearance(problem: PlanningProblem, seg_start: np.ndarray, seg_end: np.ndarray) -> np.ndarray:
@@ -412,10 +569,7 @@ def obstacle_clearance(problem: PlanningProblem, seg_start: np.ndarray, seg_end:
     smallest distance from each segment to each obstacle's surface (negative
     inside: minus the penetration depth of the core model).  Exact, not sampled.
     """
-    bottom, top, radius = problem.obstacle_arrays()
-    p0 = np.asarray(seg_start, dtype=float)[..., None, :]
-    p1 = np.asarray(seg_end, dtype=float)[..., None, :]
-    return segment_vertical_distance(p0, p1, bottom[:, 0], bottom[:, 1], bottom[:, 2], top[:, 2]) - radius
+    return ObstacleCores(problem).clearance(seg_start, seg_end)
 
 
 def point_clearance(problem: PlanningProblem, points: np.ndarray) -> np.ndarray:

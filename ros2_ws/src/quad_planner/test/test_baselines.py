@@ -86,6 +86,50 @@ def test_result_contract_on_a_generic_objective(name):
     assert res.cost < 5.0
 
 
+#: Registered optimisers known to break the evaluation budget of the base.py
+#: contract; strict, so the marker has to go when the optimiser is fixed.
+BUDGET_NAMES = NAMES
+
+
+class CountingSphere(ShiftedSphere):
+    """ShiftedSphere that also records the costs of every batch."""
+
+    def __init__(self, dim=6):
+        super().__init__(dim)
+        self.batches = []
+
+    def evaluate(self, X):
+        cost = super().evaluate(X)
+        self.batches.append(cost.copy())
+        return cost
+
+
+@pytest.mark.parametrize("name", BUDGET_NAMES)
+@pytest.mark.parametrize("iterations", [1, 2, 7, 50])
+def test_nfev_is_population_times_iterations(name, iterations):
+    """base.py: the initial population is iteration 0, so the budget is exactly nPop * MaxIt."""
+    minimize, config_cls = OPTIMIZERS[name]
+    cfg = dataclasses.replace(config_cls(), max_iterations=iterations, population_size=12)
+    obj = CountingSphere()
+    res = minimize(obj, cfg, np.random.default_rng(2))
+    assert res.nfev == obj.nfev == sum(len(c) for c in obj.batches) == 12 * iterations
+    assert res.nit == iterations and len(res.convergence) == iterations
+    # iteration 0 is the initial population: its entry is that batch's best
+    assert res.convergence[0] == obj.batches[0].min()
+    assert res.convergence[-1] == pytest.approx(res.cost)
+
+
+@pytest.mark.parametrize("name", BUDGET_NAMES)
+def test_paper_budget_on_the_real_cost(name, maps):
+    """The real objective counts every evaluation: nfev == nPop * MaxIt per optimiser run."""
+    _, config_cls = OPTIMIZERS[name]
+    cfg = config_cls()
+    r = plan(maps["small"], name, seed=1)
+    assert r.success, r.message
+    assert r.nfev == cfg.population_size * cfg.max_iterations * r.attempts
+    assert len(r.convergence) == cfg.max_iterations
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_same_seed_same_result(name):
     minimize, config_cls = OPTIMIZERS[name]

@@ -66,7 +66,8 @@ def test_successful_result_fields(small, small_result):
     assert r.max_curvature > 0 and math.isfinite(r.max_curvature)
     assert len(r.convergence) == FAST["max_iterations"] and r.nit == FAST["max_iterations"] * r.attempts
     assert np.all(np.diff(r.convergence) <= 0) and r.convergence[-1] == pytest.approx(r.cost)
-    assert r.nfev == FAST["population_size"] * (FAST["max_iterations"] + 1) * r.attempts
+    # base.py contract: the initial population is iteration 0
+    assert r.nfev == FAST["population_size"] * FAST["max_iterations"] * r.attempts
     assert r.planning_time > 0
     assert r.to_dict()["error_name"] == "SUCCESS"
 

@@ -2,7 +2,10 @@
 
 Generational GA on the box: tournament selection, simulated binary crossover
 (SBX, Deb & Agrawal) and polynomial mutation, both kept inside the bounds, and
-elitism (the best ``n_elite`` individuals survive unchanged).
+elitism (the best ``n_elite`` individuals survive unchanged, replacing the worst
+children). Like every optimiser here, the initial population is iteration 0 and each
+later generation evaluates ``population_size`` children, so a run costs exactly
+population_size * max_iterations evaluations.
 Paper budget (Table 3): MaxGen = 50, PopSize = 120.
 """
 from __future__ import annotations
@@ -106,26 +109,29 @@ def minimize(objective: Objective, config: Config, rng: np.random.Generator) -> 
     pop = uniform_population(objective, n, rng)
     cost = objective.evaluate(pop)
     nfev = n
-    n_children = n - n_elite
-    n_pairs = (n_children + 1) // 2
+    n_pairs = (n + 1) // 2
 
     generations = int(config.max_iterations)
     convergence = np.empty(generations)
     mean_cost = np.empty(generations)
     best_idx = int(np.argmin(cost))
     best_x, best_cost = pop[best_idx].copy(), float(cost[best_idx])
-    for gen in range(generations):
+    convergence[0], mean_cost[0] = best_cost, float(np.mean(cost))
+    for gen in range(1, generations):
         parents = _tournament(cost, 2 * n_pairs, config.tournament_size, rng)
         p1, p2 = pop[parents[:n_pairs]], pop[parents[n_pairs:]]
         c1, c2 = _sbx(p1, p2, lower, upper, config.sbx_eta, config.crossover_rate, rng)
-        children = np.concatenate([c1, c2])[:n_children]
+        children = np.concatenate([c1, c2])[:n]
         children = _polynomial_mutation(children, lower, upper, config.mutation_eta, mut_rate, rng)
         child_cost = objective.evaluate(children)
-        nfev += n_children
+        nfev += n
 
+        # Elites plus the best children: the n_elite worst children make room for the elites.
         elite = np.argsort(cost, kind="stable")[:n_elite]
-        pop = np.concatenate([pop[elite], children])
-        cost = np.concatenate([cost[elite], child_cost])
+        pool = np.concatenate([pop[elite], children])
+        pool_cost = np.concatenate([cost[elite], child_cost])
+        keep = np.argsort(pool_cost, kind="stable")[:n]
+        pop, cost = pool[keep], pool_cost[keep]
         best_idx = int(np.argmin(cost))
         if cost[best_idx] < best_cost:
             best_x, best_cost = pop[best_idx].copy(), float(cost[best_idx])

@@ -4,7 +4,8 @@ Global-best PSO with a linearly decreasing inertia weight (0.9 -> 0.4),
 acceleration constants ``c1 = c2 = 1.5``, velocity clamping to a fraction of
 the box width and position bounding (clip to the box; the velocity component
 that pushed a particle out is reversed so it does not stick to the wall).
-Paper budget (Table 3): MaxIt = 50, nPop = 120.
+Paper budget (Table 3): MaxIt = 50, nPop = 120, i.e. 6000 evaluations: as for
+every optimiser here (:mod:`.base`), the initial population is iteration 0.
 """
 from __future__ import annotations
 
@@ -21,10 +22,11 @@ __all__ = ["Config", "minimize"]
 class Config:
     """Standard PSO settings.
 
-    max_iterations: velocity/position updates (MaxIt).
+    max_iterations: iterations (MaxIt); the initial population is iteration 0,
+        followed by ``max_iterations - 1`` velocity/position updates.
     population_size: particles (nPop).
     c1, c2: cognitive and social acceleration constants (eq. 21).
-    w_start, w_end: inertia weight at the first and last iteration (linear).
+    w_start, w_end: inertia weight at the first and last update (linear).
     velocity_fraction: |v_j| <= velocity_fraction * (upper_j - lower_j).
     """
 
@@ -52,11 +54,18 @@ def minimize(objective: Objective, config: Config, rng: np.random.Generator) -> 
     g = int(np.argmin(pbest_cost))
     gbest_x, gbest_cost = pbest_x[g].copy(), float(pbest_cost[g])
 
+    # The initial population is iteration 0 (base.py contract), so a budget
+    # of max_iterations costs exactly population_size * max_iterations
+    # evaluations: the initial one and max_iterations - 1 updates.
     iterations = int(config.max_iterations)
     convergence = np.empty(iterations)
     mean_cost = np.empty(iterations)
-    for it in range(iterations):
-        frac = it / max(iterations - 1, 1)
+    convergence[0] = gbest_cost
+    mean_cost[0] = float(np.mean(cost))
+    n_updates = iterations - 1
+    for it in range(1, iterations):
+        # Linear inertia from w_start at the first update to w_end at the last.
+        frac = (it - 1) / max(n_updates - 1, 1)
         w = config.w_start + (config.w_end - config.w_start) * frac
         r1 = rng.random(x.shape)
         r2 = rng.random(x.shape)
