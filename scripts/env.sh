@@ -13,8 +13,13 @@ if [ ! -f "$ROOT/ros2_ws/install/local_setup.bash" ] || [ ! -x "$ROOT/.venv/bin/
 fi
 # shellcheck disable=SC1091
 . "$ROOT/scripts/env_common.sh"
+# colcon's setup files read unset variables: relax `set -u` of a strict caller while sourcing.
+_qs_nounset=$(set +o | grep nounset)
+set +u
 # shellcheck disable=SC1091
 if [ -n "${ZSH_VERSION:-}" ]; then . "$ROOT/ros2_ws/install/local_setup.zsh"; else . "$ROOT/ros2_ws/install/local_setup.bash"; fi
+eval "$_qs_nounset"
+unset _qs_nounset
 export QUADSTACK_ROOT="$ROOT"
 if ! command -v ros2 >/dev/null 2>&1; then
   export PATH="$PATH:$ROOT/scripts/ros2cli"

@@ -112,8 +112,9 @@ def test_env_sh_does_not_shadow_a_real_ros2(tmp_path):
 
 
 def test_env_sh_gives_rclpy_and_quad_msgs():
+    """From a clean environment, even under `set -euo pipefail` (test.sh's own strict mode)."""
     out = subprocess.run(['bash', '-c', f'env -u AMENT_PREFIX_PATH -u PYTHONPATH bash -c '
-                          f'"source {ROOT}/scripts/env.sh && python -c \'import rclpy, quad_msgs.msg; print(42)\' '
+                          f'"set -euo pipefail; source {ROOT}/scripts/env.sh && python -c \'import rclpy, quad_msgs.msg; print(42)\' '
                           f'&& echo $ROS_AUTOMATIC_DISCOVERY_RANGE"'],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
