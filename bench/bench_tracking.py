@@ -1,0 +1,423 @@
+#!/usr/bin/env python3
+"""Paper Table 4: spiral tracking under pulse torques, PID vs LQR vs LADRC (+ rotorpy SE3).
+
+Protocol (paper Section 5.3): every controller flies the same 3-D spiral (3 turns, radius 5 m,
+altitude 3 -> 10 m) on the same plant (quad_sim, RK4 at 1 kHz, rotor lag, true mass and
+inertia scaled by the scenario's unknown uncertainty) with the same four pulse torques, at the
+same control rate, starting in hover on the spiral's first point. Reported per controller:
+mean absolute error per axis over the whole flight (Table 4), maximum error per axis, and for
+each pulse the maximum error norm and the recovery time (quad_control.closed_loop.RecoveryBand:
+back within the pre-pulse mean error + 2 cm). The paper's numbers are printed alongside; they
+come from a different (unpublished) vehicle, spiral speed and pulse set, so only the ordering
+and the rough size are comparable.
+
+Two sensing conditions are flown with the same seed: "ideal" (exact odometry, the paper's
+setting; the Table 4 comparison) and "noisy" (white odometry noise with rotorpy's default
+motion-capture densities, quad_control.closed_loop.SensorNoise.from_density).
+A last row is an ablation: LADRC whose observers do not model the nominal motor lag.
+
+Outside baseline: rotorpy's SE3Control (Lee et al. geometric controller) with its own default
+gains, fed our vehicle's nominal parameters; its cmd_thrust / cmd_moment are our
+WrenchCommand's thrust / torque.
+
+Goals (printed with pass/fail, per sensing condition): LADRC's MAE at most half of the
+paper's LADRC MAE on every axis, and below rotorpy SE3's MAE on every axis.
+
+``--tune`` reruns the gain search that produced the defaults in quad_control's config
+dataclasses (and config/controllers.yaml): the same compass search from hand-set gains of
+comparable bandwidth (TUNE_START), with the same budget of flights and the same acceptance
+rule for every controller, on a *tuning* scenario that differs from the benchmark (nominal
+and lighter plants instead of the benchmark's heavier one, other pulse times, signs and axes,
+1.5 turns of the spiral in 20 s), so the benchmark itself is never tuned on. The tuning
+flights have odometry noise (other seeds): without it every gain grows towards the stability
+limit of the noise-free model and the pulses stop mattering. The cost is the summed per-axis
+MAE of the true position, averaged over the two tuning flights, plus a penalty unless a 1 m
+step from hover (nominal plant) settles without crash or tilt beyond the cascade's limit.
+
+Run:  /tmp/probe/bin/python bench/bench_tracking.py            (under a minute)
+      /tmp/probe/bin/python bench/bench_tracking.py --tune     (about 30 min per controller)
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+for pkg in ("quad_control", "quad_sim"):
+    path = os.path.join(ROOT, "ros2_ws", "src", pkg)
+    if path not in sys.path:
+        sys.path.insert(0, path)
+
+import numpy as np  # noqa: E402
+
+from quad_control.closed_loop import SensorNoise, fly, tracking_metrics  # noqa: E402
+from quad_control.references import Hover  # noqa: E402
+from quad_control.registry import make_controller  # noqa: E402
+from quad_control.scenario import load_scenario, scenario_from_dict  # noqa: E402
+from quad_sim.disturbance import schedule_from_dict  # noqa: E402
+from quad_sim.dynamics import Simulator  # noqa: E402
+from quad_sim.state import QuadState, WrenchCommand  # noqa: E402
+from quad_sim.vehicle import ROTOR_SPIN, hover_rotor_speed, rotor_positions  # noqa: E402
+
+DEFAULT_SCENARIO = os.path.join(HERE, "scenarios", "paper_spiral.yaml")
+
+#: Paper Table 4, MAE in m for x, y, z.
+PAPER_MAE = {"pid": (0.1551, 0.1065, 0.0255), "lqr": (0.1126, 0.0830, 0.0210),
+             "ladrc": (0.1035, 0.0789, 0.0143)}
+LABELS = {"pid": "PID", "lqr": "LQR", "ladrc": "LADRC", "se3": "SE3 (rotorpy)"}
+
+
+class RotorpySE3:
+    """rotorpy.controllers.quadrotor_control.SE3Control behind our Controller interface."""
+
+    name = "se3"
+
+    def __init__(self, vehicle, rate_hz: float = 250.0) -> None:
+        from rotorpy.controllers.quadrotor_control import SE3Control
+
+        nominal = vehicle.nominal()
+        pos = rotor_positions(nominal)
+        ixx, iyy, izz = nominal.inertia
+        params = {
+            "mass": nominal.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz,
+            "Ixy": 0.0, "Ixz": 0.0, "Iyz": 0.0,
+            # rotorpy's parasitic drag is quadratic; SE3Control only stores these.
+            "c_Dx": 0.0, "c_Dy": 0.0, "c_Dz": 0.0,
+            "num_rotors": 4,
+            "rotor_pos": {f"r{i + 1}": pos[i] for i in range(4)},
+            "rotor_directions": np.array(ROTOR_SPIN),
+            "rotor_speed_min": nominal.rotor_speed_min, "rotor_speed_max": nominal.rotor_speed_max,
+            "k_eta": nominal.thrust_coefficient, "k_m": nominal.drag_coefficient,
+            "k_d": 0.0, "k_z": 0.0, "k_flap": 0.0,
+            "tau_m": nominal.motor_time_constant,
+        }
+        self._controller = SE3Control(params)
+        self._controller.g = nominal.gravity
+        self.rate_hz = rate_hz
+
+    def reset(self) -> None:
+        """SE3Control keeps no state."""
+
+    def update(self, t, state, reference):
+        flat = {"x": reference.position, "x_dot": reference.velocity,
+                "x_ddot": reference.acceleration, "x_dddot": np.zeros(3),
+                "x_ddddot": np.zeros(3), "yaw": reference.yaw, "yaw_dot": reference.yaw_rate}
+        out = self._controller.update(t, {"x": state.position, "v": state.velocity,
+                                          "q": state.quaternion, "w": state.angular_velocity},
+                                      flat)
+        return WrenchCommand(thrust=float(out["cmd_thrust"]), torque=out["cmd_moment"])
+
+
+def build(name, vehicle, rate_hz, overrides=None):
+    if name == "se3":
+        return RotorpySE3(vehicle, rate_hz)
+    return make_controller(name, vehicle, rate_hz, overrides)
+
+
+def evaluate(scenario, name, overrides=None, duration=None, noise=None, seed=None):
+    controller = build(name, scenario.vehicle, scenario.control_rate_hz, overrides)
+    reference = scenario.reference() if duration is None else scenario.reference(duration=duration)
+    rng = np.random.default_rng(seed) if noise is not None else None
+    t0 = time.perf_counter()
+    log = scenario.fly(controller, reference, noise=noise, rng=rng)
+    wall = time.perf_counter() - t0
+    return tracking_metrics(log, scenario.pulses), log, wall
+
+
+# --- tuning -------------------------------------------------------------------------------
+#: Gains searched per controller (same count of knobs within +-1, same budget of flights).
+TUNE_KNOBS = {
+    "pid": ("kp_xy", "ki_xy", "kd_xy", "kp_z", "ki_z", "kd_z", "kp_rp", "ki_rp", "kd_rp",
+            "kp_yaw", "kd_yaw", "d_cutoff_pos_hz", "d_cutoff_att_hz"),
+    "lqr": ("q_pos_xy", "q_vel_xy", "q_int_xy", "q_pos_z", "q_vel_z", "q_int_z", "q_att_rp",
+            "q_rate_rp", "r_torque_rp", "q_att_yaw", "r_torque_yaw", "rate_cutoff_pos_hz",
+            "rate_cutoff_att_hz"),
+    "ladrc": ("omega_c_xy", "omega_o_xy", "omega_c_z", "omega_o_z", "omega_c_rp", "omega_o_rp",
+              "omega_c_yaw", "omega_o_yaw", "b0_scale"),
+}
+
+#: Where the search starts: hand-set gains of comparable loop bandwidths (position loops
+#: about 2-3 rad/s, attitude loops about 14 rad/s), the state before any tuning.
+TUNE_START = {
+    "pid": {"kp_xy": 4.0, "ki_xy": 1.0, "kd_xy": 3.6, "kp_z": 6.0, "ki_z": 3.0, "kd_z": 4.5,
+            "kp_rp": 200.0, "ki_rp": 50.0, "kd_rp": 24.0, "kp_yaw": 40.0, "kd_yaw": 10.0,
+            "d_cutoff_pos_hz": 30.0, "d_cutoff_att_hz": 60.0},
+    "lqr": {"q_pos_xy": 20.0, "q_vel_xy": 4.0, "q_int_xy": 4.0, "q_pos_z": 40.0, "q_vel_z": 4.0,
+            "q_int_z": 10.0, "q_att_rp": 4.0, "q_rate_rp": 0.05, "r_torque_rp": 50.0,
+            "q_att_yaw": 4.0, "r_torque_yaw": 50.0, "rate_cutoff_pos_hz": 30.0,
+            "rate_cutoff_att_hz": 60.0},
+    "ladrc": {"omega_c_xy": 2.5, "omega_o_xy": 10.0, "omega_c_z": 3.0, "omega_o_z": 12.0,
+              "omega_c_rp": 14.0, "omega_o_rp": 40.0, "omega_c_yaw": 6.0, "omega_o_yaw": 20.0,
+              "b0_scale": 1.0},
+}
+
+#: A step must lower the tuning cost by this fraction to be kept, so no gain drifts to an
+#: extreme for a negligible gain in the cost.
+TUNE_MIN_IMPROVEMENT = 0.005
+
+TUNING_PULSES = {"pulses": [
+    {"start": 4.0, "duration": 0.3, "torque": [-0.9, 0.0, 0.0]},
+    {"start": 8.0, "duration": 0.3, "torque": [0.0, 0.9, 0.0]},
+    {"start": 12.0, "duration": 0.5, "torque": [0.0, 0.0, -0.12]},
+    {"start": 16.0, "duration": 0.3, "torque": [0.65, 0.65, 0.0]},
+]}
+
+
+def tuning_scenarios(benchmark):
+    """Two tuning plants: nominal, and 10 % lighter / 15 % less inertia (the benchmark's plant
+    is heavier), other pulses, and 1.5 spiral turns in 20 s (about the benchmark's speed)."""
+    out = []
+    for mass_scale, inertia_scale in ((1.0, 1.0), (0.9, 0.85)):
+        base = benchmark.vehicle.replace(mass_scale=mass_scale, inertia_scale=inertia_scale)
+        out.append(type(benchmark)(vehicle=base, spiral=benchmark.spiral.__class__(
+            **{**benchmark.spiral.__dict__, "turns": 1.5, "z_end": 6.5, "duration": 20.0,
+               "ramp_time": 3.0}),
+            control_rate_hz=benchmark.control_rate_hz,
+            schedule=schedule_from_dict(TUNING_PULSES), source="tuning"))
+    return out
+
+
+#: Seeds of the odometry noise in the two tuning flights (the benchmark uses BENCH_SEED).
+TUNING_SEEDS = (11, 12)
+BENCH_SEED = 0
+
+
+#: Large-transient check of every tuning evaluation: from hover 1 m away (horizontally) to
+#: the set-point on the nominal plant; penalised if it crashes, tilts beyond the cascade's
+#: tilt limit or has not settled at the end.
+STEP_OFFSET = (0.8, -0.6, 0.0)
+STEP_DURATION = 5.0
+STEP_SETTLED = 0.02   # m
+
+
+def step_penalty(scenario, name, overrides):
+    """0 for a clean 1 m step response, else the size of the violations (crash: 1)."""
+    vehicle = scenario.vehicle
+    target = np.array([0.0, 0.0, 3.0])
+    start = QuadState.at_rest(target + np.array(STEP_OFFSET), 0.0, [hover_rotor_speed(vehicle)] * 4)
+    controller = build(name, vehicle, scenario.control_rate_hz, overrides)
+    log = fly(Simulator(vehicle, initial_state=start), controller, Hover(target), STEP_DURATION,
+              scenario.control_rate_hz)
+    if log.crashed:
+        return 1.0
+    tilt = float(np.abs(log.euler[:, :2]).max())
+    final = float(np.linalg.norm(log.error[-1]))
+    return (max(0.0, tilt - controller.config.max_tilt) + max(0.0, final - STEP_SETTLED))
+
+
+def tuning_cost(scenarios, name, overrides):
+    """Mean over the tuning flights of the summed per-axis MAE of the *true* position, with
+    odometry noise (rotorpy mocap densities) so that gains cannot grow without bound; a
+    crash adds 10 m; plus the 1 m step-response penalty (``step_penalty``)."""
+    total = 0.0
+    noise = SensorNoise.from_density(scenarios[0].control_rate_hz)
+    for sc, seed in zip(scenarios, TUNING_SEEDS):
+        try:
+            m, log, _ = evaluate(sc, name, overrides, noise=noise, seed=seed)
+        except ValueError:
+            return math.inf
+        total += float(np.sum(m.mae)) + (10.0 if log.crashed else 0.0)
+    return total / len(scenarios) + step_penalty(scenarios[0], name, overrides)
+
+
+def compass_search(name, scenarios, budget, start=None, log_every=True):
+    """Multiplicative compass search over TUNE_KNOBS[name] from ``start`` (TUNE_START).
+
+    Each knob in turn is multiplied by f and by 1/f; a step that lowers the cost by at least
+    TUNE_MIN_IMPROVEMENT is kept at once. After a sweep without improvement f <- sqrt(f).
+    Stops after ``budget`` evaluations (pairs of tuning flights) or when f < 1.05.
+    """
+    x = dict(TUNE_START[name] if start is None else start)
+    best = tuning_cost(scenarios, name, x)
+    evals = 1
+    factor = 1.6
+    print(f"[{name}] start cost {best:.5f}", flush=True)
+    while evals < budget and factor > 1.05:
+        improved = False
+        for k in TUNE_KNOBS[name]:
+            for f in (factor, 1.0 / factor):
+                if evals >= budget:
+                    break
+                trial = dict(x)
+                trial[k] = x[k] * f
+                cost = tuning_cost(scenarios, name, trial)
+                evals += 1
+                if cost < best * (1.0 - TUNE_MIN_IMPROVEMENT):
+                    best, x, improved = cost, trial, True
+                    if log_every:
+                        print(f"[{name}] eval {evals:3d} cost {best:.5f} {k}={trial[k]:.4g}", flush=True)
+                    break
+        if not improved:
+            factor = math.sqrt(factor)
+    return x, best, evals
+
+
+def run_tuning(benchmark, names, budget):
+    scenarios = tuning_scenarios(benchmark)
+    for name in names:
+        x, cost, evals = compass_search(name, scenarios, budget)
+        print(f"\n[{name}] best tuning cost {cost:.5f} after {evals} evaluations; gains:")
+        for k, v in x.items():
+            print(f"    {k}: {v:.4g}")
+
+
+# --- report -------------------------------------------------------------------------------
+#: Rows of the report: label -> (controller name, config overrides).
+ROWS = {
+    "pid": ("pid", None),
+    "lqr": ("lqr", None),
+    "ladrc": ("ladrc", None),
+    "se3": ("se3", None),
+    # Ablation: LADRC whose observers do not model the motor lag.
+    "ladrc_nolag": ("ladrc", {"eso_actuator_lag": False}),
+}
+LABELS["ladrc_nolag"] = "LADRC no-lag"
+CONDITIONS = ("ideal", "noisy")
+
+
+def fmt(v, width=8, digits=4):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "n/a".rjust(width)
+    return f"{v:{width}.{digits}f}"
+
+
+def pulse_table(scenario, results, condition):
+    header = f"  {'controller':<15}"
+    for p in scenario.pulses:
+        axes = "".join(a for a, tq in zip("xyz", p.torque) if tq != 0.0) or "f"
+        header += f"{f't={p.start:g}s tau_{axes}':>19}"
+    print(header)
+    for row, res in results.items():
+        m = res[condition][0]
+        line = f"  {LABELS[row]:<15}"
+        for pr in m.pulses:
+            rec = "never" if math.isnan(pr.recovery_time) else f"{pr.recovery_time:.2f}"
+            line += f"{pr.max_error:>11.3f} /{rec:>6}"
+        print(line)
+
+
+def goals(results, condition):
+    ok_all = True
+    lad = results.get("ladrc")
+    if not lad:
+        return ok_all
+    mae = lad[condition][0].mae
+    for i, axis in enumerate("xyz"):
+        goal = 0.5 * PAPER_MAE["ladrc"][i]
+        ratio = mae[i] / goal
+        ok = ratio <= 1.0
+        ok_all &= ok
+        print(f"  [{condition}] LADRC MAE {axis} <= 0.5 x paper LADRC: {mae[i]:.4f} vs {goal:.4f}  "
+              f"ratio {ratio:5.2f}  {'PASS' if ok else 'FAIL'}")
+    if "se3" in results:
+        for i, axis in enumerate("xyz"):
+            se3 = results["se3"][condition][0].mae[i]
+            ratio = mae[i] / se3
+            ok = ratio < 1.0
+            ok_all &= ok
+            print(f"  [{condition}] LADRC MAE {axis} <  SE3 (rotorpy) MAE:    {mae[i]:.4f} vs {se3:.4f}  "
+                  f"ratio {ratio:5.2f}  {'PASS' if ok else 'FAIL'}")
+    return ok_all
+
+
+def report(scenario, results, noise):
+    sp = scenario.spiral
+    v = scenario.vehicle
+    print(f"Scenario {os.path.relpath(scenario.source, ROOT) if scenario.source else ''}: spiral "
+          f"{sp.turns:g} turns, R {sp.radius:g} m, z {sp.z_start:g}->{sp.z_end:g} m, {sp.duration:g} s; "
+          f"{len(scenario.pulses)} torque pulses; true mass x{v.mass_scale:g}, inertia "
+          f"x{v.inertia_scale:g} (unknown to the controllers); control {scenario.control_rate_hz:g} Hz; "
+          f"plant RK4 1 kHz with rotor lag")
+    print("ideal = exact odometry (the paper's setting); noisy = odometry with white noise of "
+          f"rotorpy's mocap densities (sigma {noise.position * 1000:.1f} mm, "
+          f"{noise.velocity * 100:.1f} cm/s, {math.degrees(noise.attitude):.2f} deg, "
+          f"{noise.angular_velocity:.4f} rad/s), seed {BENCH_SEED}")
+    print()
+    print(f"MAE per axis (m), whole flight")
+    print(f"{'controller':<15}|{'ideal x':>8}{'y':>8}{'z':>8} |{'noisy x':>8}{'y':>8}{'z':>8} |"
+          f"{'paper x':>8}{'y':>8}{'z':>8} | max|e| ideal x    y      z | crashed | wall s")
+    for row, res in results.items():
+        mi, li = res["ideal"][0], res["ideal"][1]
+        mn, ln = res["noisy"][0], res["noisy"][1]
+        paper = PAPER_MAE.get(row)
+        pp = "".join(fmt(p) for p in paper) if paper else " " * 24
+        crashed = ",".join(c for c in CONDITIONS if res[c][1].crashed) or "no"
+        wall = res["ideal"][2] + res["noisy"][2]
+        print(f"{LABELS[row]:<15}|{fmt(mi.mae[0])}{fmt(mi.mae[1])}{fmt(mi.mae[2])} |"
+              f"{fmt(mn.mae[0])}{fmt(mn.mae[1])}{fmt(mn.mae[2])} |{pp} | "
+              f"{mi.max_error[0]:11.4f}{mi.max_error[1]:7.4f}{mi.max_error[2]:7.4f} | {crashed:>7} | {wall:6.1f}")
+    print()
+    lad = results.get("ladrc")
+    if lad:
+        print("MAE reduction of LADRC (x, y, z):  ideal | noisy | paper")
+        for other in ("pid", "lqr", "se3"):
+            if other not in results:
+                continue
+            line = f"  vs {LABELS[other]:<13}"
+            for c in CONDITIONS:
+                line += "".join(f"{100.0 * (1.0 - lad[c][0].mae[i] / results[other][c][0].mae[i]):7.1f}%"
+                                for i in range(3)) + " |"
+            if other in PAPER_MAE:
+                line += "".join(f"{100.0 * (1.0 - PAPER_MAE['ladrc'][i] / PAPER_MAE[other][i]):7.1f}%"
+                                for i in range(3))
+            print(line)
+        print()
+    for c in CONDITIONS:
+        print(f"Per pulse [{c}]: max error norm (m) / recovery time (s) "
+              "[recovered: back within pre-pulse mean error + 2 cm]")
+        pulse_table(scenario, results, c)
+        print()
+    print("Goals")
+    ok = {c: goals(results, c) for c in CONDITIONS}
+    print("  all goals: " + ", ".join(f"{c} {'PASS' if ok[c] else 'FAIL'}" for c in CONDITIONS))
+    return ok
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog="See the module docstring for the protocol.")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="scenario YAML (default: %(default)s)")
+    parser.add_argument("--controllers", default=",".join(ROWS),
+                        help=f"comma-separated subset of {','.join(ROWS)} (default: all)")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="override the spiral duration, s (default: the scenario's)")
+    parser.add_argument("--tune", action="store_true", help="rerun the gain search instead of the benchmark")
+    parser.add_argument("--budget", type=int, default=240,
+                        help="tuning: evaluations (pairs of tuning flights) per controller (default: %(default)s)")
+    args = parser.parse_args(argv)
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    bad = [n for n in names if n not in ROWS]
+    if bad:
+        parser.error(f"unknown controller(s) {bad}; valid: {list(ROWS)}")
+    scenario = load_scenario(args.scenario)
+    if args.tune:
+        run_tuning(scenario, [n for n in names if n in TUNE_KNOBS], args.budget)
+        return 0
+    if args.duration is not None:
+        scenario = scenario_from_dict({
+            "vehicle": scenario.vehicle.to_dict(),
+            "spiral": {**scenario.spiral.__dict__, "duration": args.duration},
+            "control_rate_hz": scenario.control_rate_hz,
+            "disturbances": {"pulses": [{"start": p.start, "duration": p.duration,
+                                         "force": list(p.force), "torque": list(p.torque)}
+                                        for p in scenario.pulses]}}, source=scenario.source)
+    noise = SensorNoise.from_density(scenario.control_rate_hz)
+    results = {}
+    for row in names:
+        name, overrides = ROWS[row]
+        results[row] = {}
+        for c in CONDITIONS:
+            m, log, wall = evaluate(scenario, name, overrides, noise=noise if c == "noisy" else None,
+                                    seed=BENCH_SEED)
+            results[row][c] = (m, log, wall)
+    report(scenario, results, noise)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

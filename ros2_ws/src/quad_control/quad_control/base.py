@@ -1,0 +1,404 @@
+"""The controller interface and the cascade shared by every controller.
+
+Conventions (REP-103, same as ``quad_sim.state``):
+  * world frame "world": ENU, z up, gravity along -z;
+  * body frame "base_link": FLU (x forward, y left, z up);
+  * quaternions [x, y, z, w]; attitude angles are Z-Y-X Euler angles (roll, pitch, yaw),
+    R = Rz(yaw) Ry(pitch) Rx(roll), rad.
+
+The paper writes its model in a z-down frame (eq. 5: ``z'' = g - U1 cos(phi) cos(theta) / m``).
+In ENU/FLU the same physics reads ``z'' = U1 cos(phi) cos(theta) / m - g`` and, for small angles,
+``x'' = g * pitch`` and ``y'' = -g * roll`` (a positive FLU roll lifts the left side and pushes
+the vehicle towards -y). The cascade below inverts the full (not linearised) thrust direction.
+
+Shared cascade (only the loop laws differ between PID, LQR and LADRC):
+
+1. position law (per controller, 3 channels x, y, z)  -> desired acceleration a (world, m/s^2);
+2. :class:`ThrustAttitudeCascade.attitude_setpoint`: thrust vector F = m0 (a + g e_z) with tilt
+   and thrust limits; collective thrust = F projected on the current body z axis; desired roll
+   and pitch are the exact Z-Y-X angles whose body z axis is parallel to F at the measured
+   yaw (the yaw set-point is the reference yaw);
+3. attitude law (per controller, 3 channels roll, pitch, yaw) -> desired angular acceleration
+   alpha (body, rad/s^2);
+4. :class:`ThrustAttitudeCascade.torque`: tau = J0 alpha + omega x J0 omega (nominal inertia J0,
+   gyroscopic term fed forward), clipped per axis.
+
+Each law is told the *realised* value of its output after the cascade's limits (``commit``),
+so integrators stop winding up and observers see what was really commanded.
+
+The attitude laws treat body rates (p, q, r) as the Euler angle rates (the paper's small-angle
+kinematics, eq. 15); the yaw angle is unwrapped so that every channel sees a continuous signal.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from quad_sim.state import QuadState, WrenchCommand
+
+DEFAULT_RATE_HZ = 250.0
+
+
+def _vec3(value, name: str) -> np.ndarray:
+    arr = np.array(value, dtype=float).reshape(-1)
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must have 3 elements, got shape {np.shape(value)}")
+    arr.setflags(write=False)
+    return arr
+
+
+def wrap_angle(angle):
+    """Wrap an angle (rad, scalar or array) into [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Desired flat outputs at one instant, world ENU.
+
+    Attributes:
+        position: (3,) m.
+        velocity: (3,) m/s, time derivative of ``position`` (feed-forward).
+        acceleration: (3,) m/s^2, second derivative of ``position`` (feed-forward).
+        yaw: rad, heading about world +z (0 faces east / world +x).
+        yaw_rate: rad/s.
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    yaw: float = 0.0
+    yaw_rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _vec3(self.position, "position"))
+        object.__setattr__(self, "velocity", _vec3(self.velocity, "velocity"))
+        object.__setattr__(self, "acceleration", _vec3(self.acceleration, "acceleration"))
+        object.__setattr__(self, "yaw", float(self.yaw))
+        object.__setattr__(self, "yaw_rate", float(self.yaw_rate))
+
+    def is_finite(self) -> bool:
+        return bool(np.all(np.isfinite(self.position)) and np.all(np.isfinite(self.velocity))
+                    and np.all(np.isfinite(self.acceleration))
+                    and math.isfinite(self.yaw) and math.isfinite(self.yaw_rate))
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What every controller offers (and all a node needs).
+
+    ``update`` is called once per control period (``1 / rate_hz`` s, default 250 Hz) with the
+    latest state; the command is held by the plant until the next call (zero-order hold).
+    A state or reference with a non-finite entry never yields a non-finite command: the
+    controller returns its safe command (nominal hover thrust, zero torque; see
+    :meth:`CascadeController.safe_command`), leaves its internal state untouched and counts the
+    event in ``invalid_inputs``.
+    """
+
+    rate_hz: float
+
+    def reset(self) -> None:
+        """Forget all internal state (integrators, filters, observers, yaw unwrapping)."""
+
+    def update(self, t: float, state: QuadState, reference: Reference) -> WrenchCommand:
+        """Command for time ``t`` (s) from the measured ``state`` and the ``reference``."""
+
+
+def _f(default, unit: str, doc: str):
+    """Dataclass field carrying its unit and description (used for the ROS parameter table)."""
+    return field(default=default, metadata={"unit": unit, "description": doc})
+
+
+@dataclass(frozen=True)
+class CascadeConfig:
+    """Limits of the shared cascade, identical in meaning for every controller."""
+
+    max_tilt: float = _f(0.6, "rad", "largest angle between the thrust vector and world +z")
+    max_acceleration_xy: float = _f(6.0, "m/s^2", "horizontal desired-acceleration limit")
+    max_acceleration_z: float = _f(6.0, "m/s^2", "vertical desired-acceleration limit (both signs)")
+    min_thrust_fraction: float = _f(0.05, "1", "lowest collective thrust, fraction of max_thrust")
+    max_thrust_fraction: float = _f(0.95, "1", "highest collective thrust, fraction of max_thrust")
+    max_angular_acceleration_rp: float = _f(80.0, "rad/s^2",
+                                            "roll/pitch angular-acceleration limit")
+    max_angular_acceleration_yaw: float = _f(4.0, "rad/s^2", "yaw angular-acceleration limit")
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (bool, str)):
+                continue
+            if not math.isfinite(float(value)):
+                raise ValueError(f"{f.name}: must be finite, got {value!r}")
+        if not 0.0 < self.max_tilt < math.pi / 2:
+            raise ValueError(f"max_tilt: must be in (0, pi/2) rad, got {self.max_tilt!r}")
+        if not 0.0 <= self.min_thrust_fraction < self.max_thrust_fraction <= 1.0:
+            raise ValueError("thrust fractions: need 0 <= min_thrust_fraction < "
+                             f"max_thrust_fraction <= 1, got {self.min_thrust_fraction!r}, "
+                             f"{self.max_thrust_fraction!r}")
+        for name in ("max_acceleration_xy", "max_acceleration_z", "max_angular_acceleration_rp",
+                     "max_angular_acceleration_yaw"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+
+
+def check_positive(config, names) -> None:
+    """Raise ValueError unless every named field of ``config`` is > 0."""
+    for name in names:
+        if getattr(config, name) <= 0.0:
+            raise ValueError(f"{name}: must be > 0, got {getattr(config, name)!r}")
+
+
+def check_nonnegative(config, names) -> None:
+    for name in names:
+        if getattr(config, name) < 0.0:
+            raise ValueError(f"{name}: must be >= 0, got {getattr(config, name)!r}")
+
+
+@dataclass(frozen=True)
+class AttitudeSetpoint:
+    """Output of the thrust-direction mapping.
+
+    Attributes:
+        thrust: N, collective thrust command (limited).
+        attitude: (3,) rad, desired roll, pitch, yaw (Z-Y-X).
+        acceleration: (3,) m/s^2, world acceleration the limited thrust vector stands for
+            (what the position law obtained after the limits; used for anti-windup).
+        thrust_vector: (3,) N, limited desired thrust vector, world ENU.
+        thrust_acceleration: (3,) m/s^2, acceleration the commanded thrust produces along the
+            *current* body z axis under the nominal model, (thrust / m0) R e_z - g e_z. Unlike
+            ``acceleration`` it does not assume the attitude loop has already reached its
+            set-point, so an observer fed with it does not mistake attitude lag for disturbance.
+    """
+
+    thrust: float
+    attitude: np.ndarray
+    acceleration: np.ndarray
+    thrust_vector: np.ndarray
+    thrust_acceleration: np.ndarray
+
+
+class ThrustAttitudeCascade:
+    """Nominal-model mappings between the loop laws and the wrench (see the module docstring).
+
+    Args:
+        vehicle: nominal vehicle parameters (``mass``, ``inertia``, ``gravity``, ``max_thrust``).
+        limits: :class:`CascadeConfig`.
+    """
+
+    def __init__(self, vehicle, limits: CascadeConfig) -> None:
+        self.mass = float(vehicle.mass)
+        self.gravity = float(vehicle.gravity)
+        self.inertia = np.array(vehicle.inertia, dtype=float)
+        self.max_thrust = float(vehicle.max_thrust)
+        self.limits = limits
+        self.thrust_range = (limits.min_thrust_fraction * self.max_thrust,
+                             limits.max_thrust_fraction * self.max_thrust)
+        self.alpha_limit = np.array([limits.max_angular_acceleration_rp,
+                                     limits.max_angular_acceleration_rp,
+                                     limits.max_angular_acceleration_yaw])
+        self.accel_limit = np.array([limits.max_acceleration_xy, limits.max_acceleration_xy,
+                                     limits.max_acceleration_z])
+
+    @property
+    def hover_thrust(self) -> float:
+        return self.mass * self.gravity
+
+    def attitude_setpoint(self, acceleration, yaw: float, rotation: np.ndarray) -> AttitudeSetpoint:
+        """Thrust and roll/pitch set-point realising ``acceleration`` (world, m/s^2).
+
+        ``yaw`` (rad) is the heading at which the tilt is solved; the controllers pass the
+        *measured* yaw, so the thrust direction is right even while the yaw channel still
+        lags its reference (the yaw set-point itself is handled by the attitude law).
+        ``rotation`` is the current body->world rotation; the collective thrust is the desired
+        thrust vector projected on the current body z axis, so a vehicle that is still turning
+        does not push hard in the wrong direction.
+        """
+        a = np.clip(np.asarray(acceleration, dtype=float), -self.accel_limit, self.accel_limit)
+        lo, hi = self.thrust_range
+        fz = self.mass * (a[2] + self.gravity)
+        # Altitude keeps priority: the vertical component is limited first, the horizontal
+        # one then shrinks to respect the tilt limit and the thrust ceiling.
+        fz = min(max(fz, lo * math.cos(self.limits.max_tilt), 1e-3 * self.hover_thrust), hi)
+        fxy = self.mass * a[:2]
+        nxy = math.hypot(fxy[0], fxy[1])
+        max_xy = min(fz * math.tan(self.limits.max_tilt), math.sqrt(max(hi * hi - fz * fz, 0.0)))
+        if nxy > max_xy:
+            fxy = fxy * (max_xy / nxy)
+        force = np.array([fxy[0], fxy[1], fz])
+        realised = force / self.mass - np.array([0.0, 0.0, self.gravity])
+
+        # Exact Z-Y-X angles with R e_z parallel to the force: in the yaw-aligned frame
+        # n = Rz(-yaw) F / |F| = [cos(roll) sin(pitch), -sin(roll), cos(roll) cos(pitch)].
+        c, s = math.cos(yaw), math.sin(yaw)
+        n = np.array([c * force[0] + s * force[1], -s * force[0] + c * force[1], force[2]])
+        n = n / np.linalg.norm(n)
+        roll = math.atan2(-n[1], math.hypot(n[0], n[2]))
+        pitch = math.atan2(n[0], n[2])
+
+        body_z = rotation[:, 2]
+        thrust = min(max(float(force @ body_z), lo), hi)
+        achieved = (thrust / self.mass) * body_z - np.array([0.0, 0.0, self.gravity])
+        return AttitudeSetpoint(thrust=thrust, attitude=np.array([roll, pitch, yaw]),
+                                acceleration=realised, thrust_vector=force,
+                                thrust_acceleration=achieved)
+
+    def torque(self, angular_acceleration, angular_velocity) -> tuple[np.ndarray, np.ndarray]:
+        """Body torque (3,) N*m for a desired body angular acceleration (rad/s^2).
+
+        Returns ``(torque, realised_angular_acceleration)`` after the per-axis limits.
+        """
+        alpha = np.clip(np.asarray(angular_acceleration, dtype=float), -self.alpha_limit,
+                        self.alpha_limit)
+        w = np.asarray(angular_velocity, dtype=float)
+        jw = self.inertia * w
+        # Written out: np.cross costs more than the rest of the control law at this size.
+        gyro = np.array([w[1] * jw[2] - w[2] * jw[1], w[2] * jw[0] - w[0] * jw[2],
+                         w[0] * jw[1] - w[1] * jw[0]])
+        return self.inertia * alpha + gyro, alpha
+
+
+class CascadeController:
+    """Base class: runs the shared cascade; subclasses supply the position and attitude laws.
+
+    Subclasses implement
+
+    * ``_position_law(position, velocity, reference) -> (3,)`` desired world acceleration and
+      ``_position_commit(setpoint)`` (the :class:`AttitudeSetpoint` it turned into);
+    * ``_attitude_law(attitude, rates, attitude_ref, rate_ref) -> (3,)`` desired body angular
+      acceleration and ``_attitude_commit(realised)``;
+    * ``_reset_laws()``.
+
+    Angles passed to the attitude law are [roll, pitch, unwrapped yaw] (rad); the reference yaw
+    is shifted by whole turns to lie within pi of the measured one.
+    """
+
+    name = "cascade"
+
+    def __init__(self, vehicle, config, rate_hz: float = DEFAULT_RATE_HZ) -> None:
+        rate_hz = float(rate_hz)
+        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+            raise ValueError(f"rate_hz: must be > 0, got {rate_hz!r}")
+        self.rate_hz = rate_hz
+        self.dt = 1.0 / rate_hz
+        self.config = config
+        self.invalid_inputs = 0
+        self._yaw_prev = None
+        self._yaw_turns = 0.0
+        self.set_vehicle(vehicle)
+
+    # --- vehicle -------------------------------------------------------------------------
+    def set_vehicle(self, vehicle) -> None:
+        """Use new nominal vehicle parameters (the model uncertainty scales are ignored)."""
+        nominal = vehicle.nominal() if hasattr(vehicle, "nominal") else vehicle
+        self.vehicle = nominal
+        self.cascade = ThrustAttitudeCascade(nominal, self.config)
+        self._configure()
+        self.reset()
+
+    def _configure(self) -> None:
+        """Derive gains and discretisations from ``self.vehicle``, ``self.config``, ``self.dt``."""
+
+    # --- interface -----------------------------------------------------------------------
+    def reset(self) -> None:
+        self._yaw_prev = None
+        self._yaw_turns = 0.0
+        self.invalid_inputs = 0
+        self._reset_laws()
+
+    def safe_command(self) -> WrenchCommand:
+        """Nominal hover thrust and zero torque: what is sent when the inputs are unusable."""
+        return WrenchCommand(thrust=self.cascade.hover_thrust, torque=(0.0, 0.0, 0.0))
+
+    def update(self, t: float, state: QuadState, reference: Reference) -> WrenchCommand:
+        """Wrench command (thrust N along body +z, torque N*m body FLU) for this period."""
+        position = np.asarray(state.position, dtype=float)
+        velocity = np.asarray(state.velocity, dtype=float)
+        quaternion = np.asarray(state.quaternion, dtype=float)
+        rates = np.asarray(state.angular_velocity, dtype=float)
+        # One sum is finite iff every term is (a NaN or inf anywhere propagates).
+        total = float(position.sum() + velocity.sum() + quaternion.sum() + rates.sum())
+        finite = (math.isfinite(total) and float(quaternion @ quaternion) > 0.0
+                  and reference.is_finite() and math.isfinite(float(t)))
+        if not finite:
+            self.invalid_inputs += 1
+            return self.safe_command()
+        rotation = state.rotation_matrix()
+        roll, pitch, yaw = state.euler()
+        yaw_c = self._unwrap_yaw(yaw)
+
+        accel = self._position_law(position, velocity, reference)
+        setpoint = self.cascade.attitude_setpoint(accel, yaw, rotation)
+        self._position_commit(setpoint)
+
+        attitude = np.array([roll, pitch, yaw_c])
+        attitude_ref = np.array([setpoint.attitude[0], setpoint.attitude[1],
+                                 yaw_c + float(wrap_angle(reference.yaw - yaw))])
+        rate_ref = np.array([0.0, 0.0, reference.yaw_rate])
+        alpha = self._attitude_law(attitude, rates, attitude_ref, rate_ref)
+        torque, realised = self.cascade.torque(alpha, rates)
+        self._attitude_commit(realised)
+        command = WrenchCommand(thrust=setpoint.thrust, torque=torque)
+        if not command.is_finite():  # defensive: a law blew up despite finite inputs
+            self.invalid_inputs += 1
+            self._reset_laws()
+            return self.safe_command()
+        return command
+
+    def _unwrap_yaw(self, yaw: float) -> float:
+        if self._yaw_prev is not None:
+            jump = yaw - self._yaw_prev
+            if jump > math.pi:
+                self._yaw_turns -= 2.0 * math.pi
+            elif jump < -math.pi:
+                self._yaw_turns += 2.0 * math.pi
+        self._yaw_prev = yaw
+        return yaw + self._yaw_turns
+
+    # --- to be provided by subclasses -----------------------------------------------------
+    def _reset_laws(self) -> None:
+        raise NotImplementedError
+
+    def _position_law(self, position, velocity, reference: Reference) -> np.ndarray:
+        raise NotImplementedError
+
+    def _position_commit(self, setpoint: AttitudeSetpoint) -> None:
+        raise NotImplementedError
+
+    def _attitude_law(self, attitude, rates, attitude_ref, rate_ref) -> np.ndarray:
+        raise NotImplementedError
+
+    def _attitude_commit(self, realised: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+def exact_discrete_lowpass(cutoff_hz: float, dt: float) -> float:
+    """Smoothing factor of a first-order low-pass y += k (x - y), exact for a step-held input.
+
+    ``cutoff_hz <= 0`` means no filtering (k = 1).
+    """
+    if cutoff_hz <= 0.0:
+        return 1.0
+    return 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+
+
+def config_from(config_cls, config=None):
+    """A ``config_cls`` instance from None (defaults), an instance, or a dict of overrides.
+
+    Unknown keys raise ValueError listing the valid field names.
+    """
+    if config is None:
+        return config_cls()
+    if isinstance(config, config_cls):
+        return config
+    if isinstance(config, dict):
+        valid = [f.name for f in dataclasses.fields(config_cls)]
+        unknown = sorted(set(config) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown {config_cls.__name__} field(s) {unknown}; valid: {valid}")
+        return dataclasses.replace(config_cls(), **config)
+    raise ValueError(f"config must be None, a {config_cls.__name__} or a dict of overrides, "
+                     f"got {type(config).__name__}")

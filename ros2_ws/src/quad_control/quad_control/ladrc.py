@@ -1,0 +1,434 @@
+"""Linear active disturbance rejection control (paper Section 4.3, eqs. 29-38).
+
+Every channel (x, y, z, roll, pitch, yaw) is treated as the second-order plant
+
+    y'' = f(t) + b0 u,
+
+with ``f`` the *total disturbance* (unmodelled coupling, parameter error, external force or
+torque) and ``u`` the channel's virtual input: the world acceleration (m/s^2) for x, y, z and
+the body angular acceleration (rad/s^2) for roll, pitch, yaw. The shared cascade turns those
+into force and torque with the nominal mass and inertia (F = m0 u, tau = J0 u), so in physical
+units b0 = 1/m0 (position) and 1/J0 (attitude), from ``params.nominal()``. In virtual units
+b0 = ``b0_scale`` (default 1, i.e. exactly the nominal model).
+
+Linear extended state observer (eq. 34, right): states z = (z1, z2, z3) estimate (y, y', f)::
+
+    z1' = z2 - beta1 (z1 - y),  z2' = z3 - beta2 (z1 - y) + b0 u,  z3' = -beta3 (z1 - y)
+
+with the bandwidth parametrisation of eq. 35, beta = (3 w_o, 3 w_o^2, w_o^3): all observer poles
+at s = -w_o (``omega_o_*``).
+
+Linear state-error feedback (eq. 38, with the reference derivatives fed forward)::
+
+    u0 = r'' + kp (r - z1) + kd (r' - z2),   kp = w_c^2, kd = 2 w_c  (``omega_c_*``)
+    u  = (u0 - z3) / b0
+
+Discretisation at the control rate (default 250 Hz, dt = 4 ms), ``eso_discretisation``:
+
+* ``"zoh_current"`` (default): the extended plant (y''' = 0 for the disturbance) is discretised
+  exactly with zero-order hold, z[k|k-1] = Phi z[k-1] + Gamma u[k-1], then corrected with the
+  measurement of the *same* sample, z[k] = z[k|k-1] + L (y[k] - z1[k|k-1]). L places the three
+  poles of the estimation error at exp(-w_o dt), the exact image of s = -w_o, so the observer is
+  stable for every w_o and its estimate carries no one-sample delay.
+* ``"zoh"``: the continuous LESO with the eq. 35 gains discretised exactly (ZOH on u and y);
+  same poles, but the held measurement is on average half a sample old, so the estimate lags
+  by one sample and z3 is biased in proportion to the output rate (about -0.085 m/s^2 per m/s
+  at w_o = 40 rad/s, 250 Hz).
+* ``"euler"``: forward Euler of the continuous LESO, the textbook implementation; its poles
+  1 - w_o dt leave the unit circle for w_o > 2/dt (500 rad/s at 250 Hz).
+
+Observer inputs. ``eso_position_input = "setpoint"`` (default, the textbook cascade) feeds the
+position observers the limited acceleration set-point handed to the attitude loop, so the
+attitude loop's lag is part of the estimated total disturbance and gets compensated;
+``"thrust"`` feeds them the acceleration the commanded thrust produces along the *current*
+body axis, which keeps that lag out of z3 (useful when the attitude loop is slow compared
+with w_o, where compensating the lag makes the position loop oscillate). With
+``eso_actuator_lag`` (default on) every observer input also passes through the nominal first-
+order motor lag (``motor_time_constant``) before entering the observer.
+
+Options (off by default, as in the paper's linear design):
+
+* tracking differentiator (eqs. 32-33, ``td_enabled``): Han's discrete time-optimal ``fhan``
+  shapes each channel's reference and supplies its derivatives (speed factor ``td_r_*``,
+  filter factor h0 = ``td_h0_steps`` * dt); r, r', r'' above are then the TD outputs.
+* nonlinear error feedback (eqs. 29-30, ``nlsef_enabled``): the proportional term becomes
+  kp * delta^(1-a) * fal(e, a, delta) with a = ``nlsef_alpha``; the factor delta^(1-a) keeps the
+  linear gain kp for |e| <= delta (the paper's k0 absorbs it) while larger errors see the
+  softer power law, which avoids saturating on large errors.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .base import DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _f, check_positive
+
+ESO_DISCRETISATIONS = ("zoh_current", "zoh", "euler")
+ESO_POSITION_INPUTS = ("setpoint", "thrust")
+
+
+@dataclass(frozen=True)
+class LADRCConfig(CascadeConfig):
+    """LADRC bandwidths (rad/s) and options."""
+
+    omega_c_xy: float = _f(2.982, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)")
+    omega_c_z: float = _f(6.072, "rad/s", "altitude controller bandwidth")
+    omega_c_rp: float = _f(23.76, "rad/s", "roll/pitch controller bandwidth")
+    omega_c_yaw: float = _f(2.344, "rad/s", "yaw controller bandwidth")
+    omega_o_xy: float = _f(14.23, "rad/s", "horizontal observer bandwidth (eq. 35)")
+    omega_o_z: float = _f(19.2, "rad/s", "altitude observer bandwidth")
+    omega_o_rp: float = _f(91.05, "rad/s", "roll/pitch observer bandwidth")
+    omega_o_yaw: float = _f(12.5, "rad/s", "yaw observer bandwidth")
+    b0_scale: float = _f(0.9429, "1", "input gain b0 relative to the nominal model (1 = nominal)")
+    eso_actuator_lag: bool = _f(True, "-", "pass the observer input through the nominal motor lag")
+    eso_position_input: str = _f("setpoint", "-", "position observers' input: "
+                                 + ", ".join(ESO_POSITION_INPUTS))
+    eso_discretisation: str = _f("zoh_current", "-", "one of " + ", ".join(ESO_DISCRETISATIONS))
+    td_enabled: bool = _f(False, "-",
+                          "shape references with the tracking differentiator (eqs. 32-33)")
+    td_r_pos: float = _f(20.0, "m/s^2", "TD speed factor r0 of the position channels")
+    td_r_att: float = _f(400.0, "rad/s^2", "TD speed factor r0 of the attitude channels")
+    td_h0_steps: float = _f(2.0, "1", "TD filter factor h0 in control periods")
+    nlsef_enabled: bool = _f(False, "-", "fal-based nonlinear error feedback (eqs. 29-30)")
+    nlsef_alpha: float = _f(0.5, "1", "fal exponent a (paper: 0.5)")
+    nlsef_delta_pos: float = _f(0.2, "m", "fal linear-zone half width, position channels")
+    nlsef_delta_att: float = _f(0.1, "rad", "fal linear-zone half width, attitude channels")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_positive(self, ("omega_c_xy", "omega_c_z", "omega_c_rp", "omega_c_yaw",
+                              "omega_o_xy", "omega_o_z", "omega_o_rp", "omega_o_yaw", "b0_scale",
+                              "td_r_pos", "td_r_att", "td_h0_steps", "nlsef_delta_pos",
+                              "nlsef_delta_att"))
+        if self.eso_discretisation not in ESO_DISCRETISATIONS:
+            raise ValueError(f"eso_discretisation: unknown {self.eso_discretisation!r}; "
+                             f"valid: {list(ESO_DISCRETISATIONS)}")
+        if self.eso_position_input not in ESO_POSITION_INPUTS:
+            raise ValueError(f"eso_position_input: unknown {self.eso_position_input!r}; "
+                             f"valid: {list(ESO_POSITION_INPUTS)}")
+        if not 0.0 < self.nlsef_alpha <= 1.0:
+            raise ValueError(f"nlsef_alpha: must be in (0, 1], got {self.nlsef_alpha!r}")
+
+
+# --- building blocks ---------------------------------------------------------------------
+def leso_gains(omega_o) -> np.ndarray:
+    """Continuous LESO gains (beta1, beta2, beta3) = (3 w, 3 w^2, w^3), eq. 35; shape (..., 3)."""
+    w = np.asarray(omega_o, dtype=float)
+    return np.stack([3.0 * w, 3.0 * w ** 2, w ** 3], axis=-1)
+
+
+def _extended_plant(b0: float) -> tuple[np.ndarray, np.ndarray]:
+    a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+    b = np.array([0.0, b0, 0.0])
+    return a, b
+
+
+def _zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of x' = A x + B u (B may have several columns)."""
+    b = b.reshape(a.shape[0], -1)
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a
+    block[:n, n:] = b
+    e = scipy.linalg.expm(block * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+def current_observer_gain(phi: np.ndarray, pole: float) -> np.ndarray:
+    """Gain L of a current (predict-then-correct) observer with every error pole at ``pole``.
+
+    The estimation error obeys e[k+1] = (I - L C) Phi e[k] with C = [1, 0, 0]; Ackermann's
+    formula for the pair (Phi, C Phi) places its characteristic polynomial at (z - pole)^3.
+    """
+    n = phi.shape[0]
+    c = np.zeros(n)
+    c[0] = 1.0
+    rows = [c @ phi]
+    for _ in range(n - 1):
+        rows.append(rows[-1] @ phi)
+    observability = np.array(rows)
+    shifted = phi - pole * np.eye(n)
+    char = np.linalg.matrix_power(shifted, n)
+    unit = np.zeros(n)
+    unit[-1] = 1.0
+    return char @ np.linalg.solve(observability, unit)
+
+
+class ExtendedStateObserver:
+    """Third-order LESOs for several channels, discretised as selected (module docstring).
+
+    Args:
+        omega_o: (n,) observer bandwidths, rad/s.
+        b0: (n,) input gains (channel units of y'' per unit of u).
+        dt: sample time, s.
+        method: one of :data:`ESO_DISCRETISATIONS`.
+
+    Per period call :meth:`observe` with the new measurement, then :meth:`commit` with the
+    input applied until the next sample. ``z`` is (n, 3): estimates of y, y' and f.
+    """
+
+    def __init__(self, omega_o, b0, dt: float, method: str = "zoh_current") -> None:
+        if method not in ESO_DISCRETISATIONS:
+            raise ValueError(f"unknown ESO discretisation {method!r}; "
+                             f"valid: {list(ESO_DISCRETISATIONS)}")
+        omega_o = np.atleast_1d(np.asarray(omega_o, dtype=float))
+        b0 = np.broadcast_to(np.asarray(b0, dtype=float), omega_o.shape)
+        self.method = method
+        self.dt = float(dt)
+        self.omega_o = omega_o
+        self.b0 = np.array(b0)
+        n = omega_o.shape[0]
+        self.transition = np.zeros((n, 3, 3))
+        self.input_gain = np.zeros((n, 3))
+        self.output_gain = np.zeros((n, 3))     # weight of the held measurement
+        self.correction = np.zeros((n, 3))      # current-measurement correction
+        c = np.array([1.0, 0.0, 0.0])
+        for i in range(n):
+            a, b = _extended_plant(self.b0[i])
+            beta = leso_gains(omega_o[i])
+            if method == "zoh_current":
+                phi, gam = _zoh(a, b, self.dt)
+                self.transition[i] = phi
+                self.input_gain[i] = gam[:, 0]
+                self.correction[i] = current_observer_gain(phi, math.exp(-omega_o[i] * self.dt))
+            elif method == "zoh":
+                phi, gam = _zoh(a - np.outer(beta, c), np.column_stack([b, beta]), self.dt)
+                self.transition[i] = phi
+                self.input_gain[i] = gam[:, 0]
+                self.output_gain[i] = gam[:, 1]
+            else:
+                self.transition[i] = np.eye(3) + self.dt * (a - np.outer(beta, c))
+                self.input_gain[i] = self.dt * b
+                self.output_gain[i] = self.dt * beta
+        self.z = np.zeros((n, 3))
+        self._u = np.zeros(n)
+        self._y_held = np.zeros(n)
+        self._primed = False
+
+    def error_poles(self) -> np.ndarray:
+        """(n, 3) eigenvalues of the discrete estimation-error dynamics."""
+        out = []
+        c = np.array([1.0, 0.0, 0.0])
+        for i in range(self.omega_o.shape[0]):
+            if self.method == "zoh_current":
+                m = (np.eye(3) - np.outer(self.correction[i], c)) @ self.transition[i]
+            else:
+                m = self.transition[i]
+            out.append(np.linalg.eigvals(m))
+        return np.array(out)
+
+    def reset(self) -> None:
+        self.z[:] = 0.0
+        self._u[:] = 0.0
+        self._y_held[:] = 0.0
+        self._primed = False
+
+    def observe(self, y, rate=None) -> np.ndarray:
+        """Update with the measurement ``y`` (n,) and return the estimate z (n, 3).
+
+        The first call after a reset initialises z = (y, rate or 0, 0) instead of filtering,
+        so a controller switched on mid-flight starts without an observer transient.
+        """
+        y = np.asarray(y, dtype=float)
+        if not self._primed:
+            self.z[:, 0] = y
+            self.z[:, 1] = 0.0 if rate is None else np.asarray(rate, dtype=float)
+            self.z[:, 2] = 0.0
+            self._y_held = y.copy()
+            self._primed = True
+            return self.z
+        held = y if self.method == "euler" else self._y_held
+        z = (np.einsum("nij,nj->ni", self.transition, self.z) + self.input_gain * self._u[:, None]
+             + self.output_gain * held[:, None])
+        if self.method == "zoh_current":
+            z = z + self.correction * (y - z[:, 0])[:, None]
+        self.z = z
+        self._y_held = y.copy()
+        return self.z
+
+    def commit(self, u) -> None:
+        """Input (n,) applied from this sample to the next (after every limit)."""
+        self._u = np.asarray(u, dtype=float).copy()
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """(n,) total-disturbance estimates z3 (channel units of y'')."""
+        return self.z[:, 2].copy()
+
+
+def fhan(x1, x2, r, h):
+    """Han's time-optimal synthesis function fhan(x1, x2, r, h), eq. 33 (vectorised)."""
+    x1 = np.asarray(x1, dtype=float)
+    x2 = np.asarray(x2, dtype=float)
+    d = r * h * h
+    a0 = h * x2
+    y = x1 + a0
+    a1 = np.sqrt(d * (d + 8.0 * np.abs(y)))
+    a2 = a0 + np.sign(y) * (a1 - d) / 2.0
+    sy = (np.sign(y + d) - np.sign(y - d)) / 2.0
+    a = (a0 + y) * sy + a2 * (1.0 - sy)
+    sa = (np.sign(a + d) - np.sign(a - d)) / 2.0
+    return -r * (a / d) * sa - r * np.sign(a) * (1.0 - sa)
+
+
+def fal(e, alpha, delta):
+    """fal(e, a, delta), eq. 30: e / delta^(1-a) for |e| <= delta, else |e|^a sign(e)."""
+    e = np.asarray(e, dtype=float)
+    delta = np.asarray(delta, dtype=float)
+    inside = np.abs(e) <= delta
+    return np.where(inside, e / delta ** (1.0 - alpha), np.abs(e) ** alpha * np.sign(e))
+
+
+class TrackingDifferentiator:
+    """Discrete tracking differentiators (eq. 32) for several channels.
+
+    v1 tracks the input as fast as the acceleration bound ``r`` allows, v2 is its derivative and
+    ``fh`` its second derivative. ``h`` is the integration step (the control period), ``h0`` the
+    filter factor.
+    """
+
+    def __init__(self, r, h: float, h0: float) -> None:
+        self.r = np.asarray(r, dtype=float)
+        self.h = float(h)
+        self.h0 = float(h0)
+        self.v1 = np.zeros_like(self.r)
+        self.v2 = np.zeros_like(self.r)
+        self._primed = False
+
+    def reset(self) -> None:
+        self.v1[:] = 0.0
+        self.v2[:] = 0.0
+        self._primed = False
+
+    def update(self, signal, rate=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance one step towards ``signal``; returns (v1, v2, fh)."""
+        signal = np.asarray(signal, dtype=float)
+        if not self._primed:
+            self.v1 = signal.copy()
+            self.v2 = (np.zeros_like(signal) if rate is None
+                       else np.asarray(rate, dtype=float).copy())
+            self._primed = True
+        fh = fhan(self.v1 - signal, self.v2, self.r, self.h0)
+        self.v1 = self.v1 + self.h * self.v2
+        self.v2 = self.v2 + self.h * fh
+        return self.v1.copy(), self.v2.copy(), fh
+
+
+class _LADRCLoop:
+    """One loop of three LADRC channels: ESO + (optional TD) + state-error feedback.
+
+    ``lag`` (s, or 0): first-order actuator lag the observer input goes through; the observer
+    is given the exact mean of the lagged input over each sample interval.
+    """
+
+    def __init__(self, omega_c, omega_o, b0, dt, method, output_limit, td, nlsef,
+                 lag: float = 0.0) -> None:
+        omega_c = np.asarray(omega_c, dtype=float)
+        self.kp = omega_c ** 2
+        self.kd = 2.0 * omega_c
+        self.b0 = np.asarray(b0, dtype=float)
+        self.eso = ExtendedStateObserver(omega_o, self.b0, dt, method)
+        self.output_limit = np.asarray(output_limit, dtype=float)
+        self.td = td
+        self.nlsef = nlsef  # None or (alpha, delta array)
+        if lag > 0.0:
+            decay = math.exp(-dt / lag)
+            self._lag_step = 1.0 - decay
+            self._lag_mean = 1.0 - lag / dt * (1.0 - decay)
+        else:
+            self._lag_step = self._lag_mean = 1.0
+        self._actuator = None
+
+    def reset(self) -> None:
+        self.eso.reset()
+        self._actuator = None
+        if self.td is not None:
+            self.td.reset()
+
+    def output(self, y, y_rate, r, r_rate, r_acc) -> np.ndarray:
+        z = self.eso.observe(y, y_rate)
+        if self.td is not None:
+            r, r_rate, r_acc = self.td.update(r, r_rate)
+        e1 = r - z[:, 0]
+        if self.nlsef is not None:
+            alpha, delta = self.nlsef
+            e1 = delta ** (1.0 - alpha) * fal(e1, alpha, delta)
+        u0 = r_acc + self.kp * e1 + self.kd * (r_rate - z[:, 1])
+        u = (u0 - z[:, 2]) / self.b0
+        return np.clip(u, -self.output_limit, self.output_limit)
+
+    def commit(self, applied) -> None:
+        applied = np.asarray(applied, dtype=float)
+        if self._actuator is None:
+            # Switched on in steady state: the actuators already deliver the first command.
+            self._actuator = applied.copy()
+        self.eso.commit(self._actuator + self._lag_mean * (applied - self._actuator))
+        self._actuator = self._actuator + self._lag_step * (applied - self._actuator)
+
+
+class LADRCController(CascadeController):
+    """LADRC on all six channels through the shared cascade (see the module docstring).
+
+    Attributes:
+        position_loop, attitude_loop: the channel loops; ``<loop>.eso.z`` holds the
+            estimates, ``<loop>.eso.disturbance`` the total-disturbance estimates z3.
+    """
+
+    name = "ladrc"
+
+    def __init__(self, vehicle, config: LADRCConfig | None = None,
+                 rate_hz: float = DEFAULT_RATE_HZ) -> None:
+        super().__init__(vehicle, config if config is not None else LADRCConfig(), rate_hz)
+
+    def _configure(self) -> None:
+        c = self.config
+        dt = self.dt
+        td_pos = td_att = None
+        if c.td_enabled:
+            td_pos = TrackingDifferentiator(np.full(3, c.td_r_pos), dt, c.td_h0_steps * dt)
+            td_att = TrackingDifferentiator(np.full(3, c.td_r_att), dt, c.td_h0_steps * dt)
+        nl_pos = nl_att = None
+        if c.nlsef_enabled:
+            nl_pos = (c.nlsef_alpha, np.full(3, c.nlsef_delta_pos))
+            nl_att = (c.nlsef_alpha, np.full(3, c.nlsef_delta_att))
+        b0 = np.full(3, c.b0_scale)
+        lag = float(self.vehicle.motor_time_constant) if c.eso_actuator_lag else 0.0
+        self.position_loop = _LADRCLoop(
+            [c.omega_c_xy, c.omega_c_xy, c.omega_c_z], [c.omega_o_xy, c.omega_o_xy, c.omega_o_z],
+            b0, dt, c.eso_discretisation, self.cascade.accel_limit, td_pos, nl_pos, lag)
+        self.attitude_loop = _LADRCLoop(
+            [c.omega_c_rp, c.omega_c_rp, c.omega_c_yaw],
+            [c.omega_o_rp, c.omega_o_rp, c.omega_o_yaw],
+            b0, dt, c.eso_discretisation, self.cascade.alpha_limit, td_att, nl_att, lag)
+
+    def _reset_laws(self) -> None:
+        self.position_loop.reset()
+        self.attitude_loop.reset()
+
+    def _position_law(self, position, velocity, reference):
+        return self.position_loop.output(position, velocity, reference.position,
+                                         reference.velocity, reference.acceleration)
+
+    def _position_commit(self, setpoint):
+        if self.config.eso_position_input == "setpoint":
+            self.position_loop.commit(setpoint.acceleration)
+        else:
+            self.position_loop.commit(setpoint.thrust_acceleration)
+
+    def _attitude_law(self, attitude, rates, attitude_ref, rate_ref):
+        return self.attitude_loop.output(attitude, rates, attitude_ref, rate_ref, np.zeros(3))
+
+    def _attitude_commit(self, realised):
+        self.attitude_loop.commit(realised)
+
+    def disturbance_torque_estimate(self) -> np.ndarray:
+        """(3,) N*m body torque equivalent of the attitude observers' z3 (J0 z3 / b0_scale)."""
+        inertia = np.asarray(self.vehicle.inertia, dtype=float)
+        return inertia * self.attitude_loop.eso.disturbance / self.config.b0_scale
+
+    def disturbance_force_estimate(self) -> np.ndarray:
+        """(3,) N world force equivalent of the position observers' z3 (m0 z3 / b0_scale)."""
+        return float(self.vehicle.mass) * self.position_loop.eso.disturbance / self.config.b0_scale

@@ -1,0 +1,155 @@
+"""fly() and the Table-4 metrics."""
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from quad_control.closed_loop import FlightLog, RecoveryBand, SensorNoise, fly, tracking_metrics
+from quad_control.references import Hover
+from quad_control.registry import make_controller
+from quad_sim.disturbance import DisturbanceSchedule, Pulse
+from quad_sim.dynamics import Simulator
+from quad_sim.state import QuadState
+from quad_sim.vehicle import hover_rotor_speed, load_vehicle
+
+
+def synthetic_log(t, error):
+    n = t.size
+    z = np.zeros((n, 3))
+    return FlightLog(t=t, position=error.copy(), reference_position=z, error=error, velocity=z,
+                     reference_velocity=z, euler=z, command=np.zeros((n, 4)),
+                     disturbance_force=z, disturbance_torque=z, saturated=np.zeros(n, bool))
+
+
+def test_mae_rmse_max_per_axis():
+    t = np.arange(4) * 0.1
+    err = np.array([[1.0, 0.0, -2.0], [-1.0, 0.0, 2.0], [3.0, 0.5, 0.0], [-3.0, 0.5, 0.0]])
+    m = tracking_metrics(synthetic_log(t, err))
+    np.testing.assert_allclose(m.mae, [2.0, 0.25, 1.0])
+    np.testing.assert_allclose(m.rmse, [math.sqrt(5.0), math.sqrt(0.125), math.sqrt(2.0)])
+    np.testing.assert_allclose(m.max_error, [3.0, 0.5, 2.0])
+    assert m.samples == 4 and m.pulses == ()
+
+
+def test_recovery_time_and_pulse_window():
+    dt = 0.01
+    t = np.arange(0, 10, dt)
+    norm = np.full(t.size, 0.01)
+    bump = (t >= 2.0) & (t < 3.5)
+    norm[bump] = 0.01 + 0.2 * np.sin(np.pi * (t[bump] - 2.0) / 1.5)
+    norm[(t >= 6.0)] = 0.5                               # second pulse: never recovers
+    err = np.column_stack([norm, np.zeros_like(t), np.zeros_like(t)])
+    pulses = [SimpleNamespace(start=6.0, duration=0.2), SimpleNamespace(start=2.0, duration=0.2)]
+    band = RecoveryBand(absolute=0.02, baseline_window=1.0)
+    m = tracking_metrics(synthetic_log(t, err), pulses, band)
+    first, second = m.pulses
+    assert first.start == 2.0 and first.window_end == 6.0
+    assert first.baseline == pytest.approx(0.01)
+    assert first.max_error == pytest.approx(0.21, abs=1e-3)
+    # Back inside 0.03 once 0.2 sin(pi s / 1.5) < 0.02  ->  s = 1.5 - 1.5 asin(0.1) / pi.
+    expected = 1.5 - 1.5 * math.asin(0.1) / math.pi
+    assert first.recovery_time == pytest.approx(expected, abs=2 * dt)
+    assert math.isnan(second.recovery_time)
+    np.testing.assert_allclose(first.max_error_axis, [first.max_error, 0.0, 0.0])
+
+
+def test_recovery_zero_when_error_never_leaves_band():
+    t = np.arange(0, 5, 0.01)
+    err = np.full((t.size, 3), 0.001)
+    m = tracking_metrics(synthetic_log(t, err), [SimpleNamespace(start=2.0, duration=0.5)])
+    assert m.pulses[0].recovery_time == 0.0
+
+
+def hover_flight(name, seed_pulse):
+    vehicle = load_vehicle(mass_scale=1.05)
+    schedule = DisturbanceSchedule([seed_pulse])
+    start = QuadState.at_rest((0.0, 0.0, 2.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
+    sim = Simulator(vehicle, disturbances=schedule, initial_state=start)
+    return fly(sim, make_controller(name, vehicle), Hover((0.0, 0.0, 2.0)), 3.0)
+
+
+def test_fly_logs_every_period_and_is_deterministic():
+    pulse = Pulse(start=1.0, duration=0.2, torque=(0.3, 0.0, 0.0))
+    a = hover_flight("pid", pulse)
+    b = hover_flight("pid", pulse)
+    assert len(a) == 750
+    np.testing.assert_allclose(np.diff(a.t), 0.004, atol=1e-12)
+    np.testing.assert_array_equal(a.position, b.position)
+    np.testing.assert_array_equal(a.command, b.command)
+    on = (a.t >= 1.0) & (a.t < 1.2)
+    np.testing.assert_allclose(a.disturbance_torque[on], [[0.3, 0.0, 0.0]] * on.sum())
+    np.testing.assert_allclose(a.disturbance_torque[~on], 0.0)
+    np.testing.assert_allclose(a.error, a.position - a.reference_position)
+    assert a.controller == "pid" and not a.crashed
+
+
+def test_fly_stops_at_a_crash():
+    class Flip:
+        name = "flip"
+        rate_hz = 250.0
+
+        def reset(self):
+            pass
+
+        def update(self, t, state, reference):
+            from quad_sim.state import WrenchCommand
+            return WrenchCommand(thrust=15.0, torque=(1.5, 0.0, 0.0))
+
+    vehicle = load_vehicle()
+    start = QuadState.at_rest((0.0, 0.0, 5.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
+    log = fly(Simulator(vehicle, initial_state=start), Flip(), Hover((0, 0, 5)), 5.0)
+    assert log.crashed and len(log) < 1250 and log.crash_reason
+
+
+def test_fly_rejects_bad_arguments():
+    vehicle = load_vehicle()
+    sim = Simulator(vehicle)
+    with pytest.raises(ValueError):
+        fly(sim, make_controller("pid", vehicle), Hover((0, 0, 1)), 0.0)
+    with pytest.raises(ValueError):
+        fly(sim, make_controller("pid", vehicle), Hover((0, 0, 1)), 1.0, rate_hz=-1.0)
+
+
+def noisy_flight(seed, noise):
+    vehicle = load_vehicle()
+    start = QuadState.at_rest((0.0, 0.0, 2.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
+    sim = Simulator(vehicle, initial_state=start)
+    return fly(sim, make_controller("ladrc", vehicle), Hover((0.0, 0.0, 2.0)), 1.0,
+               noise=noise, rng=np.random.default_rng(seed))
+
+
+def test_sensor_noise_same_seed_same_flight():
+    noise = SensorNoise.from_density(250.0)
+    a, b, c = noisy_flight(5, noise), noisy_flight(5, noise), noisy_flight(6, noise)
+    np.testing.assert_array_equal(a.command, b.command)
+    assert not np.array_equal(a.command, c.command)
+    # The log holds the true state: noise moves the vehicle only through the controller.
+    assert np.abs(a.error).max() < 0.02
+
+
+def test_sensor_noise_statistics():
+    noise = SensorNoise(position=0.01, velocity=0.1, attitude=0.02, angular_velocity=0.05)
+    rng = np.random.default_rng(0)
+    state = QuadState.at_rest((1.0, 2.0, 3.0), 0.7)
+    samples = [noise.corrupt(state, rng) for _ in range(4000)]
+    pos = np.array([s.position for s in samples]) - state.position
+    vel = np.array([s.velocity for s in samples])
+    rates = np.array([s.angular_velocity for s in samples])
+    att = np.array([s.euler() for s in samples]) - state.euler()
+    np.testing.assert_allclose(pos.std(axis=0), 0.01, rtol=0.05)
+    np.testing.assert_allclose(vel.std(axis=0), 0.1, rtol=0.05)
+    np.testing.assert_allclose(rates.std(axis=0), 0.05, rtol=0.05)
+    np.testing.assert_allclose(att.std(axis=0), 0.02, rtol=0.08)
+    norms = [np.linalg.norm(s.quaternion) for s in samples[:50]]
+    np.testing.assert_allclose(norms, 1.0, atol=1e-12)
+    assert SensorNoise.from_density(250.0).position == pytest.approx(0.0005 * math.sqrt(125.0))
+
+
+def test_noise_without_generator_is_refused():
+    vehicle = load_vehicle()
+    with pytest.raises(ValueError):
+        fly(Simulator(vehicle), make_controller("pid", vehicle), Hover((0, 0, 1)), 1.0,
+            noise=SensorNoise(position=0.01))
+    with pytest.raises(ValueError):
+        SensorNoise(position=-1.0)
