@@ -8,6 +8,27 @@ from quadstack.waiting import spin_until, wait_for
 SPIRAL_S = 12.0
 
 
+def start_when_matched(node, odom_subscribers: int, subscriptions=()) -> None:
+    """Start a plant launched with autostart:=false once both ends of every link are matched:
+    the plant sees its subscribers and the controller, and each of our `subscriptions` sees
+    its publisher. A volatile reader that matches late never gets what was written before.
+    """
+    from quad_msgs.msg import SimStatus
+    from std_srvs.srv import Trigger
+
+    status = []
+    sub = node.create_subscription(SimStatus, 'status', status.append, 10)
+    spin_until(node.executor, lambda: status and status[-1].odom_subscribers >= odom_subscribers
+               and status[-1].cmd_publishers >= 1 and all(sub.get_publisher_count() >= 1 for sub in subscriptions),
+               30.0, what='plant, controller and test matched')
+    node.destroy_subscription(sub)
+    client = node.create_client(Trigger, 'start')
+    assert client.wait_for_service(timeout_sec=20.0)
+    future = client.call_async(Trigger.Request())
+    spin_until(node.executor, future.done, 20.0, what='the start service')
+    assert future.result().success
+
+
 def stamp_ns(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
@@ -18,15 +39,17 @@ def test_controller_flies_the_spiral_through_ros(controller_type, launch, rclpy_
     from nav_msgs.msg import Odometry
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
     odom, ref = {}, {}
-    rclpy_node.create_subscription(Odometry, 'odom', lambda m: odom.setdefault(stamp_ns(m), m.pose.pose.position), qos)
-    rclpy_node.create_subscription(PoseStamped, 'reference', lambda m: ref.setdefault(stamp_ns(m), m.pose.position), qos)
-    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]')
+    subs = [rclpy_node.create_subscription(Odometry, 'odom', lambda m: odom.setdefault(stamp_ns(m), m.pose.pose.position), qos),
+            rclpy_node.create_subscription(PoseStamped, 'reference', lambda m: ref.setdefault(stamp_ns(m), m.pose.position), qos)]
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]',
+                   '-p', 'autostart:=false')
     controller = launch('quad_control', 'controller', '--ros-args', '-p', f'controller_type:={controller_type}',
                         '-p', f'spiral.duration:={SPIRAL_S}', '-p', 'spiral.ramp_time:=2.0',
                         '-p', 'spiral.turns:=1.0')
     steps = int(SPIRAL_S * 250)
+    start_when_matched(rclpy_node, odom_subscribers=2, subscriptions=subs)
 
     def done():
         assert plant.alive() and controller.alive(), plant.log_tail() + controller.log_tail()
@@ -39,6 +62,7 @@ def test_controller_flies_the_spiral_through_ros(controller_type, launch, rclpy_
     r = np.array([[ref[k].x, ref[k].y, ref[k].z] for k in common])
     mae = np.mean(np.abs(p - r), axis=0)
     assert np.all(mae < 0.25), f'{controller_type} MAE per axis {mae}'
+    assert common[0] <= 100_000_000, 'the data covers the spiral from its start'
     assert np.ptp(p[:, 2]) > 2.0, 'the vehicle climbed along the spiral'
 
 

@@ -66,7 +66,7 @@ def test_lockstep_runs_are_bit_identical(launch, rclpy_node):
         rows = {}
         sub = rclpy_node.create_subscription(
             Odometry, 'odom', lambda m: rows.setdefault(odom_row(m)[0], odom_row(m)),
-            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+            QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
         plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]', '-p',
                        'disturbance_file:=paper', name=f'plant{run}')
         # The controller starts after the plant has matched our probe, so the plant is waiting.
@@ -95,7 +95,7 @@ def test_disturbance_schedule_is_applied_on_time_and_published(launch, rclpy_nod
     rclpy_node.create_subscription(
         WrenchStamped, 'disturbance',
         lambda m: wrenches.__setitem__(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m),
-        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
     responder = Responder(rclpy_node, thrust=1.5 * 9.81)
     launch('quad_sim', 'plant', *HOVER, '-p', f'disturbance_file:={schedule}')
     spin_until(rclpy_node.executor, lambda: len(wrenches) >= 200, 60.0, what='200 disturbance messages')

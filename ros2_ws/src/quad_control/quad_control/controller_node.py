@@ -35,7 +35,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .references import Hover, PathReference, Spiral, SpiralConfig, Step
 from .registry import CONTROLLERS, config_from_parameters, make_controller, parameter_table
 
-STREAM_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 ODOM_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

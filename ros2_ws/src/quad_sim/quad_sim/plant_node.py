@@ -47,8 +47,9 @@ from .ros_support import HotPathExecutor, Param, ParameterError, declare, run_no
 from .state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
 from .vehicle import hover_rotor_speed, load_vehicle
 
-# Deep, reliable queues: the recorder must see every step even when it lags behind.
-STREAM_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+# Deep, reliable writer histories (40 s of steps): a recorder or probe that lags behind
+# still gets every step, since a reliable KEEP_LAST writer drops what falls off its history.
+STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 COMMAND_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
