@@ -47,10 +47,11 @@ from .ros_support import HotPathExecutor, Param, ParameterError, declare, run_no
 from .state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
 from .vehicle import hover_rotor_speed, load_vehicle
 
-# Deep, reliable writer histories (40 s of steps): a recorder or probe that lags behind
-# still gets every step, since a reliable KEEP_LAST writer drops what falls off its history.
+# Deep, reliable, transient-local writer histories (40 s of steps): a recorder that lags
+# behind, or whose subscription matches a moment after the run began, still gets every step
+# (a volatile reader that matches late never sees what was written before).
 STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
-                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMAND_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
