@@ -407,6 +407,12 @@ def main(argv=None):
                                          "force": list(p.force), "torque": list(p.torque)}
                                         for p in scenario.pulses]}}, source=scenario.source)
     noise = SensorNoise.from_density(scenario.control_rate_hz)
+    if "se3" in names:
+        try:
+            import rotorpy.controllers.quadrotor_control  # noqa: F401
+        except ImportError:
+            print("rotorpy not installed (pip install -r requirements-bench.txt): SE3 row skipped")
+            names.remove("se3")
     results = {}
     for row in names:
         name, overrides = ROWS[row]

@@ -661,6 +661,20 @@ def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig) -
     return entities
 
 
+def _open_recording(application_id: str, mcap_path, rrd_path, spawn: bool, caller: str):
+    """A recording stream named after the MCAP, saving to `rrd_path` or spawning a viewer."""
+    import rerun as rr
+
+    recording = rr.RecordingStream(application_id, recording_id=Path(mcap_path).stem)
+    if rrd_path is not None:
+        recording.save(str(rrd_path))
+    elif spawn:
+        recording.spawn()
+    else:
+        raise ValueError(f'{caller} needs rrd_path or spawn=True')
+    return recording
+
+
 def convert(mcap_path: str | Path, rrd_path: str | Path | None = None,
             config: ReplayConfig = ReplayConfig(), names: TopicNames = TopicNames(),
             spawn: bool = False, application_id: str = APPLICATION_ID,
@@ -669,8 +683,6 @@ def convert(mcap_path: str | Path, rrd_path: str | Path | None = None,
 
     Pass `run` (read_run of the same file) to skip reading the MCAP again.
     """
-    import rerun as rr
-
     from quadstack.blueprint import replay_blueprint
 
     started = time.perf_counter()
@@ -678,13 +690,7 @@ def convert(mcap_path: str | Path, rrd_path: str | Path | None = None,
         run = read_run(mcap_path, names)
     read_seconds = time.perf_counter() - started
     started = time.perf_counter()
-    recording = rr.RecordingStream(application_id, recording_id=Path(mcap_path).stem)
-    if rrd_path is not None:
-        recording.save(str(rrd_path))
-    elif spawn:
-        recording.spawn()
-    else:
-        raise ValueError('convert needs rrd_path or spawn=True')
+    recording = _open_recording(application_id, mcap_path, rrd_path, spawn, 'convert')
     recording.send_blueprint(replay_blueprint(), make_active=True, make_default=True)
     entities = log_run(run, recording, config)
     recording.flush()
@@ -712,18 +718,10 @@ def import_with_rerun(mcap_path: str | Path, rrd_path: str | Path | None = None,
                       spawn: bool = False, application_id: str = 'quadstack') -> ConvertResult:
     """Rerun's own MCAP importer, nothing of ours, plus the MCAP blueprint embedded in the file
     (an .rbl opened beside a .mcap is not applied by rerun 0.41, see quadstack.blueprint)."""
-    import rerun as rr
-
     from quadstack.blueprint import mcap_blueprint
 
     started = time.perf_counter()
-    recording = rr.RecordingStream(application_id, recording_id=Path(mcap_path).stem)
-    if rrd_path is not None:
-        recording.save(str(rrd_path))
-    elif spawn:
-        recording.spawn()
-    else:
-        raise ValueError('import_with_rerun needs rrd_path or spawn=True')
+    recording = _open_recording(application_id, mcap_path, rrd_path, spawn, 'import_with_rerun')
     recording.send_blueprint(mcap_blueprint(), make_active=True, make_default=True)
     recording.log_file_from_path(str(mcap_path))
     recording.flush()
