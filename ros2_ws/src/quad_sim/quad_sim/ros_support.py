@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -219,7 +220,6 @@ class HotPathExecutor:
         return True
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
-        import time
         deadline = time.monotonic() + self._period
         while self._context.ok():
             remaining = deadline - time.monotonic()
