@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .disturbance import DisturbanceSchedule, Pulse
 from .state import QuadState, WrenchCommand
@@ -111,160 +112,200 @@ class StepInfo:
     crash_reason: str = ""
 
 
-def _make_kernel(params: VehicleParams, config: PlantConfig):
-    """Build the RK4 step for fixed parameters.
+# Packed constants of the jitted kernel (``_kernel_constants``): one float64 array, indices below.
+(_INV_M, _INV_IXX, _INV_IYY, _INV_IZZ, _C_YZ, _C_ZX, _C_XY, _DXB, _DYB, _DZB, _KF,
+ _A10, _A11, _A12, _A13, _A20, _A21, _A22, _A23, _A30, _A31, _A32, _A33,
+ _JR, _INV_TAU, _K_REACT, _H, _SMALL_ANGLE, _N_CONSTANTS) = range(29)
+# Per-step inputs (``_kernel_inputs``): rotor setpoints, disturbance accelerations.
+(_C1, _C2, _C3, _C4, _GX, _GY, _GZ, _EX, _EY, _EZ, _N_INPUTS) = range(11)
 
-    The hot path is plain Python floats: with 17 states, numpy's per-call overhead would
-    cost more than the arithmetic itself.
-    """
-    m = params.true_mass
+
+def _kernel_constants(params: VehicleParams, config: PlantConfig) -> np.ndarray:
+    """The vehicle and integration constants the jitted RK4 step reads."""
+    k = np.zeros(_N_CONSTANTS)
     ixx, iyy, izz = params.true_inertia
-    jr = params.rotor_inertia
-    inv_m = 1.0 / m
-    inv_ixx, inv_iyy, inv_izz = 1.0 / ixx, 1.0 / iyy, 1.0 / izz
-    c_yz, c_zx, c_xy = iyy - izz, izz - ixx, ixx - iyy
-    dxb, dyb, dzb = params.linear_drag
+    k[_INV_M] = 1.0 / params.true_mass
+    k[_INV_IXX], k[_INV_IYY], k[_INV_IZZ] = 1.0 / ixx, 1.0 / iyy, 1.0 / izz
+    k[_C_YZ], k[_C_ZX], k[_C_XY] = iyy - izz, izz - ixx, ixx - iyy
+    k[_DXB], k[_DYB], k[_DZB] = params.linear_drag
     a = _allocation(params)
-    kf = float(a[0, 0])
-    a10, a11, a12, a13 = (float(v) for v in a[1])
-    a20, a21, a22, a23 = (float(v) for v in a[2])
-    a30, a31, a32, a33 = (float(v) for v in a[3])
-    lag = bool(config.motor_lag)
-    inv_tau = 1.0 / params.motor_time_constant if lag else 0.0
+    k[_KF] = a[0, 0]
+    k[_A10:_A33 + 1] = a[1:4].reshape(-1)
+    k[_JR] = params.rotor_inertia
+    k[_INV_TAU] = 1.0 / params.motor_time_constant if config.motor_lag else 0.0
     # Rotor spin-up reaction: -J_RP * W_dot / Izz, W_dot = (W_set - W) / tau; the W part lives
-    # in the derivative, the setpoint part is a per-step constant added by the caller.
-    k_react = jr * inv_tau * inv_izz
-    small_angle = bool(config.small_angle)
-    h = config.dt
+    # in the derivative, the setpoint part is a per-step input (``_kernel_inputs``).
+    k[_K_REACT] = k[_JR] * k[_INV_TAU] * k[_INV_IZZ]
+    k[_H] = config.dt
+    k[_SMALL_ANGLE] = 1.0 if config.small_angle else 0.0
+    return k
+
+
+def _kernel_inputs(u: np.ndarray, k: np.ndarray, gravity: float, setpoints, force, torque) -> None:
+    """Fill ``u`` with rotor setpoints (rad/s), disturbance force (N world), torque (N*m body)."""
+    c1, c2, c3, c4 = setpoints
+    u[_C1], u[_C2], u[_C3], u[_C4] = c1, c2, c3, c4
+    u[_GX] = force[0] * k[_INV_M]
+    u[_GY] = force[1] * k[_INV_M]
+    u[_GZ] = force[2] * k[_INV_M] - gravity
+    u[_EX] = torque[0] * k[_INV_IXX]
+    u[_EY] = torque[1] * k[_INV_IYY]
+    u[_EZ] = torque[2] * k[_INV_IZZ] - k[_K_REACT] * (c1 - c2 + c3 - c4)
+
+
+# The hot path is compiled with numba (cached on disk after the first run): plain Python
+# floats cost ~15 us per RK4 step, which in a lockstep loop is most of the plant's share of
+# the round trip. The code is written as scalar arithmetic either way; numba adds no
+# fast-math, so results are IEEE double like the interpreter's.
+@njit(cache=True)
+def deriv(p, u, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4):
+    """Derivative of the state except position (whose derivative is the velocity)."""
+    inv_m = p[_INV_M]
+    inv_ixx, inv_iyy, inv_izz = p[_INV_IXX], p[_INV_IYY], p[_INV_IZZ]
+    c_yz, c_zx, c_xy = p[_C_YZ], p[_C_ZX], p[_C_XY]
+    dxb, dyb, dzb = p[_DXB], p[_DYB], p[_DZB]
+    kf, jr, inv_tau, k_react = p[_KF], p[_JR], p[_INV_TAU], p[_K_REACT]
+    a10, a11, a12, a13 = p[_A10], p[_A11], p[_A12], p[_A13]
+    a20, a21, a22, a23 = p[_A20], p[_A21], p[_A22], p[_A23]
+    a30, a31, a32, a33 = p[_A30], p[_A31], p[_A32], p[_A33]
+    small_angle = p[_SMALL_ANGLE] != 0.0
+    c1, c2, c3, c4 = u[_C1], u[_C2], u[_C3], u[_C4]
+    gx, gy, gz, ex, ey, ez = u[_GX], u[_GY], u[_GZ], u[_EX], u[_EY], u[_EZ]
+    s1 = o1 * o1
+    s2 = o2 * o2
+    s3 = o3 * o3
+    s4 = o4 * o4
+    thrust = kf * (s1 + s2 + s3 + s4)
+    tx = a10 * s1 + a11 * s2 + a12 * s3 + a13 * s4
+    ty = a20 * s1 + a21 * s2 + a22 * s3 + a23 * s4
+    tz = a30 * s1 + a31 * s2 + a32 * s3 + a33 * s4
+    jw = jr * (o1 - o2 + o3 - o4)
+    x2 = qx + qx
+    y2 = qy + qy
+    z2 = qz + qz
+    xx = qx * x2
+    yy = qy * y2
+    zz = qz * z2
+    xy = qx * y2
+    xz = qx * z2
+    yz = qy * z2
+    wxq = qw * x2
+    wyq = qw * y2
+    wzq = qw * z2
+    r00 = 1.0 - yy - zz
+    r01 = xy - wzq
+    r02 = xz + wyq
+    r10 = xy + wzq
+    r11 = 1.0 - xx - zz
+    r12 = yz - wxq
+    r20 = xz - wyq
+    r21 = yz + wxq
+    r22 = 1.0 - xx - yy
+    # Body-frame forces: drag on the body-axis velocity, thrust along body +z.
+    fbx = -dxb * (r00 * vx + r10 * vy + r20 * vz)
+    fby = -dyb * (r01 * vx + r11 * vy + r21 * vz)
+    fbz = thrust - dzb * (r02 * vx + r12 * vy + r22 * vz)
+    dvx = (r00 * fbx + r01 * fby + r02 * fbz) * inv_m + gx
+    dvy = (r10 * fbx + r11 * fby + r12 * fbz) * inv_m + gy
+    dvz = (r20 * fbx + r21 * fby + r22 * fbz) * inv_m + gz
+    dwx = (tx + c_yz * wy * wz - jw * wy) * inv_ixx + ex
+    dwy = (ty + c_zx * wz * wx + jw * wx) * inv_iyy + ey
+    dwz = (tz + c_xy * wx * wy) * inv_izz + k_react * (o1 - o2 + o3 - o4) + ez
+    if small_angle:
+        # Paper eq. 15: Euler rates equal (p, q, r); map them back to the body rate that
+        # produces those Euler rates, then use exact quaternion kinematics with it.
+        roll = math.atan2(wxq + yz, 1.0 - xx - yy)
+        sp = wyq - xz
+        pitch = math.asin(-1.0 if sp < -1.0 else (1.0 if sp > 1.0 else sp))
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, spt = math.cos(pitch), math.sin(pitch)
+        ux = wx - spt * wz
+        uy = cr * wy + sr * cp * wz
+        uz = -sr * wy + cr * cp * wz
+    else:
+        ux, uy, uz = wx, wy, wz
+    ux *= 0.5
+    uy *= 0.5
+    uz *= 0.5
+    dqx = qw * ux + qy * uz - qz * uy
+    dqy = qw * uy + qz * ux - qx * uz
+    dqz = qw * uz + qx * uy - qy * ux
+    dqw = -(qx * ux + qy * uy + qz * uz)
+    return (dvx, dvy, dvz, dqx, dqy, dqz, dqw, dwx, dwy, dwz,
+            (c1 - o1) * inv_tau, (c2 - o2) * inv_tau, (c3 - o3) * inv_tau, (c4 - o4) * inv_tau)
+
+
+@njit(cache=True)
+def _rk4(p, u, s):
+    """One classical RK4 step of the 17-state model (a tuple of floats in and out)."""
+    h = p[_H]
     hh = 0.5 * h
     h6 = h / 6.0
+    px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4 = s
+    (av, bv, cv, aq, bq, cq, dq, aw, bw, cw, r1, r2, r3, r4) = deriv(
+        p, u, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4)
+    v2x = vx + hh * av
+    v2y = vy + hh * bv
+    v2z = vz + hh * cv
+    (av2, bv2, cv2, aq2, bq2, cq2, dq2, aw2, bw2, cw2, r12, r22, r32, r42) = deriv(
+        p, u, v2x, v2y, v2z, qx + hh * aq, qy + hh * bq, qz + hh * cq, qw + hh * dq,
+        wx + hh * aw, wy + hh * bw, wz + hh * cw,
+        o1 + hh * r1, o2 + hh * r2, o3 + hh * r3, o4 + hh * r4)
+    v3x = vx + hh * av2
+    v3y = vy + hh * bv2
+    v3z = vz + hh * cv2
+    (av3, bv3, cv3, aq3, bq3, cq3, dq3, aw3, bw3, cw3, r13, r23, r33, r43) = deriv(
+        p, u, v3x, v3y, v3z, qx + hh * aq2, qy + hh * bq2, qz + hh * cq2, qw + hh * dq2,
+        wx + hh * aw2, wy + hh * bw2, wz + hh * cw2,
+        o1 + hh * r12, o2 + hh * r22, o3 + hh * r32, o4 + hh * r42)
+    v4x = vx + h * av3
+    v4y = vy + h * bv3
+    v4z = vz + h * cv3
+    (av4, bv4, cv4, aq4, bq4, cq4, dq4, aw4, bw4, cw4, r14, r24, r34, r44) = deriv(
+        p, u, v4x, v4y, v4z, qx + h * aq3, qy + h * bq3, qz + h * cq3, qw + h * dq3,
+        wx + h * aw3, wy + h * bw3, wz + h * cw3,
+        o1 + h * r13, o2 + h * r23, o3 + h * r33, o4 + h * r43)
+    qx += h6 * (aq + 2.0 * (aq2 + aq3) + aq4)
+    qy += h6 * (bq + 2.0 * (bq2 + bq3) + bq4)
+    qz += h6 * (cq + 2.0 * (cq2 + cq3) + cq4)
+    qw += h6 * (dq + 2.0 * (dq2 + dq3) + dq4)
+    n = 1.0 / math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    return (px + h6 * (vx + 2.0 * (v2x + v3x) + v4x),
+            py + h6 * (vy + 2.0 * (v2y + v3y) + v4y),
+            pz + h6 * (vz + 2.0 * (v2z + v3z) + v4z),
+            vx + h6 * (av + 2.0 * (av2 + av3) + av4),
+            vy + h6 * (bv + 2.0 * (bv2 + bv3) + bv4),
+            vz + h6 * (cv + 2.0 * (cv2 + cv3) + cv4),
+            qx * n, qy * n, qz * n, qw * n,
+            wx + h6 * (aw + 2.0 * (aw2 + aw3) + aw4),
+            wy + h6 * (bw + 2.0 * (bw2 + bw3) + bw4),
+            wz + h6 * (cw + 2.0 * (cw2 + cw3) + cw4),
+            o1 + h6 * (r1 + 2.0 * (r12 + r13) + r14),
+            o2 + h6 * (r2 + 2.0 * (r22 + r23) + r24),
+            o3 + h6 * (r3 + 2.0 * (r32 + r33) + r34),
+            o4 + h6 * (r4 + 2.0 * (r42 + r43) + r44))
 
-    # Per-step inputs, set by step() before the four stages (closure cells are cheap to read).
-    c1 = c2 = c3 = c4 = 0.0
-    gx = gy = gz = 0.0
-    ex = ey = ez = 0.0
 
-    def deriv(vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4):
-        s1 = o1 * o1
-        s2 = o2 * o2
-        s3 = o3 * o3
-        s4 = o4 * o4
-        thrust = kf * (s1 + s2 + s3 + s4)
-        tx = a10 * s1 + a11 * s2 + a12 * s3 + a13 * s4
-        ty = a20 * s1 + a21 * s2 + a22 * s3 + a23 * s4
-        tz = a30 * s1 + a31 * s2 + a32 * s3 + a33 * s4
-        jw = jr * (o1 - o2 + o3 - o4)
-        x2 = qx + qx
-        y2 = qy + qy
-        z2 = qz + qz
-        xx = qx * x2
-        yy = qy * y2
-        zz = qz * z2
-        xy = qx * y2
-        xz = qx * z2
-        yz = qy * z2
-        wxq = qw * x2
-        wyq = qw * y2
-        wzq = qw * z2
-        r00 = 1.0 - yy - zz
-        r01 = xy - wzq
-        r02 = xz + wyq
-        r10 = xy + wzq
-        r11 = 1.0 - xx - zz
-        r12 = yz - wxq
-        r20 = xz - wyq
-        r21 = yz + wxq
-        r22 = 1.0 - xx - yy
-        # Body-frame forces: drag on the body-axis velocity, thrust along body +z.
-        fbx = -dxb * (r00 * vx + r10 * vy + r20 * vz)
-        fby = -dyb * (r01 * vx + r11 * vy + r21 * vz)
-        fbz = thrust - dzb * (r02 * vx + r12 * vy + r22 * vz)
-        dvx = (r00 * fbx + r01 * fby + r02 * fbz) * inv_m + gx
-        dvy = (r10 * fbx + r11 * fby + r12 * fbz) * inv_m + gy
-        dvz = (r20 * fbx + r21 * fby + r22 * fbz) * inv_m + gz
-        dwx = (tx + c_yz * wy * wz - jw * wy) * inv_ixx + ex
-        dwy = (ty + c_zx * wz * wx + jw * wx) * inv_iyy + ey
-        dwz = (tz + c_xy * wx * wy) * inv_izz + k_react * (o1 - o2 + o3 - o4) + ez
-        if small_angle:
-            # Paper eq. 15: Euler rates equal (p, q, r); map them back to the body rate that
-            # produces those Euler rates, then use exact quaternion kinematics with it.
-            roll = math.atan2(wxq + yz, 1.0 - xx - yy)
-            sp = wyq - xz
-            pitch = math.asin(-1.0 if sp < -1.0 else (1.0 if sp > 1.0 else sp))
-            cr, sr = math.cos(roll), math.sin(roll)
-            cp, spt = math.cos(pitch), math.sin(pitch)
-            ux = wx - spt * wz
-            uy = cr * wy + sr * cp * wz
-            uz = -sr * wy + cr * cp * wz
-        else:
-            ux, uy, uz = wx, wy, wz
-        ux *= 0.5
-        uy *= 0.5
-        uz *= 0.5
-        dqx = qw * ux + qy * uz - qz * uy
-        dqy = qw * uy + qz * ux - qx * uz
-        dqz = qw * uz + qx * uy - qy * ux
-        dqw = -(qx * ux + qy * uy + qz * uz)
-        return (dvx, dvy, dvz, dqx, dqy, dqz, dqw, dwx, dwy, dwz,
-                (c1 - o1) * inv_tau, (c2 - o2) * inv_tau, (c3 - o3) * inv_tau, (c4 - o4) * inv_tau)
+@njit(cache=True)
+def _integrate(p, u, s, n, ground, on_ground, watch_crash, cos_max_tilt, max_rate_sq):
+    """Up to ``n`` RK4 steps with the inputs held; returns (state, steps taken).
 
-    def set_inputs(setpoints, force, torque):
-        """Hold rotor setpoints (rad/s), disturbance force (N world) and torque (N*m body)."""
-        nonlocal c1, c2, c3, c4, gx, gy, gz, ex, ey, ez
-        c1, c2, c3, c4 = setpoints
-        gx = force[0] * inv_m
-        gy = force[1] * inv_m
-        gz = force[2] * inv_m - params.gravity
-        ex = torque[0] * inv_ixx
-        ey = torque[1] * inv_iyy
-        ez = torque[2] * inv_izz - k_react * (c1 - c2 + c3 - c4)
-
-    def rk4(s):
-        px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4 = s
-        (av, bv, cv, aq, bq, cq, dq, aw, bw, cw, r1, r2, r3, r4) = deriv(
-            vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4)
-        v2x = vx + hh * av
-        v2y = vy + hh * bv
-        v2z = vz + hh * cv
-        (av2, bv2, cv2, aq2, bq2, cq2, dq2, aw2, bw2, cw2, r12, r22, r32, r42) = deriv(
-            v2x, v2y, v2z, qx + hh * aq, qy + hh * bq, qz + hh * cq, qw + hh * dq,
-            wx + hh * aw, wy + hh * bw, wz + hh * cw,
-            o1 + hh * r1, o2 + hh * r2, o3 + hh * r3, o4 + hh * r4)
-        v3x = vx + hh * av2
-        v3y = vy + hh * bv2
-        v3z = vz + hh * cv2
-        (av3, bv3, cv3, aq3, bq3, cq3, dq3, aw3, bw3, cw3, r13, r23, r33, r43) = deriv(
-            v3x, v3y, v3z, qx + hh * aq2, qy + hh * bq2, qz + hh * cq2, qw + hh * dq2,
-            wx + hh * aw2, wy + hh * bw2, wz + hh * cw2,
-            o1 + hh * r12, o2 + hh * r22, o3 + hh * r32, o4 + hh * r42)
-        v4x = vx + h * av3
-        v4y = vy + h * bv3
-        v4z = vz + h * cv3
-        (av4, bv4, cv4, aq4, bq4, cq4, dq4, aw4, bw4, cw4, r14, r24, r34, r44) = deriv(
-            v4x, v4y, v4z, qx + h * aq3, qy + h * bq3, qz + h * cq3, qw + h * dq3,
-            wx + h * aw3, wy + h * bw3, wz + h * cw3,
-            o1 + h * r13, o2 + h * r23, o3 + h * r33, o4 + h * r43)
-        qx += h6 * (aq + 2.0 * (aq2 + aq3) + aq4)
-        qy += h6 * (bq + 2.0 * (bq2 + bq3) + bq4)
-        qz += h6 * (cq + 2.0 * (cq2 + cq3) + cq4)
-        qw += h6 * (dq + 2.0 * (dq2 + dq3) + dq4)
-        n = 1.0 / math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-        return (px + h6 * (vx + 2.0 * (v2x + v3x) + v4x),
-                py + h6 * (vy + 2.0 * (v2y + v3y) + v4y),
-                pz + h6 * (vz + 2.0 * (v2z + v3z) + v4z),
-                vx + h6 * (av + 2.0 * (av2 + av3) + av4),
-                vy + h6 * (bv + 2.0 * (bv2 + bv3) + bv4),
-                vz + h6 * (cv + 2.0 * (cv2 + cv3) + cv4),
-                qx * n, qy * n, qz * n, qw * n,
-                wx + h6 * (aw + 2.0 * (aw2 + aw3) + aw4),
-                wy + h6 * (bw + 2.0 * (bw2 + bw3) + bw4),
-                wz + h6 * (cw + 2.0 * (cw2 + cw3) + cw4),
-                o1 + h6 * (r1 + 2.0 * (r12 + r13) + r14),
-                o2 + h6 * (r2 + 2.0 * (r22 + r23) + r24),
-                o3 + h6 * (r3 + 2.0 * (r32 + r33) + r34),
-                o4 + h6 * (r4 + 2.0 * (r42 + r43) + r44))
-
-    return set_inputs, deriv, rk4
+    Stops early after the first step that needs the caller: below the ground plane, lifting
+    off it, or (``watch_crash``) beyond the tilt or body-rate limit.
+    """
+    for k in range(n):
+        s = _rk4(p, u, s)
+        if ground and s[2] < 0.0:
+            return s, k + 1
+        if on_ground and s[2] > 0.0:
+            return s, k + 1
+        if watch_crash:
+            qx, qy = s[6], s[7]
+            wx, wy, wz = s[10], s[11], s[12]
+            if (1.0 - 2.0 * (qx * qx + qy * qy) < cos_max_tilt
+                    or wx * wx + wy * wy + wz * wz > max_rate_sq):
+                return s, k + 1
+    return s, n
 
 
 def state_derivative(params: VehicleParams, state: QuadState, rotor_setpoints,
@@ -281,12 +322,13 @@ def state_derivative(params: VehicleParams, state: QuadState, rotor_setpoints,
 
     Useful for linearisation (e.g. LQR design) and for checking the model's signs.
     """
-    set_inputs, deriv, _ = _make_kernel(params, config)
+    k = _kernel_constants(params, config)
+    u = np.zeros(_N_INPUTS)
     c = tuple(float(v) for v in np.asarray(rotor_setpoints, dtype=float).reshape(4))
-    set_inputs(c, tuple(float(v) for v in force), tuple(float(v) for v in torque))
+    _kernel_inputs(u, k, params.gravity, c, tuple(float(v) for v in force), tuple(float(v) for v in torque))
     x = state.as_vector()
     rotors = x[13:17] if config.motor_lag else np.array(c)
-    d = deriv(*(float(v) for v in x[3:13]), *(float(v) for v in rotors))
+    d = deriv(k, u, *(float(v) for v in x[3:13]), *(float(v) for v in rotors))
     out = np.empty(17)
     out[0:3] = x[3:6]
     out[3:17] = d
@@ -323,7 +365,8 @@ class Simulator:
         self.injected = DisturbanceSchedule()
         self._initial_state = (initial_state.copy() if initial_state is not None
                                else QuadState.at_rest())
-        self._set_inputs, _, self._rk4 = _make_kernel(params, config)
+        self._k = _kernel_constants(params, config)
+        self._u = np.zeros(_N_INPUTS)
         self._mixer = Mixer(params)
         self._cos_max_tilt = math.cos(config.max_tilt)
         self._max_rate_sq = config.max_body_rate ** 2
@@ -372,6 +415,10 @@ class Simulator:
     def state_vector(self) -> np.ndarray:
         """(17,) copy of the state as ``QuadState.as_vector``."""
         return np.array(self._s)
+
+    def state_tuple(self) -> tuple:
+        """The state as 17 floats in ``QuadState.as_vector`` order (immutable, no copy)."""
+        return self._s
 
     @property
     def crashed(self) -> bool:
@@ -454,8 +501,7 @@ class Simulator:
     def _advance(self, setpoints: tuple, n: int, saturated: bool) -> StepInfo:
         cfg = self.config
         dt = self.dt
-        rk4 = self._rk4
-        set_inputs = self._set_inputs
+        k, u, gravity = self._k, self._u, self.params.gravity
         t0 = self._steps
         zero = (0.0, 0.0, 0.0)
         span0, span1 = t0 * dt, (t0 + n) * dt
@@ -464,29 +510,37 @@ class Simulator:
             s = self._s
             self._s = s[:13] + setpoints
         if not varying:
-            set_inputs(setpoints, zero, zero)
+            _kernel_inputs(u, k, gravity, setpoints, zero, zero)
         fsum = [0.0, 0.0, 0.0]
         tsum = [0.0, 0.0, 0.0]
         ground = cfg.ground
         cos_max_tilt = self._cos_max_tilt
         max_rate_sq = self._max_rate_sq
         s_start = s = self._s
-        for k in range(n):
+        done = 0
+        while done < n:
             if varying:
-                # Sampling at the step midpoint makes pulses on the physics grid exact and
-                # immune to rounding of start times such as 8.0 or 16.2.
-                f, tq = self.disturbance_at((t0 + k + 0.5) * dt)
+                # One physics step at a time, sampling the pulses at its midpoint: pulses on
+                # the physics grid are exact and immune to rounding of start times like 16.2.
+                f, tq = self.disturbance_at((t0 + done + 0.5) * dt)
                 f = (float(f[0]), float(f[1]), float(f[2]))
                 tq = (float(tq[0]), float(tq[1]), float(tq[2]))
-                set_inputs(setpoints, f, tq)
+                _kernel_inputs(u, k, gravity, setpoints, f, tq)
                 fsum[0] += f[0]
                 fsum[1] += f[1]
                 fsum[2] += f[2]
                 tsum[0] += tq[0]
                 tsum[1] += tq[1]
                 tsum[2] += tq[2]
-            s = rk4(s)
-            self._steps = t0 + k
+                chunk = 1
+            else:
+                chunk = n - done
+            # The kernel returns after `chunk` steps or after the first step that needs the
+            # checks below; the steps before it needed none.
+            s, taken = _integrate(k, u, s, chunk, ground, self._on_ground, not self._crashed,
+                                  cos_max_tilt, max_rate_sq)
+            done += taken
+            self._steps = t0 + done - 1
             if s[2] < 0.0 and ground:
                 s = self._touch_ground(s)
             elif s[2] > 0.0 and self._on_ground:
@@ -499,15 +553,15 @@ class Simulator:
                 if cos_tilt < cos_max_tilt or rate_sq > max_rate_sq:
                     if cos_tilt < cos_max_tilt:
                         self._crash(f"tilt {math.degrees(math.acos(max(-1.0, cos_tilt))):.1f} deg "
-                                    f"exceeds {math.degrees(cfg.max_tilt):.1f} deg", t0 + k + 1)
+                                    f"exceeds {math.degrees(cfg.max_tilt):.1f} deg", t0 + done)
                     else:
                         self._crash(f"body rate {math.sqrt(rate_sq):.1f} rad/s exceeds "
-                                    f"{cfg.max_body_rate:.1f} rad/s", t0 + k + 1)
+                                    f"{cfg.max_body_rate:.1f} rad/s", t0 + done)
                     setpoints = (0.0, 0.0, 0.0, 0.0)
                     if not cfg.motor_lag:
                         s = s[:13] + setpoints
                     if not varying:
-                        set_inputs(setpoints, zero, zero)
+                        _kernel_inputs(u, k, gravity, setpoints, zero, zero)
         self._steps = t0 + n
         if not math.isfinite(sum(s)):
             # Keep the last finite state rather than hand NaNs to every consumer.

@@ -44,7 +44,7 @@ from rosgraph_msgs.msg import Clock
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
 from .ros_support import HotPathExecutor, Param, ParameterError, declare, run_node
-from .state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
+from .state import QuadState, WrenchCommand, rotate_inverse
 from .vehicle import hover_rotor_speed, load_vehicle
 
 # Deep, reliable, transient-local writer histories (40 s of steps): a recorder that lags
@@ -197,16 +197,19 @@ class PlantNode(Node):
             self.get_logger().warn(f'rejected command ({self.rejected} so far): {why}')
 
     def _advance(self) -> None:
-        rotation = self._rotation  # attitude at the start of the step
+        quaternion = self._quaternion  # attitude at the start of the step
         info = self.sim.step(self.command, self.period)
-        self._publish_disturbance(info, rotation)
+        self.step += 1
+        # The lockstep's critical path ends with this publish: the controller computes its
+        # answer while we publish the telemetry below, on the other core.
+        self._publish_odom()
+        self._publish_disturbance(info, quaternion)
+        self._publish_telemetry()
         if info.saturated:
             self.saturated += 1
         if info.crashed and not self._crash_logged:
             self._crash_logged = True
             self.get_logger().error(f'vehicle crashed at t = {info.time:.3f} s: {info.crash_reason}')
-        self.step += 1
-        self._publish_step()
         if self.finished:
             self._publish_status(waiting=False)
             self.get_logger().info(f'stop_time reached at step {self.step} ({self.step * self.period:.3f} s)')
@@ -245,40 +248,48 @@ class PlantNode(Node):
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
     def _publish_step(self) -> None:
-        stamp = self._stamp()
-        x = self.sim.state_vector()
-        self._rotation = rotation = quaternion_to_rotation_matrix(x[6:10])
-        px, py, pz, _, _, _, qx, qy, qz, qw, wx, wy, wz = x[:13].tolist()
-        bx, by, bz = (rotation.T @ x[3:6]).tolist()   # twist in base_link (nav_msgs convention)
+        self._publish_odom()
+        self._publish_telemetry()
+
+    def _publish_odom(self) -> None:
+        px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = self.sim.state_tuple()[:13]
+        self._quaternion = (qx, qy, qz, qw)
         odom = self._odom
-        odom.header.stamp = stamp
+        odom.header.stamp = self._stamp_msg = self._stamp()
         pose = odom.pose.pose
         pos, q = pose.position, pose.orientation
         pos.x, pos.y, pos.z = px, py, pz
         q.x, q.y, q.z, q.w = qx, qy, qz, qw
         lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
-        lin.x, lin.y, lin.z = bx, by, bz
+        lin.x, lin.y, lin.z = rotate_inverse(self._quaternion, vx, vy, vz)  # twist in base_link
         ang.x, ang.y, ang.z = wx, wy, wz
         self.odom_pub.publish(odom)
+        self._last_publish_wall = time.monotonic()
+
+    def _publish_telemetry(self) -> None:
+        """/clock every step, pose and status decimated, all stamped like the odometry."""
+        stamp = self._stamp_msg
         self._clock_msg.clock = stamp
         self.clock_pub.publish(self._clock_msg)
         if self.pose_every and self.step % self.pose_every == 0:
             self._pose.header.stamp = stamp
-            self._pose.pose = pose
+            self._pose.pose = self._odom.pose.pose
             self.pose_pub.publish(self._pose)
         if self.step % self.status_every == 0:
             self._publish_status(waiting=self.p['lockstep'])
-        self._last_publish_wall = time.monotonic()
 
-    def _publish_disturbance(self, info, rotation) -> None:
+    def _publish_disturbance(self, info, quaternion) -> None:
         """The mean pulse wrench over the step just integrated, stamped at that step's start.
 
-        Force rotated into base_link (pulses define it in world), torque already in base_link.
+        Force rotated into base_link with the attitude at the step's start (pulses define it
+        in world), torque already in base_link.
         """
         wrench = self._wrench
-        wrench.header.stamp = self._stamp()
+        ns = (self.step - 1) * self.period_ns
+        wrench.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
         force, torque = wrench.wrench.force, wrench.wrench.torque
-        force.x, force.y, force.z = (rotation.T @ info.disturbance_force).tolist()
+        fx, fy, fz = info.disturbance_force.tolist()
+        force.x, force.y, force.z = rotate_inverse(quaternion, fx, fy, fz)
         torque.x, torque.y, torque.z = info.disturbance_torque.tolist()
         self.dist_pub.publish(wrench)
 

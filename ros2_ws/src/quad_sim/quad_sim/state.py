@@ -54,6 +54,20 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     ])
 
 
+def rotate_inverse(q, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """R(q)^T (x, y, z) for a *unit* quaternion q = (qx, qy, qz, qw): a world vector in body axes.
+
+    Plain floats (v + w t + u x t with u = -q_xyz, t = 2 u x v); the nodes call it per step.
+    """
+    ux, uy, uz, w = -q[0], -q[1], -q[2], q[3]
+    tx = 2.0 * (uy * z - uz * y)
+    ty = 2.0 * (uz * x - ux * z)
+    tz = 2.0 * (ux * y - uy * x)
+    return (x + w * tx + uy * tz - uz * ty,
+            y + w * ty + uz * tx - ux * tz,
+            z + w * tz + ux * ty - uy * tx)
+
+
 def euler_from_quaternion(q) -> np.ndarray:
     """Roll, pitch, yaw (rad) of a quaternion [x, y, z, w], Z-Y-X convention.
 

@@ -313,3 +313,40 @@ def test_invalid_inputs_raise():
         sim.reset(QuadState.at_rest((0, 0, -0.1)))
     with pytest.raises(ValueError, match="physics_rate_hz"):
         PlantConfig(physics_rate_hz=0.0)
+
+
+_KERNEL_RUN = '''
+import sys
+import numpy as np
+from quad_sim.disturbance import DisturbanceSchedule, Pulse
+from quad_sim.dynamics import PlantConfig, Simulator
+from quad_sim.state import QuadState, WrenchCommand
+from quad_sim.vehicle import hover_rotor_speed, load_vehicle
+p = load_vehicle()
+pulses = DisturbanceSchedule([Pulse(0.3, 0.2, force=(0.5, 0.0, 0.0), torque=(0.02, -0.01, 0.0))])
+rows = []
+for config in (PlantConfig(), PlantConfig(small_angle=True), PlantConfig(motor_lag=False)):
+    sim = Simulator(p, config, pulses, QuadState.at_rest((0.0, 0.0, 0.5), 0.3, [hover_rotor_speed(p)] * 4))
+    for k in range(300):   # wobble, pulse, then throttle down until the ground is hit hard
+        thrust = p.hover_thrust * (1.02 if k < 150 else 0.2)
+        sim.step(WrenchCommand(thrust, (0.002 * np.sin(0.1 * k), 0.001, -0.0005)), 0.004)
+        rows.append(sim.state_vector())
+np.save(sys.argv[1], np.array(rows))
+'''
+
+
+def test_compiled_kernel_is_bit_identical_to_the_interpreted_one(tmp_path):
+    """numba compiles the RK4 kernel without fast-math: the same IEEE arithmetic as Python."""
+    import os
+    import subprocess
+    import sys
+
+    runs = {}
+    for name, jit in (('compiled', '0'), ('interpreted', '1')):
+        out = tmp_path / f'{name}.npy'
+        subprocess.run([sys.executable, '-c', _KERNEL_RUN, str(out)], check=True, timeout=120,
+                       env=dict(os.environ, NUMBA_DISABLE_JIT=jit))
+        runs[name] = np.load(out)
+    assert runs['compiled'].shape == (900, 17)
+    assert np.all(np.isfinite(runs['compiled']))
+    assert np.array_equal(runs['compiled'], runs['interpreted'])
