@@ -379,6 +379,7 @@ class Recorder:
         self.recording = McapRecording(config.output, config.compression, config.chunk_size,
                                        config.overwrite)
         self._subscriptions: dict[str, object] = {}      # topic -> rclpy Subscription
+        self._hot: list = []                             # the same subscriptions, for the executor
         self._channels: dict[str, int] = {}
         self._skipped: set[str] = set()                  # types we cannot import (warned once)
         self._matched: dict[str, int] = {}
@@ -444,9 +445,14 @@ class Recorder:
 
         self._subscriptions[topic] = self.node.create_subscription(msg_class, topic, on_message,
                                                                     qos, raw=True)
+        self._hot = list(self._subscriptions.values())
         self.log.info(f'subscribed {topic} [{type_name}] {want.reliability}, {want.durability}, '
                       f'{len(offers)} publisher(s)')
         return True
+
+    def hot_subscriptions(self) -> list:
+        """Every recorded topic's subscription (what ``HotPathExecutor`` waits on)."""
+        return self._hot
 
     # message path ----------------------------------------------------------------------------
     def _write(self, channel_id: int, data: bytes, info: dict) -> None:
@@ -751,7 +757,8 @@ def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str
 
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from quad_sim.ros_support import HotPathExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -780,7 +787,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     summary = None
     try:
         recorder = Recorder(config, node_name=args.node_name)
-        executor = SingleThreadedExecutor()
+        # rclpy's executor would spend most of the recorder's CPU rebuilding its wait set (on
+        # a 2-core machine, CPU the lockstep loop needs): wait on the subscriptions alone.
+        executor = HotPathExecutor(recorder.hot_subscriptions)
         executor.add_node(recorder.node)
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
