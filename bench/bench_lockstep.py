@@ -8,7 +8,8 @@ ROS_DOMAIN_ID):
   nav_msgs/Odometry one way and quad_msgs/ThrustTorque back: the middleware's own limit;
 * lockstep: `ros2 run quad_sim plant` and `ros2 run quad_control controller` (LADRC, spiral)
   in lockstep, everything they publish included (odom, /clock, disturbance, pose, status,
-  cmd, reference, tracking_error), steps counted from the odometry stamps.
+  cmd, reference, tracking_error), steps counted from the plant's status messages (10 Hz of
+  simulated time, so the probe itself takes next to no CPU from the two cores it measures).
 
 Goal (issue: plant node): the lockstep loop within 1.5x of the ping-pong (ratio >= 0.67).
 Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 3]
@@ -90,15 +91,16 @@ def ping_pong(env: dict, n: int) -> float:
 
 def lockstep(env: dict, n: int, log_dir: Path) -> float:
     import rclpy
-    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import SimStatus
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
     node = rclpy.create_node('bench_probe', context=context)
-    stamps = []
-    node.create_subscription(Odometry, 'odom', lambda m: stamps.append((time.perf_counter(), m.header.stamp)),
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    marks = []   # (receive time, step) of every status the plant publishes while stepping
+    node.create_subscription(SimStatus, 'status',
+                             lambda m: m.started and marks.append((time.perf_counter(), m.step)),
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     nodes = [NodeProcess.ros2_run('plant', 'quad_sim', 'plant',
@@ -107,12 +109,12 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
                                   ['--ros-args', '-p', 'spiral.duration:=600.0'], log_dir, env).start()]
     try:
         deadline = time.monotonic() + 300
-        while len(stamps) < n + 100 and time.monotonic() < deadline:
+        # Skip the start-up (the first 100 steps), then time n steps.
+        while (not marks or marks[-1][1] < n + 100) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
-        # Steps from the stamps, wall time from our receive times, skipping the start-up.
-        (t0, s0), (t1, s1) = stamps[50], stamps[-1]
-        steps = ((s1.sec - s0.sec) * 1e9 + (s1.nanosec - s0.nanosec)) / 4e6
-        return steps / (t1 - t0)
+        first = next(i for i, (_, step) in enumerate(marks) if step >= 100)
+        (t0, s0), (t1, s1) = marks[first], marks[-1]
+        return (s1 - s0) / (t1 - t0)
     finally:
         stop_all(nodes)
         executor.shutdown()

@@ -38,7 +38,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from quad_sim.state import QuadState, WrenchCommand
+from quad_sim.state import QuadState, WrenchCommand, attitude_of
 
 DEFAULT_RATE_HZ = 250.0
 
@@ -82,9 +82,9 @@ class Reference:
         object.__setattr__(self, "yaw_rate", float(self.yaw_rate))
 
     def is_finite(self) -> bool:
-        return bool(np.all(np.isfinite(self.position)) and np.all(np.isfinite(self.velocity))
-                    and np.all(np.isfinite(self.acceleration))
-                    and math.isfinite(self.yaw) and math.isfinite(self.yaw_rate))
+        # One sum is finite iff every term is (a NaN or inf anywhere propagates).
+        return math.isfinite(sum(self.position.tolist()) + sum(self.velocity.tolist())
+                             + sum(self.acceleration.tolist()) + self.yaw + self.yaw_rate)
 
 
 @runtime_checkable
@@ -202,6 +202,12 @@ class ThrustAttitudeCascade:
                                      limits.max_angular_acceleration_yaw])
         self.accel_limit = np.array([limits.max_acceleration_xy, limits.max_acceleration_xy,
                                      limits.max_acceleration_z])
+        # The same as plain floats for the per-step arithmetic.
+        self._accel_limit = tuple(float(v) for v in self.accel_limit)
+        self._alpha_limit = tuple(float(v) for v in self.alpha_limit)
+        self._inertia = tuple(float(v) for v in self.inertia)
+        self._tan_tilt = math.tan(limits.max_tilt)
+        self._fz_floor = max(self.thrust_range[0] * math.cos(limits.max_tilt), 1e-3 * self.hover_thrust)
 
     @property
     def hover_thrust(self) -> float:
@@ -217,48 +223,65 @@ class ThrustAttitudeCascade:
         thrust vector projected on the current body z axis, so a vehicle that is still turning
         does not push hard in the wrong direction.
         """
-        a = np.clip(np.asarray(acceleration, dtype=float), -self.accel_limit, self.accel_limit)
+        bx, by, bz = (float(v) for v in np.asarray(rotation, dtype=float)[:, 2])
+        return self._setpoint(*(float(v) for v in np.asarray(acceleration, dtype=float).reshape(3)),
+                              float(yaw), bx, by, bz)
+
+    def _setpoint(self, ax: float, ay: float, az: float, yaw: float,
+                  bx: float, by: float, bz: float) -> AttitudeSetpoint:
+        """``attitude_setpoint`` on plain floats, (bx, by, bz) the body z axis in world.
+
+        Scalar arithmetic: at this size numpy's per-call overhead is most of the cost.
+        """
+        lx, ly, lz = self._accel_limit
+        ax = min(max(ax, -lx), lx)
+        ay = min(max(ay, -ly), ly)
+        az = min(max(az, -lz), lz)
+        m, g = self.mass, self.gravity
         lo, hi = self.thrust_range
-        fz = self.mass * (a[2] + self.gravity)
         # Altitude keeps priority: the vertical component is limited first, the horizontal
         # one then shrinks to respect the tilt limit and the thrust ceiling.
-        fz = min(max(fz, lo * math.cos(self.limits.max_tilt), 1e-3 * self.hover_thrust), hi)
-        fxy = self.mass * a[:2]
-        nxy = math.hypot(fxy[0], fxy[1])
-        max_xy = min(fz * math.tan(self.limits.max_tilt), math.sqrt(max(hi * hi - fz * fz, 0.0)))
+        fz = min(max(m * (az + g), self._fz_floor), hi)
+        fx, fy = m * ax, m * ay
+        nxy = math.hypot(fx, fy)
+        max_xy = min(fz * self._tan_tilt, math.sqrt(max(hi * hi - fz * fz, 0.0)))
         if nxy > max_xy:
-            fxy = fxy * (max_xy / nxy)
-        force = np.array([fxy[0], fxy[1], fz])
-        realised = force / self.mass - np.array([0.0, 0.0, self.gravity])
+            scale = max_xy / nxy
+            fx, fy = fx * scale, fy * scale
 
         # Exact Z-Y-X angles with R e_z parallel to the force: in the yaw-aligned frame
         # n = Rz(-yaw) F / |F| = [cos(roll) sin(pitch), -sin(roll), cos(roll) cos(pitch)].
         c, s = math.cos(yaw), math.sin(yaw)
-        n = np.array([c * force[0] + s * force[1], -s * force[0] + c * force[1], force[2]])
-        n = n / np.linalg.norm(n)
-        roll = math.atan2(-n[1], math.hypot(n[0], n[2]))
-        pitch = math.atan2(n[0], n[2])
+        nx, ny, nz = c * fx + s * fy, -s * fx + c * fy, fz
+        norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+        nx, ny, nz = nx / norm, ny / norm, nz / norm
+        roll = math.atan2(-ny, math.hypot(nx, nz))
+        pitch = math.atan2(nx, nz)
 
-        body_z = rotation[:, 2]
-        thrust = min(max(float(force @ body_z), lo), hi)
-        achieved = (thrust / self.mass) * body_z - np.array([0.0, 0.0, self.gravity])
+        thrust = min(max(fx * bx + fy * by + fz * bz, lo), hi)
+        k = thrust / m
         return AttitudeSetpoint(thrust=thrust, attitude=np.array([roll, pitch, yaw]),
-                                acceleration=realised, thrust_vector=force,
-                                thrust_acceleration=achieved)
+                                acceleration=np.array([fx / m, fy / m, fz / m - g]),
+                                thrust_vector=np.array([fx, fy, fz]),
+                                thrust_acceleration=np.array([k * bx, k * by, k * bz - g]))
 
     def torque(self, angular_acceleration, angular_velocity) -> tuple[np.ndarray, np.ndarray]:
         """Body torque (3,) N*m for a desired body angular acceleration (rad/s^2).
 
         Returns ``(torque, realised_angular_acceleration)`` after the per-axis limits.
         """
-        alpha = np.clip(np.asarray(angular_acceleration, dtype=float), -self.alpha_limit,
-                        self.alpha_limit)
-        w = np.asarray(angular_velocity, dtype=float)
-        jw = self.inertia * w
-        # Written out: np.cross costs more than the rest of the control law at this size.
-        gyro = np.array([w[1] * jw[2] - w[2] * jw[1], w[2] * jw[0] - w[0] * jw[2],
-                         w[0] * jw[1] - w[1] * jw[0]])
-        return self.inertia * alpha + gyro, alpha
+        ax, ay, az = (float(v) for v in np.asarray(angular_acceleration, dtype=float).reshape(3))
+        lx, ly, lz = self._alpha_limit
+        ax = min(max(ax, -lx), lx)
+        ay = min(max(ay, -ly), ly)
+        az = min(max(az, -lz), lz)
+        wx, wy, wz = (float(v) for v in np.asarray(angular_velocity, dtype=float).reshape(3))
+        jx, jy, jz = self._inertia
+        jwx, jwy, jwz = jx * wx, jy * wy, jz * wz
+        # tau = J alpha + omega x J omega (the gyroscopic term fed forward)
+        return (np.array([jx * ax + (wy * jwz - wz * jwy), jy * ay + (wz * jwx - wx * jwz),
+                          jz * az + (wx * jwy - wy * jwx)]),
+                np.array([ax, ay, az]))
 
 
 class CascadeController:
@@ -317,26 +340,26 @@ class CascadeController:
         """Wrench command (thrust N along body +z, torque N*m body FLU) for this period."""
         position = np.asarray(state.position, dtype=float)
         velocity = np.asarray(state.velocity, dtype=float)
-        quaternion = np.asarray(state.quaternion, dtype=float)
         rates = np.asarray(state.angular_velocity, dtype=float)
+        qx, qy, qz, qw = np.asarray(state.quaternion, dtype=float).tolist()
         # One sum is finite iff every term is (a NaN or inf anywhere propagates).
-        total = float(position.sum() + velocity.sum() + quaternion.sum() + rates.sum())
-        finite = (math.isfinite(total) and float(quaternion @ quaternion) > 0.0
+        total = sum(position.tolist()) + sum(velocity.tolist()) + sum(rates.tolist()) + qx + qy + qz + qw
+        finite = (math.isfinite(total) and qx * qx + qy * qy + qz * qz + qw * qw > 0.0
                   and reference.is_finite() and math.isfinite(float(t)))
         if not finite:
             self.invalid_inputs += 1
             return self.safe_command()
-        rotation = state.rotation_matrix()
-        roll, pitch, yaw = state.euler()
+        (roll, pitch, yaw), body_z = attitude_of(qx, qy, qz, qw)
         yaw_c = self._unwrap_yaw(yaw)
 
-        accel = self._position_law(position, velocity, reference)
-        setpoint = self.cascade.attitude_setpoint(accel, yaw, rotation)
+        ax, ay, az = self._position_law(position, velocity, reference).tolist()
+        setpoint = self.cascade._setpoint(ax, ay, az, yaw, *body_z)
         self._position_commit(setpoint)
 
+        heading_error = (reference.yaw - yaw + math.pi) % (2.0 * math.pi) - math.pi
         attitude = np.array([roll, pitch, yaw_c])
-        attitude_ref = np.array([setpoint.attitude[0], setpoint.attitude[1],
-                                 yaw_c + float(wrap_angle(reference.yaw - yaw))])
+        attitude_ref = np.array([float(setpoint.attitude[0]), float(setpoint.attitude[1]),
+                                 yaw_c + heading_error])
         rate_ref = np.array([0.0, 0.0, reference.yaw_rate])
         alpha = self._attitude_law(attitude, rates, attitude_ref, rate_ref)
         torque, realised = self.cascade.torque(alpha, rates)

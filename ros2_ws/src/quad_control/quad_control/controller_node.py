@@ -27,7 +27,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
 from quad_sim.ros_support import HotPathExecutor, Param, ParameterError, declare, run_node
-from quad_sim.state import QuadState, quaternion_to_rotation_matrix
+from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -200,10 +200,10 @@ class ControllerNode(Node):
         norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
         if norm < 1e-6:
             return None
-        q = np.array(values[3:7]) / norm
-        velocity_world = quaternion_to_rotation_matrix(q) @ np.array(values[7:10])
-        return QuadState(position=np.array(values[0:3]), velocity=velocity_world, quaternion=q,
-                         angular_velocity=np.array(values[10:13]), rotor_speeds=np.zeros(4))
+        q = (o.x / norm, o.y / norm, o.z / norm, o.w / norm)
+        velocity_world = rotate(q, v.x, v.y, v.z)
+        return QuadState.from_vector(np.array((p.x, p.y, p.z, *velocity_world, *q, w.x, w.y, w.z,
+                                               0.0, 0.0, 0.0, 0.0)))
 
     # --- outputs --------------------------------------------------------------------------
     def _make_messages(self) -> None:

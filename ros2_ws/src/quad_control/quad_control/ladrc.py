@@ -63,6 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from numba import njit
 
 from .base import DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _f, check_positive
 
@@ -157,6 +158,43 @@ def current_observer_gain(phi: np.ndarray, pole: float) -> np.ndarray:
     return char @ np.linalg.solve(observability, unit)
 
 
+# The per-step arithmetic of the observers and the feedback, compiled (numba, no fast-math):
+# on arrays of three channels numpy spends far more in call overhead than in the arithmetic,
+# and the controller's compute is half of the lockstep loop's budget.
+@njit(cache=True)
+def _eso_step(transition, input_gain, output_gain, correction, correct, z, u, held, y):
+    """z[k] = Phi z[k-1] + Gamma u + O held (+ L (y - z1[k|k-1]) when ``correct``), per channel."""
+    out = np.empty_like(z)
+    for i in range(z.shape[0]):
+        for r in range(3):
+            out[i, r] = ((transition[i, r, 0] * z[i, 0] + transition[i, r, 1] * z[i, 1]
+                          + transition[i, r, 2] * z[i, 2])
+                         + input_gain[i, r] * u[i] + output_gain[i, r] * held[i])
+        if correct:
+            e = y[i] - out[i, 0]
+            for r in range(3):
+                out[i, r] = out[i, r] + correction[i, r] * e
+    return out
+
+
+@njit(cache=True)
+def _state_error_feedback(z, r, r_rate, r_acc, kp, kd, b0, limit, nlsef, alpha, delta):
+    """u = clip((r'' + kp e1 + kd (r' - z2) - z3) / b0) per channel (eq. 38), e1 = r - z1 or,
+    with ``nlsef``, delta^(1-a) fal(r - z1, a, delta) (eqs. 29-30)."""
+    u = np.empty(z.shape[0])
+    for i in range(z.shape[0]):
+        e1 = r[i] - z[i, 0]
+        if nlsef:
+            d = delta[i]
+            if abs(e1) <= d:
+                e1 = d ** (1.0 - alpha) * (e1 / d ** (1.0 - alpha))
+            else:
+                e1 = d ** (1.0 - alpha) * (abs(e1) ** alpha * np.sign(e1))
+        v = (r_acc[i] + kp[i] * e1 + kd[i] * (r_rate[i] - z[i, 1]) - z[i, 2]) / b0[i]
+        u[i] = min(max(v, -limit[i]), limit[i])
+    return u
+
+
 class ExtendedStateObserver:
     """Third-order LESOs for several channels, discretised as selected (module docstring).
 
@@ -241,11 +279,8 @@ class ExtendedStateObserver:
             self._primed = True
             return self.z
         held = y if self.method == "euler" else self._y_held
-        z = (np.einsum("nij,nj->ni", self.transition, self.z) + self.input_gain * self._u[:, None]
-             + self.output_gain * held[:, None])
-        if self.method == "zoh_current":
-            z = z + self.correction * (y - z[:, 0])[:, None]
-        self.z = z
+        self.z = _eso_step(self.transition, self.input_gain, self.output_gain, self.correction,
+                           self.method == "zoh_current", self.z, self._u, held, y)
         self._y_held = y.copy()
         return self.z
 
@@ -352,13 +387,11 @@ class _LADRCLoop:
         z = self.eso.observe(y, y_rate)
         if self.td is not None:
             r, r_rate, r_acc = self.td.update(r, r_rate)
-        e1 = r - z[:, 0]
-        if self.nlsef is not None:
-            alpha, delta = self.nlsef
-            e1 = delta ** (1.0 - alpha) * fal(e1, alpha, delta)
-        u0 = r_acc + self.kp * e1 + self.kd * (r_rate - z[:, 1])
-        u = (u0 - z[:, 2]) / self.b0
-        return np.clip(u, -self.output_limit, self.output_limit)
+        alpha, delta = self.nlsef if self.nlsef is not None else (1.0, self.kp)
+        return _state_error_feedback(z, np.asarray(r, dtype=float), np.asarray(r_rate, dtype=float),
+                                     np.asarray(r_acc, dtype=float), self.kp, self.kd, self.b0,
+                                     self.output_limit, self.nlsef is not None, float(alpha),
+                                     np.asarray(delta, dtype=float))
 
     def commit(self, applied) -> None:
         applied = np.asarray(applied, dtype=float)

@@ -198,3 +198,41 @@ def test_tracking_differentiator_softens_the_step():
                   ref, ref.duration)
         tilts[td] = np.abs(log.euler[:, 1]).max()
     assert tilts[True] < 0.5 * tilts[False]
+
+
+_CLOSED_LOOP = '''
+import sys
+import numpy as np
+from quad_control.ladrc import LADRCConfig, LADRCController
+from quad_control.references import Spiral, SpiralConfig
+from quad_sim.dynamics import Simulator
+from quad_sim.state import QuadState
+from quad_sim.vehicle import hover_rotor_speed, load_vehicle
+p = load_vehicle()
+rows = []
+for options in ({}, {"nlsef_enabled": True, "td_enabled": True}, {"eso_discretisation": "euler"}):
+    ref = Spiral(SpiralConfig(duration=20.0))
+    sim = Simulator(p, initial_state=QuadState.at_rest(ref.start, 0.0, [hover_rotor_speed(p)] * 4))
+    ctrl = LADRCController(p, LADRCConfig(**options))
+    for k in range(400):
+        cmd = ctrl.update(k * 0.004, sim.state, ref(k * 0.004))
+        sim.step(cmd, 0.004)
+        rows.append([cmd.thrust, *cmd.torque, *ctrl.attitude_loop.eso.z.reshape(-1)])
+np.save(sys.argv[1], np.array(rows))
+'''
+
+
+def test_compiled_observer_and_feedback_match_the_interpreted_code(tmp_path):
+    """numba compiles the ESO step and the state-error feedback without fast-math."""
+    import os
+    import subprocess
+    import sys
+
+    runs = {}
+    for name, jit in (('compiled', '0'), ('interpreted', '1')):
+        out = tmp_path / f'{name}.npy'
+        subprocess.run([sys.executable, '-c', _CLOSED_LOOP, str(out)], check=True, timeout=120,
+                       env=dict(os.environ, NUMBA_DISABLE_JIT=jit))
+        runs[name] = np.load(out)
+    assert runs['compiled'].shape == (1200, 13) and np.all(np.isfinite(runs['compiled']))
+    assert np.array_equal(runs['compiled'], runs['interpreted'])

@@ -54,12 +54,20 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     ])
 
 
-def rotate_inverse(q, x: float, y: float, z: float) -> tuple[float, float, float]:
-    """R(q)^T (x, y, z) for a *unit* quaternion q = (qx, qy, qz, qw): a world vector in body axes.
+def rotate(q, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """R(q) (x, y, z) for a *unit* quaternion q = (qx, qy, qz, qw): a body vector in world axes.
 
-    Plain floats (v + w t + u x t with u = -q_xyz, t = 2 u x v); the nodes call it per step.
+    Plain floats (v + w t + u x t with u = q_xyz, t = 2 u x v); the nodes call it per step.
     """
-    ux, uy, uz, w = -q[0], -q[1], -q[2], q[3]
+    return _rotate(q[0], q[1], q[2], q[3], x, y, z)
+
+
+def rotate_inverse(q, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """R(q)^T (x, y, z) for a *unit* quaternion q: a world vector in body axes."""
+    return _rotate(-q[0], -q[1], -q[2], q[3], x, y, z)
+
+
+def _rotate(ux, uy, uz, w, x, y, z):
     tx = 2.0 * (uy * z - uz * y)
     ty = 2.0 * (uz * x - ux * z)
     tz = 2.0 * (ux * y - uy * x)
@@ -73,14 +81,23 @@ def euler_from_quaternion(q) -> np.ndarray:
 
     Pitch is clamped to [-pi/2, pi/2] (gimbal lock gives an arbitrary roll/yaw split).
     """
-    x, y, z, w = (float(c) for c in q)
+    return np.array(attitude_of(*(float(c) for c in q))[0])
+
+
+def attitude_of(x: float, y: float, z: float, w: float) -> tuple[tuple[float, float, float],
+                                                                  tuple[float, float, float]]:
+    """((roll, pitch, yaw), body z axis in world) of a quaternion, normalised first; floats.
+
+    What a controller needs from the attitude every step, without building the matrix.
+    """
     n = math.sqrt(x * x + y * y + z * z + w * w)
     x, y, z, w = x / n, y / n, z / n, w / n
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s = 2.0 * (w * y - z * x)
     pitch = math.asin(max(-1.0, min(1.0, s)))
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return np.array([roll, pitch, yaw])
+    body_z = (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y))
+    return (roll, pitch, yaw), body_z
 
 
 @dataclass
