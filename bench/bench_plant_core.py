@@ -113,6 +113,10 @@ class QuadstackRun:
     def __init__(self, p, scenario, control_dt, physics_hz):
         self.ctrl = GeometricController(p)
         self.sim = Simulator(p, PlantConfig(physics_rate_hz=physics_hz), initial_state=initial(p, scenario))
+        # Load the compiled kernel (numba's on-disk cache, or compile it) before timing, as a
+        # plant node does at start-up; then start again from the initial state.
+        self.sim.step(WrenchCommand(p.hover_thrust), control_dt)
+        self.sim.reset()
         self.state = self.sim.state
         self.control_dt = control_dt
         self.wall = 0.0
