@@ -398,8 +398,9 @@ class _LADRCLoop:
         if self._actuator is None:
             # Switched on in steady state: the actuators already deliver the first command.
             self._actuator = applied.copy()
-        self.eso.commit(self._actuator + self._lag_mean * (applied - self._actuator))
-        self._actuator = self._actuator + self._lag_step * (applied - self._actuator)
+        step = applied - self._actuator
+        self.eso.commit(self._actuator + self._lag_mean * step)
+        self._actuator = self._actuator + self._lag_step * step
 
 
 class LADRCController(CascadeController):

@@ -53,6 +53,7 @@ from functools import lru_cache
 
 import numpy as np
 import yaml
+from numba import njit
 
 from .paths import config_path
 
@@ -301,7 +302,7 @@ class Mixer:
 
     def __init__(self, params: VehicleParams) -> None:
         self.params = params
-        self._cols = _mixer_columns(params)
+        self._columns = np.array(_mixer_columns(params))   # (component, rotor)
         self._kf = params.thrust_coefficient
         self._fmin = self._kf * params.rotor_speed_min ** 2
         self._fmax = self._kf * params.rotor_speed_max ** 2
@@ -328,41 +329,57 @@ class Mixer:
         tx, ty, tz = float(tx), float(ty), float(tz)
         if not (math.isfinite(thrust) and math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
             raise ValueError(f"mix: non-finite command thrust={thrust!r} torque={torque!r}")
-        c_t, c_x, c_y, c_z = self._cols
-        fmin, fmax = self._fmin, self._fmax
-        tol = 1e-9 * fmax
-        saturated = False
+        w1, w2, w3, w4, saturated = _mix(self._columns, self._fmin, self._fmax, self._kf,
+                                         thrust, tx, ty, tz)
+        return (w1, w2, w3, w4), saturated
 
-        rp = [c_x[i] * tx + c_y[i] * ty for i in range(4)]
-        lo, hi = min(rp), max(rp)
-        if hi - lo > fmax - fmin:
-            scale = (fmax - fmin) / (hi - lo)
-            rp = [v * scale for v in rp]
-            saturated = True
-        # Both supported layouts spread thrust evenly; c_t is kept general for the bounds below.
-        base = [c_t[i] * thrust + rp[i] for i in range(4)]
-        shift_lo = max(fmin - b for b in base)
-        shift_hi = min(fmax - b for b in base)
-        if shift_lo > shift_hi:  # only by rounding, when roll/pitch was scaled to the full range
-            shift = 0.5 * (shift_lo + shift_hi)
-        else:
-            shift = min(max(0.0, shift_lo), shift_hi)
-        if abs(shift) > tol:
-            saturated = True
-        f = [b + shift for b in base]
 
-        yaw = [c_z[i] * tz for i in range(4)]
-        alpha = 1.0
+# Compiled (numba, no fast-math) because the plant mixes every control step.
+@njit(cache=True)
+def _mix(columns, fmin, fmax, kf, thrust, tx, ty, tz):
+    """The limiting rules of ``mix`` on per-rotor thrusts; ``columns`` (4, 4) holds, per rotor
+    i, the thrust per unit of (thrust, tau_x, tau_y, tau_z) in ``columns[:, i]``."""
+    tol = 1e-9 * fmax
+    saturated = False
+    rp = np.empty(4)
+    for i in range(4):
+        rp[i] = columns[1, i] * tx + columns[2, i] * ty
+    lo, hi = rp.min(), rp.max()
+    if hi - lo > fmax - fmin:
+        scale = (fmax - fmin) / (hi - lo)
         for i in range(4):
-            if yaw[i] > 0.0:
-                alpha = min(alpha, max(0.0, (fmax - f[i]) / yaw[i]))
-            elif yaw[i] < 0.0:
-                alpha = min(alpha, max(0.0, (fmin - f[i]) / yaw[i]))
-        if alpha < 1.0 and any(abs(y) * (1.0 - alpha) > tol for y in yaw):
-            saturated = True
-        kf = self._kf
-        out = tuple(math.sqrt(min(max(f[i] + alpha * yaw[i], fmin), fmax) / kf) for i in range(4))
-        return out, saturated
+            rp[i] = rp[i] * scale
+        saturated = True
+    # Both supported layouts spread thrust evenly; the thrust column is kept general below.
+    base = np.empty(4)
+    for i in range(4):
+        base[i] = columns[0, i] * thrust + rp[i]
+    shift_lo = (fmin - base).max()
+    shift_hi = (fmax - base).min()
+    if shift_lo > shift_hi:  # only by rounding, when roll/pitch was scaled to the full range
+        shift = 0.5 * (shift_lo + shift_hi)
+    else:
+        shift = min(max(0.0, shift_lo), shift_hi)
+    if abs(shift) > tol:
+        saturated = True
+    f = base + shift
+    yaw = np.empty(4)
+    for i in range(4):
+        yaw[i] = columns[3, i] * tz
+    alpha = 1.0
+    for i in range(4):
+        if yaw[i] > 0.0:
+            alpha = min(alpha, max(0.0, (fmax - f[i]) / yaw[i]))
+        elif yaw[i] < 0.0:
+            alpha = min(alpha, max(0.0, (fmin - f[i]) / yaw[i]))
+    if alpha < 1.0:
+        for i in range(4):
+            if abs(yaw[i]) * (1.0 - alpha) > tol:
+                saturated = True
+    w = np.empty(4)
+    for i in range(4):
+        w[i] = math.sqrt(min(max(f[i] + alpha * yaw[i], fmin), fmax) / kf)
+    return w[0], w[1], w[2], w[3], saturated
 
 
 @lru_cache(maxsize=64)
