@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 
 from quad_sim.state import QuadState, WrenchCommand, attitude_of
 
@@ -202,12 +203,11 @@ class ThrustAttitudeCascade:
                                      limits.max_angular_acceleration_yaw])
         self.accel_limit = np.array([limits.max_acceleration_xy, limits.max_acceleration_xy,
                                      limits.max_acceleration_z])
-        # The same as plain floats for the per-step arithmetic.
-        self._accel_limit = tuple(float(v) for v in self.accel_limit)
-        self._alpha_limit = tuple(float(v) for v in self.alpha_limit)
-        self._inertia = tuple(float(v) for v in self.inertia)
-        self._tan_tilt = math.tan(limits.max_tilt)
-        self._fz_floor = max(self.thrust_range[0] * math.cos(limits.max_tilt), 1e-3 * self.hover_thrust)
+        # Everything the compiled per-step arithmetic reads (indices _MASS ... _INERTIA).
+        self.constants = np.array([
+            self.mass, self.gravity, *self.thrust_range,
+            max(self.thrust_range[0] * math.cos(limits.max_tilt), 1e-3 * self.hover_thrust),
+            math.tan(limits.max_tilt), *self.accel_limit, *self.alpha_limit, *self.inertia])
 
     @property
     def hover_thrust(self) -> float:
@@ -229,41 +229,12 @@ class ThrustAttitudeCascade:
 
     def _setpoint(self, ax: float, ay: float, az: float, yaw: float,
                   bx: float, by: float, bz: float) -> AttitudeSetpoint:
-        """``attitude_setpoint`` on plain floats, (bx, by, bz) the body z axis in world.
-
-        Scalar arithmetic: at this size numpy's per-call overhead is most of the cost.
-        """
-        lx, ly, lz = self._accel_limit
-        ax = min(max(ax, -lx), lx)
-        ay = min(max(ay, -ly), ly)
-        az = min(max(az, -lz), lz)
-        m, g = self.mass, self.gravity
-        lo, hi = self.thrust_range
-        # Altitude keeps priority: the vertical component is limited first, the horizontal
-        # one then shrinks to respect the tilt limit and the thrust ceiling.
-        fz = min(max(m * (az + g), self._fz_floor), hi)
-        fx, fy = m * ax, m * ay
-        nxy = math.hypot(fx, fy)
-        max_xy = min(fz * self._tan_tilt, math.sqrt(max(hi * hi - fz * fz, 0.0)))
-        if nxy > max_xy:
-            scale = max_xy / nxy
-            fx, fy = fx * scale, fy * scale
-
-        # Exact Z-Y-X angles with R e_z parallel to the force: in the yaw-aligned frame
-        # n = Rz(-yaw) F / |F| = [cos(roll) sin(pitch), -sin(roll), cos(roll) cos(pitch)].
-        c, s = math.cos(yaw), math.sin(yaw)
-        nx, ny, nz = c * fx + s * fy, -s * fx + c * fy, fz
-        norm = math.sqrt(nx * nx + ny * ny + nz * nz)
-        nx, ny, nz = nx / norm, ny / norm, nz / norm
-        roll = math.atan2(-ny, math.hypot(nx, nz))
-        pitch = math.atan2(nx, nz)
-
-        thrust = min(max(fx * bx + fy * by + fz * bz, lo), hi)
-        k = thrust / m
+        """``attitude_setpoint`` on plain floats, (bx, by, bz) the body z axis in world."""
+        (thrust, roll, pitch, rx, ry, rz, fx, fy, fz, tx, ty, tz) = _thrust_setpoint(
+            self.constants, ax, ay, az, yaw, bx, by, bz)
         return AttitudeSetpoint(thrust=thrust, attitude=np.array([roll, pitch, yaw]),
-                                acceleration=np.array([fx / m, fy / m, fz / m - g]),
-                                thrust_vector=np.array([fx, fy, fz]),
-                                thrust_acceleration=np.array([k * bx, k * by, k * bz - g]))
+                                acceleration=np.array([rx, ry, rz]), thrust_vector=np.array([fx, fy, fz]),
+                                thrust_acceleration=np.array([tx, ty, tz]))
 
     def torque(self, angular_acceleration, angular_velocity) -> tuple[np.ndarray, np.ndarray]:
         """Body torque (3,) N*m for a desired body angular acceleration (rad/s^2).
@@ -271,17 +242,64 @@ class ThrustAttitudeCascade:
         Returns ``(torque, realised_angular_acceleration)`` after the per-axis limits.
         """
         ax, ay, az = (float(v) for v in np.asarray(angular_acceleration, dtype=float).reshape(3))
-        lx, ly, lz = self._alpha_limit
-        ax = min(max(ax, -lx), lx)
-        ay = min(max(ay, -ly), ly)
-        az = min(max(az, -lz), lz)
         wx, wy, wz = (float(v) for v in np.asarray(angular_velocity, dtype=float).reshape(3))
-        jx, jy, jz = self._inertia
-        jwx, jwy, jwz = jx * wx, jy * wy, jz * wz
-        # tau = J alpha + omega x J omega (the gyroscopic term fed forward)
-        return (np.array([jx * ax + (wy * jwz - wz * jwy), jy * ay + (wz * jwx - wx * jwz),
-                          jz * az + (wx * jwy - wy * jwx)]),
-                np.array([ax, ay, az]))
+        tx, ty, tz, ax, ay, az = _body_torque(self.constants, ax, ay, az, wx, wy, wz)
+        return np.array([tx, ty, tz]), np.array([ax, ay, az])
+
+
+# Indices into ThrustAttitudeCascade.constants.
+(_MASS, _GRAVITY, _THRUST_MIN, _THRUST_MAX, _FZ_FLOOR, _TAN_TILT) = range(6)
+_ACCEL_LIMIT, _ALPHA_LIMIT, _INERTIA = 6, 9, 12
+
+
+# The cascade's per-step arithmetic, compiled (numba, no fast-math): on a handful of floats
+# the interpreter's overhead is most of the cost, and the controller's step sits on the
+# lockstep loop's critical path. Each controller calls these through the methods above; the
+# LADRC fast path (quad_control.ladrc) calls them from its own compiled step.
+@njit(cache=True)
+def _thrust_setpoint(k, ax, ay, az, yaw, bx, by, bz):
+    """(thrust, roll, pitch, realised acceleration (3), thrust vector (3), thrust acceleration (3))."""
+    lx, ly, lz = k[_ACCEL_LIMIT], k[_ACCEL_LIMIT + 1], k[_ACCEL_LIMIT + 2]
+    ax = min(max(ax, -lx), lx)
+    ay = min(max(ay, -ly), ly)
+    az = min(max(az, -lz), lz)
+    m, g = k[_MASS], k[_GRAVITY]
+    lo, hi = k[_THRUST_MIN], k[_THRUST_MAX]
+    # Altitude keeps priority: the vertical component is limited first, the horizontal
+    # one then shrinks to respect the tilt limit and the thrust ceiling.
+    fz = min(max(m * (az + g), k[_FZ_FLOOR]), hi)
+    fx, fy = m * ax, m * ay
+    # sqrt rather than hypot: CPython's hypot rounds differently from libm's, and the
+    # interpreted kernel (NUMBA_DISABLE_JIT=1) must give the same bits as the compiled one.
+    nxy = math.sqrt(fx * fx + fy * fy)
+    max_xy = min(fz * k[_TAN_TILT], math.sqrt(max(hi * hi - fz * fz, 0.0)))
+    if nxy > max_xy:
+        scale = max_xy / nxy
+        fx, fy = fx * scale, fy * scale
+    # Exact Z-Y-X angles with R e_z parallel to the force: in the yaw-aligned frame
+    # n = Rz(-yaw) F / |F| = [cos(roll) sin(pitch), -sin(roll), cos(roll) cos(pitch)].
+    c, s = math.cos(yaw), math.sin(yaw)
+    nx, ny, nz = c * fx + s * fy, -s * fx + c * fy, fz
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / norm, ny / norm, nz / norm
+    roll = math.atan2(-ny, math.sqrt(nx * nx + nz * nz))
+    pitch = math.atan2(nx, nz)
+    thrust = min(max(fx * bx + fy * by + fz * bz, lo), hi)
+    q = thrust / m
+    return (thrust, roll, pitch, fx / m, fy / m, fz / m - g, fx, fy, fz, q * bx, q * by, q * bz - g)
+
+
+@njit(cache=True)
+def _body_torque(k, ax, ay, az, wx, wy, wz):
+    """(torque (3), realised angular acceleration (3)): tau = J alpha + omega x J omega."""
+    lx, ly, lz = k[_ALPHA_LIMIT], k[_ALPHA_LIMIT + 1], k[_ALPHA_LIMIT + 2]
+    ax = min(max(ax, -lx), lx)
+    ay = min(max(ay, -ly), ly)
+    az = min(max(az, -lz), lz)
+    jx, jy, jz = k[_INERTIA], k[_INERTIA + 1], k[_INERTIA + 2]
+    jwx, jwy, jwz = jx * wx, jy * wy, jz * wz
+    return (jx * ax + (wy * jwz - wz * jwy), jy * ay + (wz * jwx - wx * jwz),
+            jz * az + (wx * jwy - wy * jwx), ax, ay, az)
 
 
 class CascadeController:
@@ -351,25 +369,30 @@ class CascadeController:
             return self.safe_command()
         (roll, pitch, yaw), body_z = attitude_of(qx, qy, qz, qw)
         yaw_c = self._unwrap_yaw(yaw)
-
-        ax, ay, az = self._position_law(position, velocity, reference).tolist()
-        setpoint = self.cascade._setpoint(ax, ay, az, yaw, *body_z)
-        self._position_commit(setpoint)
-
         heading_error = (reference.yaw - yaw + math.pi) % (2.0 * math.pi) - math.pi
         attitude = np.array([roll, pitch, yaw_c])
-        attitude_ref = np.array([float(setpoint.attitude[0]), float(setpoint.attitude[1]),
-                                 yaw_c + heading_error])
-        rate_ref = np.array([0.0, 0.0, reference.yaw_rate])
-        alpha = self._attitude_law(attitude, rates, attitude_ref, rate_ref)
-        torque, realised = self.cascade.torque(alpha, rates)
-        self._attitude_commit(realised)
-        command = WrenchCommand(thrust=setpoint.thrust, torque=torque)
+        command = self._step(reference, position, velocity, rates, attitude, yaw, body_z,
+                             yaw_c + heading_error)
         if not command.is_finite():  # defensive: a law blew up despite finite inputs
             self.invalid_inputs += 1
             self._reset_laws()
             return self.safe_command()
         return command
+
+    def _step(self, reference: Reference, position, velocity, rates, attitude, yaw: float,
+              body_z, yaw_ref: float) -> WrenchCommand:
+        """The cascade on validated inputs: ``attitude`` is [roll, pitch, unwrapped yaw],
+        ``yaw`` the measured (wrapped) yaw, ``body_z`` the body z axis in world and
+        ``yaw_ref`` the reference yaw within pi of the unwrapped one."""
+        ax, ay, az = self._position_law(position, velocity, reference).tolist()
+        setpoint = self.cascade._setpoint(ax, ay, az, yaw, *body_z)
+        self._position_commit(setpoint)
+        attitude_ref = np.array([float(setpoint.attitude[0]), float(setpoint.attitude[1]), yaw_ref])
+        rate_ref = np.array([0.0, 0.0, reference.yaw_rate])
+        alpha = self._attitude_law(attitude, rates, attitude_ref, rate_ref)
+        torque, realised = self.cascade.torque(alpha, rates)
+        self._attitude_commit(realised)
+        return WrenchCommand(thrust=setpoint.thrust, torque=torque)
 
     def _unwrap_yaw(self, yaw: float) -> float:
         if self._yaw_prev is not None:

@@ -65,7 +65,10 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
-from .base import DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _f, check_positive
+from quad_sim.state import WrenchCommand
+
+from .base import (DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _body_torque, _f,
+                   _thrust_setpoint, check_positive)
 
 ESO_DISCRETISATIONS = ("zoh_current", "zoh", "euler")
 ESO_POSITION_INPUTS = ("setpoint", "thrust")
@@ -193,6 +196,63 @@ def _state_error_feedback(z, r, r_rate, r_acc, kp, kd, b0, limit, nlsef, alpha, 
         v = (r_acc[i] + kp[i] * e1 + kd[i] * (r_rate[i] - z[i, 1]) - z[i, 2]) / b0[i]
         u[i] = min(max(v, -limit[i]), limit[i])
     return u
+
+
+@njit(cache=True)
+def _lagged_input(actuator, applied, lag_mean, lag_step):
+    """(observer input, next actuator state): the mean over the coming sample of a first-order
+    actuator lag driven toward ``applied``, and where the lag ends up."""
+    step = applied - actuator
+    return actuator + lag_mean * step, actuator + lag_step * step
+
+
+@njit(cache=True)
+def _ladrc_step(cascade, correct, nlsef, nl_alpha, lag_mean, lag_step, thrust_input,
+                pos, pos_z, pos_u, pos_held, pos_observed, pos_actuator,
+                att, att_z, att_u, att_held, att_observed, att_actuator,
+                position, r_position, r_velocity, r_acceleration, yaw, bx, by, bz,
+                attitude, yaw_ref, yaw_rate, rates):
+    """One LADRC cascade step from the same building blocks as the interpreted path (observer
+    step, state-error feedback, thrust set-point, torque, lagged observer input), updating the
+    loops' state arrays in place; returns (thrust, tau_x, tau_y, tau_z).
+
+    ``pos``/``att`` are the loops' ``constants()``; ``*_held`` the observers' held
+    measurements and ``*_observed`` the measurement their step uses (the held one, or the new
+    one for Euler); ``thrust_input`` selects ``eso_position_input = "thrust"``.
+    """
+    p_t, p_b, p_o, p_c, p_kp, p_kd, p_b0, p_limit, p_delta = pos
+    a_t, a_b, a_o, a_c, a_kp, a_kd, a_b0, a_limit, a_delta = att
+    # position loop -> desired acceleration -> thrust and attitude set-point
+    z = _eso_step(p_t, p_b, p_o, p_c, correct, pos_z, pos_u, pos_observed, position)
+    pos_z[:, :] = z
+    pos_held[:] = position
+    acc = _state_error_feedback(pos_z, r_position, r_velocity, r_acceleration, p_kp, p_kd, p_b0,
+                                p_limit, nlsef, nl_alpha, p_delta)
+    sp = _thrust_setpoint(cascade, acc[0], acc[1], acc[2], yaw, bx, by, bz)
+    applied = np.empty(3)
+    if thrust_input:
+        applied[0], applied[1], applied[2] = sp[9], sp[10], sp[11]
+    else:
+        applied[0], applied[1], applied[2] = sp[3], sp[4], sp[5]
+    observed, actuator = _lagged_input(pos_actuator, applied, lag_mean, lag_step)
+    pos_u[:] = observed
+    pos_actuator[:] = actuator
+    # attitude loop -> angular acceleration -> torque
+    z = _eso_step(a_t, a_b, a_o, a_c, correct, att_z, att_u, att_observed, attitude)
+    att_z[:, :] = z
+    att_held[:] = attitude
+    r = np.empty(3)
+    r[0], r[1], r[2] = sp[1], sp[2], yaw_ref
+    r_rate = np.zeros(3)
+    r_rate[2] = yaw_rate
+    alpha = _state_error_feedback(att_z, r, r_rate, np.zeros(3), a_kp, a_kd, a_b0, a_limit,
+                                  nlsef, nl_alpha, a_delta)
+    tq = _body_torque(cascade, alpha[0], alpha[1], alpha[2], rates[0], rates[1], rates[2])
+    applied[0], applied[1], applied[2] = tq[3], tq[4], tq[5]
+    observed, actuator = _lagged_input(att_actuator, applied, lag_mean, lag_step)
+    att_u[:] = observed
+    att_actuator[:] = actuator
+    return sp[0], tq[0], tq[1], tq[2]
 
 
 class ExtendedStateObserver:
@@ -398,9 +458,20 @@ class _LADRCLoop:
         if self._actuator is None:
             # Switched on in steady state: the actuators already deliver the first command.
             self._actuator = applied.copy()
-        step = applied - self._actuator
-        self.eso.commit(self._actuator + self._lag_mean * step)
-        self._actuator = self._actuator + self._lag_step * step
+        observed, self._actuator = _lagged_input(self._actuator, applied, self._lag_mean, self._lag_step)
+        self.eso.commit(observed)
+
+    @property
+    def primed(self) -> bool:
+        """Both the observer and the actuator model have seen a first sample since reset."""
+        return self.eso._primed and self._actuator is not None
+
+    def constants(self) -> tuple:
+        """What the compiled LADRC step reads of this loop (fixed between reconfigurations)."""
+        eso = self.eso
+        delta = self.nlsef[1] if self.nlsef is not None else self.kp
+        return (eso.transition, eso.input_gain, eso.output_gain, eso.correction, self.kp, self.kd,
+                self.b0, self.output_limit, np.asarray(delta, dtype=float))
 
 
 class LADRCController(CascadeController):
@@ -437,10 +508,33 @@ class LADRCController(CascadeController):
             [c.omega_c_rp, c.omega_c_rp, c.omega_c_yaw],
             [c.omega_o_rp, c.omega_o_rp, c.omega_o_yaw],
             b0, dt, c.eso_discretisation, self.cascade.alpha_limit, td_att, nl_att, lag)
+        # The compiled step needs both loops primed and, without TD, nothing interpreted.
+        self._compiled = None if c.td_enabled else (
+            self.position_loop.constants(), self.attitude_loop.constants(),
+            c.eso_discretisation == "zoh_current", c.eso_discretisation == "euler", c.nlsef_enabled,
+            float(c.nlsef_alpha), self.position_loop._lag_mean, self.position_loop._lag_step,
+            c.eso_position_input == "thrust")
 
     def _reset_laws(self) -> None:
         self.position_loop.reset()
         self.attitude_loop.reset()
+
+    def _step(self, reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref):
+        """After the first sample, the whole cascade in one compiled call (``_ladrc_step``);
+        the interpreted path (the first sample, and the TD option) gives the same numbers."""
+        pos, att = self.position_loop, self.attitude_loop
+        if self._compiled is None or not (pos.primed and att.primed):
+            return super()._step(reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref)
+        p_const, a_const, correct, euler, nlsef, alpha, lag_mean, lag_step, thrust_input = self._compiled
+        thrust, tx, ty, tz = _ladrc_step(
+            self.cascade.constants, correct, nlsef, alpha, lag_mean, lag_step, thrust_input,
+            p_const, pos.eso.z, pos.eso._u, pos.eso._y_held, position if euler else pos.eso._y_held,
+            pos._actuator,
+            a_const, att.eso.z, att.eso._u, att.eso._y_held, attitude if euler else att.eso._y_held,
+            att._actuator,
+            position, reference.position, reference.velocity, reference.acceleration, yaw, *body_z,
+            attitude, yaw_ref, reference.yaw_rate, rates)
+        return WrenchCommand(thrust, (tx, ty, tz))
 
     def _position_law(self, position, velocity, reference):
         return self.position_loop.output(position, velocity, reference.position,

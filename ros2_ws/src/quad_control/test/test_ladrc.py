@@ -236,3 +236,29 @@ def test_compiled_observer_and_feedback_match_the_interpreted_code(tmp_path):
         runs[name] = np.load(out)
     assert runs['compiled'].shape == (1200, 13) and np.all(np.isfinite(runs['compiled']))
     assert np.array_equal(runs['compiled'], runs['interpreted'])
+
+
+@pytest.mark.parametrize("options", [{}, {"nlsef_enabled": True}, {"eso_discretisation": "euler"},
+                                     {"eso_discretisation": "zoh", "eso_position_input": "thrust"},
+                                     {"eso_actuator_lag": False}])
+def test_compiled_cascade_step_equals_the_step_by_step_laws(options):
+    """LADRC's one-call compiled step gives the same bits as the generic cascade's laws."""
+    from quad_control.ladrc import LADRCController
+    from quad_control.references import Spiral, SpiralConfig
+
+    p = load_vehicle()
+    ref = Spiral(SpiralConfig(duration=20.0))
+    runs = []
+    for compiled in (True, False):
+        sim = Simulator(p, initial_state=QuadState.at_rest(ref.start, 0.0, [hover_rotor_speed(p)] * 4))
+        ctrl = LADRCController(p, LADRCConfig(**options))
+        if not compiled:
+            ctrl._compiled = None
+        rows = []
+        for k in range(300):
+            cmd = ctrl.update(k * DT, sim.state, ref(k * DT))
+            sim.step(cmd, DT)
+            rows.append([cmd.thrust, *cmd.torque, *ctrl.position_loop.eso.z.reshape(-1),
+                         *ctrl.attitude_loop.eso.z.reshape(-1)])
+        runs.append(np.array(rows))
+    assert np.array_equal(runs[0], runs[1])
