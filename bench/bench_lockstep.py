@@ -12,7 +12,7 @@ ROS_DOMAIN_ID):
   simulated time, so the probe itself takes next to no CPU from the two cores it measures).
 
 Goal (issue: plant node): the lockstep loop within 1.5x of the ping-pong (ratio >= 0.67).
-Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 3]
+Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 7]
 """
 from __future__ import annotations
 
@@ -125,24 +125,32 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--steps', type=int, default=3000, help='round trips / steps per measurement')
-    parser.add_argument('--repeats', type=int, default=3, help='alternating measurements of each')
+    parser.add_argument('--repeats', type=int, default=7, help='alternating measurements of each')
     args = parser.parse_args()
-    rows = {'bare ping-pong (Odometry -> ThrustTorque)': [], 'plant <-> controller lockstep': []}
+    pong_name, loop_name = 'bare ping-pong (Odometry -> ThrustTorque)', 'plant <-> controller lockstep'
+    rows = {pong_name: [], loop_name: []}
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
         log_dir = ROOT / 'bench' / 'results' / 'lockstep_logs'
         for r in range(args.repeats):
-            rows['bare ping-pong (Odometry -> ThrustTorque)'].append(ping_pong(env, args.steps))
-            rows['plant <-> controller lockstep'].append(lockstep(env, args.steps, log_dir))
-            print(f'repeat {r + 1}/{args.repeats}: ping-pong {rows["bare ping-pong (Odometry -> ThrustTorque)"][-1]:.0f}/s, '
-                  f'lockstep {rows["plant <-> controller lockstep"][-1]:.0f} steps/s', flush=True)
+            rows[pong_name].append(ping_pong(env, args.steps))
+            rows[loop_name].append(lockstep(env, args.steps, log_dir))
+            print(f'repeat {r + 1}/{args.repeats}: ping-pong {rows[pong_name][-1]:.0f}/s, '
+                  f'lockstep {rows[loop_name][-1]:.0f} steps/s, '
+                  f'ratio {rows[loop_name][-1] / rows[pong_name][-1]:.2f}', flush=True)
     print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  RTF at 250 Hz')
     medians = {}
     for name, values in rows.items():
         medians[name] = statistics.median(values)
         print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  {medians[name] / 250:.2f}x')
-    ratio = medians['plant <-> controller lockstep'] / medians['bare ping-pong (Odometry -> ThrustTorque)']
-    print(f'\nlockstep / ping-pong = {ratio:.2f} (goal >= {1 / 1.5:.2f}: {"met" if ratio >= 1 / 1.5 else "NOT met"})')
+    # This machine's speed drifts by tens of percent within a minute: each pair is measured
+    # back to back, so the median of the pair ratios is the steadier figure. Both must pass.
+    of_medians = medians[loop_name] / medians[pong_name]
+    paired = statistics.median(a / b for a, b in zip(rows[loop_name], rows[pong_name]))
+    goal = 1 / 1.5
+    ok = of_medians >= goal and paired >= goal
+    print(f'\nlockstep / ping-pong: ratio of medians {of_medians:.2f}, median of paired ratios {paired:.2f} '
+          f'(goal >= {goal:.2f} for both: {"met" if ok else "NOT met"})')
     return 0
 
 

@@ -110,6 +110,7 @@ class ControllerNode(Node):
         self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
 
         self.last_step = -1
+        self._prepared = (None, -1, None)   # (reference, stamp ns, its value) of the next step
         self.last_stamp_ns = None
         self.last_stamp = None
         self.last_odom_wall = time.monotonic()
@@ -170,12 +171,9 @@ class ControllerNode(Node):
             return
         self.last_step, self.last_stamp_ns, self.last_stamp = step, stamp_ns, msg.header.stamp
         t = stamp_ns * 1e-9
-        t_ref = t
-        if isinstance(self.reference, PathReference):
-            if self.path_t0 is None:
-                self.path_t0 = t
-            t_ref = t - self.path_t0
-        reference = self.reference(t_ref)
+        if isinstance(self.reference, PathReference) and self.path_t0 is None:
+            self.path_t0 = t
+        reference = self._reference_at(stamp_ns)
         state = self._state(msg)
         if state is None:
             command = self.controller.safe_command()
@@ -188,6 +186,21 @@ class ControllerNode(Node):
         else:
             command = self.controller.update(t, state, reference)
         self._publish(step, msg.header.stamp, command, reference, state)
+        # The next step's reference, computed while the plant integrates rather than on the
+        # lockstep's critical path (references are functions of time alone).
+        next_ns = stamp_ns + self.period_ns
+        self._prepared = (self.reference, next_ns, self.reference(self._reference_time(next_ns)))
+
+    def _reference_time(self, stamp_ns: int) -> float:
+        """s on the reference's clock: simulated time, or time since the path arrived."""
+        t = stamp_ns * 1e-9
+        return t - self.path_t0 if isinstance(self.reference, PathReference) else t
+
+    def _reference_at(self, stamp_ns: int):
+        source, prepared_ns, prepared = self._prepared
+        if source is self.reference and prepared_ns == stamp_ns:
+            return prepared
+        return self.reference(self._reference_time(stamp_ns))
 
     @staticmethod
     def _state(msg: Odometry) -> QuadState | None:

@@ -192,7 +192,11 @@ class WrenchCommand:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "thrust", float(self.thrust))
-        t = tuple(float(c) for c in np.asarray(self.torque, dtype=float).reshape(-1))
+        t = self.torque
+        if type(t) is tuple and len(t) == 3:  # the per-step case, without a round trip via numpy
+            t = (float(t[0]), float(t[1]), float(t[2]))
+        else:
+            t = tuple(float(c) for c in np.asarray(t, dtype=float).reshape(-1))
         if len(t) != 3:
             raise ValueError(f"torque must have 3 elements, got {self.torque!r}")
         object.__setattr__(self, "torque", t)
