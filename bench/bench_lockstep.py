@@ -97,9 +97,13 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
     node = rclpy.create_node('bench_probe', context=context)
-    marks = []   # (receive time, step) of every status the plant publishes while stepping
-    node.create_subscription(SimStatus, 'status',
-                             lambda m: m.started and marks.append((time.perf_counter(), m.step)),
+    marks = []   # (receive time, step) of the statuses from step 100 on (skips the start-up)
+
+    def on_status(msg):
+        if msg.started and msg.step >= 100:
+            marks.append((time.perf_counter(), msg.step))
+
+    node.create_subscription(SimStatus, 'status', on_status,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -109,11 +113,13 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
                                   ['--ros-args', '-p', 'spiral.duration:=600.0'], log_dir, env).start()]
     try:
         deadline = time.monotonic() + 300
-        # Skip the start-up (the first 100 steps), then time n steps.
-        while (not marks or marks[-1][1] < n + 100) and time.monotonic() < deadline:
+        # The probe may match the plant after the loop has begun: time n steps from the first
+        # status it sees past step 100.
+        while (len(marks) < 2 or marks[-1][1] - marks[0][1] < n) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
-        first = next(i for i, (_, step) in enumerate(marks) if step >= 100)
-        (t0, s0), (t1, s1) = marks[first], marks[-1]
+        if len(marks) < 2:
+            raise RuntimeError(f'no plant status seen past step 100 (logs in {log_dir})')
+        (t0, s0), (t1, s1) = marks[0], marks[-1]
         return (s1 - s0) / (t1 - t0)
     finally:
         stop_all(nodes)

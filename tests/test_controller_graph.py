@@ -95,9 +95,17 @@ def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
         msg.pose.pose.orientation.w = 1.0
         odom_pub.publish(msg)
         spin_until(rclpy_node.executor, lambda: len(commands) > k, 30.0, what=f'answer to odometry {k}')
-    assert [c.step for c in commands] == [0, 1, 2]
+    # Bytes that are no Odometry (a truncated one) are logged and ignored, not answered.
+    from rclpy.serialization import serialize_message
+    odom_pub.publish(serialize_message(msg)[:40])
+    msg.header.stamp = Time(nanosec=12_000_000)
+    msg.pose.pose.position.z = 1.0
+    odom_pub.publish(msg)
+    spin_until(rclpy_node.executor, lambda: len(commands) > 3, 30.0, what='answer after a truncated odometry')
+    assert [c.step for c in commands] == [0, 1, 2, 3]
     assert all(np.isfinite([c.thrust, c.torque.x, c.torque.y, c.torque.z]).all() for c in commands)
     # The failsafe is level hover thrust: zero torque.
     assert (commands[0].torque.x, commands[0].torque.y, commands[0].torque.z) == (0.0, 0.0, 0.0)
     assert controller.alive()
     assert 'non-finite odometry' in controller.log_tail()
+    assert 'unreadable odometry' in controller.log_tail()

@@ -130,11 +130,14 @@ def test_bad_commands_are_rejected_counted_and_survived(launch, rclpy_node):
     pub.publish(responder.command(_stamp(first + 40_000_000), 10))          # future step: rejected
     pub.publish(responder.command(_stamp(4_000_000), 1, thrust=1e6, torque=(1e3, -1e3, 1e3)))  # saturated
     spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 3, 30.0, what='step after a huge command')
+    from rclpy.serialization import serialize_message
+    pub.publish(serialize_message(responder.command(_stamp(8_000_000), 2))[:30])  # truncated bytes
     spin_until(rclpy_node.executor,
-               lambda: responder.status and responder.status[-1].rejected_commands >= 3
+               lambda: responder.status and responder.status[-1].rejected_commands >= 4
                and responder.status[-1].saturated_commands >= 1, 30.0, what='status counts')
     assert plant.alive(), plant.log_tail()
     assert 'rejected command' in plant.log_tail(50)
+    assert 'unreadable command' in plant.log_tail(50)
     # The loop goes on with valid commands.
     responder.answering = True
     pub.publish(responder.command(_stamp(8_000_000), 2))

@@ -23,10 +23,12 @@ import math
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
-from quad_sim.ros_support import HotPathExecutor, Param, ParameterError, declare, run_node
+from quad_sim.cdr import read_odometry
+from quad_sim.ros_support import HotPathExecutor, Param, ParameterError, declare, read_raw, run_node
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from rclpy.node import Node
@@ -104,7 +106,8 @@ class ControllerNode(Node):
         self.ref_pub = self.create_publisher(PoseStamped, 'reference', STREAM_QOS)
         self.err_pub = self.create_publisher(Vector3Stamped, 'tracking_error', STREAM_QOS)
         self._make_messages()
-        self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS)
+        # Raw: the loop reads the 13 numbers it needs straight from the CDR bytes (quad_sim.cdr).
+        self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS, raw=True)
         if p['reference'] == 'path':
             self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
         self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
@@ -116,7 +119,7 @@ class ControllerNode(Node):
         self.last_odom_wall = time.monotonic()
         self.stale = False
         self.invalid_odom = 0
-        self._last_invalid_log = -math.inf
+        self._last_invalid_log = {}   # reason kind -> wall time of its last log line
         self._said_waiting_for_path = False
         self.get_logger().info(f'controller ready: {self.kind} at {p["control_rate_hz"]:g} Hz, '
                                f'reference {p["reference"]}'
@@ -149,12 +152,17 @@ class ControllerNode(Node):
         self.get_logger().info(f'tracking a path of {reference.length:.1f} m in {reference.duration:.1f} s '
                                f'(max {self.p["path.max_speed"]:g} m/s, {self.p["path.max_acceleration"]:g} m/s^2)')
 
-    def _on_odom(self, msg: Odometry) -> None:
+    def _on_odom(self, data: bytes) -> None:
         self.last_odom_wall = time.monotonic()
         if self.stale:
             self.stale = False
             self.get_logger().info('odometry is back; failsafe cleared')
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        try:
+            sec, nanosec, values = read_raw(data, read_odometry, Odometry, _odometry_fields)
+        except Exception as exc:  # noqa: BLE001 - a malformed message must not stop the controller
+            self._invalid(f'unreadable odometry ({type(exc).__name__}: {exc}); ignored', 'unreadable')
+            return
+        stamp_ns = sec * 1_000_000_000 + nanosec
         step = round(stamp_ns / self.period_ns)
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
             return  # a re-sent odometry for a step already answered
@@ -169,23 +177,20 @@ class ControllerNode(Node):
                 self._said_waiting_for_path = True
                 self.get_logger().info("waiting for a path on 'path' before answering odometry")
             return
-        self.last_step, self.last_stamp_ns, self.last_stamp = step, stamp_ns, msg.header.stamp
+        stamp = Time(sec=sec, nanosec=nanosec)
+        self.last_step, self.last_stamp_ns, self.last_stamp = step, stamp_ns, stamp
         t = stamp_ns * 1e-9
         if isinstance(self.reference, PathReference) and self.path_t0 is None:
             self.path_t0 = t
         reference = self._reference_at(stamp_ns)
-        state = self._state(msg)
+        state = self._state(values)
         if state is None:
             command = self.controller.safe_command()
-            self.invalid_odom += 1
-            now = time.monotonic()
-            if now - self._last_invalid_log > 2.0:
-                self._last_invalid_log = now
-                self.get_logger().warn(f'non-finite odometry at step {step} ({self.invalid_odom} so far): '
-                                       'sending the level hover failsafe')
+            self._invalid(f'non-finite odometry at step {step}: sending the level hover failsafe',
+                          'non-finite')
         else:
             command = self.controller.update(t, state, reference)
-        self._publish(step, msg.header.stamp, command, reference, state)
+        self._publish(step, stamp, command, reference, state)
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
         next_ns = stamp_ns + self.period_ns
@@ -202,20 +207,27 @@ class ControllerNode(Node):
             return prepared
         return self.reference(self._reference_time(stamp_ns))
 
+    def _invalid(self, why: str, kind: str) -> None:
+        """Count an unusable odometry message; log it at most every 2 s per kind of reason."""
+        self.invalid_odom += 1
+        now = time.monotonic()
+        if now - self._last_invalid_log.get(kind, -math.inf) > 2.0:
+            self._last_invalid_log[kind] = now
+            self.get_logger().warn(f'{why} ({self.invalid_odom} invalid odometry messages so far)')
+
     @staticmethod
-    def _state(msg: Odometry) -> QuadState | None:
-        """The message as a QuadState (velocity rotated into world), or None if non-finite."""
-        pose, twist = msg.pose.pose, msg.twist.twist
-        p, o, v, w = pose.position, pose.orientation, twist.linear, twist.angular
-        values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.x, v.y, v.z, w.x, w.y, w.z)
+    def _state(values) -> QuadState | None:
+        """Odometry's 13 numbers (``quad_sim.cdr.read_odometry``) as a QuadState (velocity
+        rotated into world), or None if non-finite."""
         if not math.isfinite(sum(values)):  # a NaN or inf anywhere propagates into the sum
             return None
-        norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
+        px, py, pz, ox, oy, oz, ow, vx, vy, vz, wx, wy, wz = values
+        norm = math.sqrt(ox * ox + oy * oy + oz * oz + ow * ow)
         if norm < 1e-6:
             return None
-        q = (o.x / norm, o.y / norm, o.z / norm, o.w / norm)
-        velocity_world = rotate(q, v.x, v.y, v.z)
-        return QuadState.from_vector(np.array((p.x, p.y, p.z, *velocity_world, *q, w.x, w.y, w.z,
+        q = (ox / norm, oy / norm, oz / norm, ow / norm)
+        velocity_world = rotate(q, vx, vy, vz)
+        return QuadState.from_vector(np.array((px, py, pz, *velocity_world, *q, wx, wy, wz,
                                                0.0, 0.0, 0.0, 0.0)))
 
     # --- outputs --------------------------------------------------------------------------
@@ -266,6 +278,13 @@ class ControllerNode(Node):
         cmd.step = self.last_step
         cmd.thrust = float(command.thrust)
         self.cmd_pub.publish(cmd)
+
+
+def _odometry_fields(msg: Odometry) -> tuple:
+    pose, twist = msg.pose.pose, msg.twist.twist
+    p, o, v, w = pose.position, pose.orientation, twist.linear, twist.angular
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec,
+            (p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.x, v.y, v.z, w.x, w.y, w.z))
 
 
 def main(args=None):

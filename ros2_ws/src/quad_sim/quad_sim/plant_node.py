@@ -43,7 +43,8 @@ from rosgraph_msgs.msg import Clock
 
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
-from .ros_support import HotPathExecutor, Param, ParameterError, declare, run_node
+from .cdr import read_thrust_torque
+from .ros_support import HotPathExecutor, Param, ParameterError, declare, read_raw, run_node
 from .state import QuadState, WrenchCommand, rotate_inverse
 from .vehicle import hover_rotor_speed, load_vehicle
 
@@ -109,7 +110,8 @@ class PlantNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, 'pose', STREAM_QOS)
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
         self._make_messages()
-        self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, COMMAND_QOS)
+        # Raw: the loop reads the five numbers it needs straight from the CDR bytes (quad_sim.cdr).
+        self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, COMMAND_QOS, raw=True)
         self.create_service(ResetSim, 'reset', self._on_reset)
         self.create_service(InjectDisturbance, 'inject_disturbance', self._on_inject)
         self.create_service(Trigger, 'start', self._on_start)
@@ -120,7 +122,7 @@ class PlantNode(Node):
         self.status_every = max(1, self._decimation(p['status_rate_hz']))
         self.rejected = 0
         self.saturated = 0
-        self._last_reject_log = -math.inf
+        self._last_reject_log = {}   # reason kind -> wall time of its last log line
         self._rtf_mark = (time.monotonic(), 0)
         self.rtf = 0.0
         self._reset_loop()
@@ -168,32 +170,40 @@ class PlantNode(Node):
     def finished(self) -> bool:
         return self.stop_step is not None and self.step >= self.stop_step
 
-    def _on_command(self, msg: ThrustTorque) -> None:
+    def _on_command(self, data: bytes) -> None:
         if not self.started or self.finished:
             return
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self.p['lockstep'] and (msg.step != self.step or stamp_ns != self.step * self.period_ns):
+        try:
+            sec, nanosec, step, thrust, tx, ty, tz = read_raw(data, read_thrust_torque, ThrustTorque,
+                                                              _command_fields)
+        except Exception as exc:  # noqa: BLE001 - a malformed message must not stop the plant
+            self._reject(f'unreadable command ({type(exc).__name__}: {exc})', 'unreadable')
+            return
+        stamp_ns = sec * 1_000_000_000 + nanosec
+        if self.p['lockstep'] and (step != self.step or stamp_ns != self.step * self.period_ns):
             # A duplicate answer to a re-sent odometry, or a controller on another rate.
-            if msg.step > self.step or stamp_ns != msg.step * self.period_ns:
-                self._reject(f'command for step {msg.step} (stamp {stamp_ns * 1e-9:.4f} s) does not match '
+            if step > self.step or stamp_ns != step * self.period_ns:
+                self._reject(f'command for step {step} (stamp {stamp_ns * 1e-9:.4f} s) does not match '
                              f'the pending step {self.step} at {self.step * self.period:.4f} s: are plant and '
-                             'controller on the same control_rate_hz?')
+                             'controller on the same control_rate_hz?', 'step')
             else:
                 self.rejected += 1
             return
-        values = (msg.thrust, msg.torque.x, msg.torque.y, msg.torque.z)
-        if all(math.isfinite(v) for v in values):
-            self.command = WrenchCommand(values[0], values[1:])
+        isfinite = math.isfinite
+        if isfinite(thrust) and isfinite(tx) and isfinite(ty) and isfinite(tz):
+            self.command = WrenchCommand(thrust, (tx, ty, tz))
         else:
-            self._reject(f'non-finite command {values} for step {msg.step}; holding the previous command')
+            self._reject(f'non-finite command {(thrust, tx, ty, tz)} for step {step}; '
+                         'holding the previous command', 'non-finite')
         if self.p['lockstep']:
             self._advance()
 
-    def _reject(self, why: str) -> None:
+    def _reject(self, why: str, kind: str) -> None:
+        """Count a rejected command; log it at most every 2 s per kind of reason."""
         self.rejected += 1
         now = time.monotonic()
-        if now - self._last_reject_log > 2.0:
-            self._last_reject_log = now
+        if now - self._last_reject_log.get(kind, -math.inf) > 2.0:
+            self._last_reject_log[kind] = now
             self.get_logger().warn(f'rejected command ({self.rejected} so far): {why}')
 
     def _advance(self) -> None:
@@ -361,6 +371,11 @@ class PlantNode(Node):
                             f'force {scheduled.force} N (world), torque {scheduled.torque} N*m (body)')
         self.get_logger().info(response.message)
         return response
+
+
+def _command_fields(msg: ThrustTorque) -> tuple:
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.step, msg.thrust,
+            msg.torque.x, msg.torque.y, msg.torque.z)
 
 
 def _executor(node: PlantNode):

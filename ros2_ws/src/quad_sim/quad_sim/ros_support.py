@@ -2,8 +2,8 @@
 
 ``run_node`` is their standard ``main`` (ros2/demos shape: shutdown on Ctrl-C or an external
 shutdown, a clear fatal message and exit code 2 for an invalid configuration).
-``HotPathExecutor`` serves a lockstep loop's one hot subscription without the executor's
-per-message overhead.
+``HotPathExecutor`` serves a lockstep loop's hot subscriptions without the executor's
+per-message overhead; ``read_raw`` reads their raw messages (``quad_sim.cdr``).
 
 Parameters are declared once, from a table, with descriptions and ranges. Each entry gives the name, the
 default, a description with units, and an optional numeric range or list of choices. Ranges
@@ -177,6 +177,17 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def read_raw(data: bytes, reader, msg_type, fields):
+    """``reader(data)`` (a ``quad_sim.cdr`` reader), or for bytes it does not read (another
+    encapsulation) ``fields(msg)`` of the message rclpy deserialises. Malformed data raises."""
+    values = reader(data)
+    if values is None:
+        from rclpy.serialization import deserialize_message
+
+        values = fields(deserialize_message(data, msg_type))
+    return values
 
 
 class HotPathExecutor:
