@@ -28,7 +28,8 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
 from quad_sim.cdr import read_odometry
-from quad_sim.ros_support import HotPathExecutor, Param, ParameterError, declare, read_raw, run_node
+from quad_sim.ros_support import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare,
+                                 read_raw, run_node)
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from rclpy.node import Node
@@ -119,7 +120,7 @@ class ControllerNode(Node):
         self.last_odom_wall = time.monotonic()
         self.stale = False
         self.invalid_odom = 0
-        self._last_invalid_log = {}   # reason kind -> wall time of its last log line
+        self._warn = ThrottledWarning(self.get_logger())
         self._said_waiting_for_path = False
         self.get_logger().info(f'controller ready: {self.kind} at {p["control_rate_hz"]:g} Hz, '
                                f'reference {p["reference"]}'
@@ -210,10 +211,7 @@ class ControllerNode(Node):
     def _invalid(self, why: str, kind: str) -> None:
         """Count an unusable odometry message; log it at most every 2 s per kind of reason."""
         self.invalid_odom += 1
-        now = time.monotonic()
-        if now - self._last_invalid_log.get(kind, -math.inf) > 2.0:
-            self._last_invalid_log[kind] = now
-            self.get_logger().warn(f'{why} ({self.invalid_odom} invalid odometry messages so far)')
+        self._warn(kind, f'{why} ({self.invalid_odom} invalid odometry messages so far)')
 
     @staticmethod
     def _state(values) -> QuadState | None:

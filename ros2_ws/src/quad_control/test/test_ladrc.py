@@ -224,18 +224,11 @@ np.save(sys.argv[1], np.array(rows))
 
 def test_compiled_observer_and_feedback_match_the_interpreted_code(tmp_path):
     """numba compiles the ESO step and the state-error feedback without fast-math."""
-    import os
-    import subprocess
-    import sys
+    from quad_sim.testing import compiled_and_interpreted
 
-    runs = {}
-    for name, jit in (('compiled', '0'), ('interpreted', '1')):
-        out = tmp_path / f'{name}.npy'
-        subprocess.run([sys.executable, '-c', _CLOSED_LOOP, str(out)], check=True, timeout=120,
-                       env=dict(os.environ, NUMBA_DISABLE_JIT=jit))
-        runs[name] = np.load(out)
-    assert runs['compiled'].shape == (1200, 13) and np.all(np.isfinite(runs['compiled']))
-    assert np.array_equal(runs['compiled'], runs['interpreted'])
+    compiled, interpreted = compiled_and_interpreted(_CLOSED_LOOP, tmp_path)
+    assert compiled.shape == (1200, 13) and np.all(np.isfinite(compiled))
+    assert np.array_equal(compiled, interpreted)
 
 
 @pytest.mark.parametrize("options", [{}, {"nlsef_enabled": True}, {"eso_discretisation": "euler"},

@@ -44,7 +44,8 @@ from rosgraph_msgs.msg import Clock
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
 from .cdr import read_thrust_torque
-from .ros_support import HotPathExecutor, Param, ParameterError, declare, read_raw, run_node
+from .ros_support import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare, read_raw,
+                          run_node)
 from .state import QuadState, WrenchCommand, rotate_inverse
 from .vehicle import hover_rotor_speed, load_vehicle
 
@@ -122,7 +123,7 @@ class PlantNode(Node):
         self.status_every = max(1, self._decimation(p['status_rate_hz']))
         self.rejected = 0
         self.saturated = 0
-        self._last_reject_log = {}   # reason kind -> wall time of its last log line
+        self._warn = ThrottledWarning(self.get_logger())
         self._rtf_mark = (time.monotonic(), 0)
         self.rtf = 0.0
         self._reset_loop()
@@ -201,10 +202,7 @@ class PlantNode(Node):
     def _reject(self, why: str, kind: str) -> None:
         """Count a rejected command; log it at most every 2 s per kind of reason."""
         self.rejected += 1
-        now = time.monotonic()
-        if now - self._last_reject_log.get(kind, -math.inf) > 2.0:
-            self._last_reject_log[kind] = now
-            self.get_logger().warn(f'rejected command ({self.rejected} so far): {why}')
+        self._warn(kind, f'rejected command ({self.rejected} so far): {why}')
 
     def _advance(self) -> None:
         quaternion = self._quaternion  # attitude at the start of the step

@@ -179,6 +179,21 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
         rclpy.try_shutdown()
 
 
+class ThrottledWarning:
+    """A logger's warnings at most once per ``period`` s of wall time for each kind of reason."""
+
+    def __init__(self, logger, period: float = 2.0):
+        self._logger = logger
+        self._period = period
+        self._last: dict[str, float] = {}
+
+    def __call__(self, kind: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._last.get(kind, -math.inf) > self._period:
+            self._last[kind] = now
+            self._logger.warn(text)
+
+
 def read_raw(data: bytes, reader, msg_type, fields):
     """``reader(data)`` (a ``quad_sim.cdr`` reader), or for bytes it does not read (another
     encapsulation) ``fields(msg)`` of the message rclpy deserialises. Malformed data raises."""

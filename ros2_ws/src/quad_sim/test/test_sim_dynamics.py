@@ -337,16 +337,8 @@ np.save(sys.argv[1], np.array(rows))
 
 def test_compiled_kernel_is_bit_identical_to_the_interpreted_one(tmp_path):
     """numba compiles the RK4 kernel without fast-math: the same IEEE arithmetic as Python."""
-    import os
-    import subprocess
-    import sys
+    from quad_sim.testing import compiled_and_interpreted
 
-    runs = {}
-    for name, jit in (('compiled', '0'), ('interpreted', '1')):
-        out = tmp_path / f'{name}.npy'
-        subprocess.run([sys.executable, '-c', _KERNEL_RUN, str(out)], check=True, timeout=120,
-                       env=dict(os.environ, NUMBA_DISABLE_JIT=jit))
-        runs[name] = np.load(out)
-    assert runs['compiled'].shape == (900, 17)
-    assert np.all(np.isfinite(runs['compiled']))
-    assert np.array_equal(runs['compiled'], runs['interpreted'])
+    compiled, interpreted = compiled_and_interpreted(_KERNEL_RUN, tmp_path)
+    assert compiled.shape == (900, 17) and np.all(np.isfinite(compiled))
+    assert np.array_equal(compiled, interpreted)
