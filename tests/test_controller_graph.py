@@ -109,3 +109,20 @@ def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
     assert controller.alive()
     assert 'non-finite odometry' in controller.log_tail()
     assert 'unreadable odometry' in controller.log_tail()
+
+
+def test_ctrl_c_in_the_running_loop_is_a_clean_exit(launch, rclpy_node):
+    """Stopping a running lockstep loop the orchestrator's way (SIGINT to each process group)
+    ends both nodes with exit code 0 and no traceback."""
+    from quad_msgs.msg import SimStatus
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    status = []
+    rclpy_node.create_subscription(SimStatus, 'status', status.append,
+                                   QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]')
+    controller = launch('quad_control', 'controller')
+    spin_until(rclpy_node.executor, lambda: status and status[-1].step > 500, 60.0, what='500 lockstep steps')
+    for node in (controller, plant):   # the controller first: it is mid-callback when hit
+        assert node.stop(timeout=10.0) == 0, node.log_tail()
+        assert 'Traceback' not in node.log_tail(200), node.log_tail(200)

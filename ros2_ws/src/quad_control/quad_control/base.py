@@ -52,9 +52,9 @@ def _vec3(value, name: str) -> np.ndarray:
     return arr
 
 
-def wrap_angle(angle):
-    """Wrap an angle (rad, scalar or array) into [-pi, pi)."""
-    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+def wrap_angle(angle: float) -> float:
+    """Wrap an angle (rad) into [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -369,7 +369,7 @@ class CascadeController:
             return self.safe_command()
         (roll, pitch, yaw), body_z = attitude_of(qx, qy, qz, qw)
         yaw_c = self._unwrap_yaw(yaw)
-        heading_error = (reference.yaw - yaw + math.pi) % (2.0 * math.pi) - math.pi
+        heading_error = wrap_angle(reference.yaw - yaw)
         attitude = np.array([roll, pitch, yaw_c])
         command = self._step(reference, position, velocity, rates, attitude, yaw, body_z,
                              yaw_c + heading_error)

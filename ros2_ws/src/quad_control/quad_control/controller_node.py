@@ -13,7 +13,7 @@ ignored, and a step counter going backwards (plant reset) resets the controller.
 is the pure core (quad_control.registry); this node only converts messages.
 
 Safety: odometry containing NaN/inf never reaches the control law: the answer is the level,
-hover-thrust failsafe. With no odometry for ``odom_timeout`` s of wall time the node warns and
+hover-thrust failsafe; bytes that are no readable Odometry are counted, logged and ignored. With no odometry for ``odom_timeout`` s of wall time the node warns and
 publishes the failsafe command for the last step at ``failsafe_rate_hz`` (what a free-running
 plant then holds).
 """
@@ -114,7 +114,8 @@ class ControllerNode(Node):
         self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
 
         self.last_step = -1
-        self._prepared = (None, -1, None)   # (reference, stamp ns, its value) of the next step
+        self.path_t0 = None   # s, simulated time the current path's clock started
+        self._prepared = (None, -1, None, None)   # (reference, stamp ns, path_t0, value): next step
         self.last_stamp_ns = None
         self.last_stamp = None
         self.last_odom_wall = time.monotonic()
@@ -195,7 +196,8 @@ class ControllerNode(Node):
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
         next_ns = stamp_ns + self.period_ns
-        self._prepared = (self.reference, next_ns, self.reference(self._reference_time(next_ns)))
+        self._prepared = (self.reference, next_ns, self.path_t0,
+                          self.reference(self._reference_time(next_ns)))
 
     def _reference_time(self, stamp_ns: int) -> float:
         """s on the reference's clock: simulated time, or time since the path arrived."""
@@ -203,8 +205,8 @@ class ControllerNode(Node):
         return t - self.path_t0 if isinstance(self.reference, PathReference) else t
 
     def _reference_at(self, stamp_ns: int):
-        source, prepared_ns, prepared = self._prepared
-        if source is self.reference and prepared_ns == stamp_ns:
+        source, prepared_ns, path_t0, prepared = self._prepared
+        if source is self.reference and prepared_ns == stamp_ns and path_t0 == self.path_t0:
             return prepared
         return self.reference(self._reference_time(stamp_ns))
 

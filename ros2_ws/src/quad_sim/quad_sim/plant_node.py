@@ -20,8 +20,8 @@ whatever the machine load. While waiting it re-publishes the pending odometry on
 busy-spins. Free-running (``lockstep: false``) advances on a wall timer at
 ``real_time_factor`` x real time with the latest command held.
 
-Bad commands never stop the node: non-finite commands are rejected (counted, logged throttled)
-and the previous accepted command is held for that step; commands beyond what the rotors can
+Bad commands never stop the node: unreadable bytes and non-finite commands are rejected
+(counted, logged throttled) and the previous accepted command is held for that step; commands beyond what the rotors can
 produce are limited by the mixer (counted as saturated); commands for another step are ignored
 (counted as rejected).
 """

@@ -273,10 +273,19 @@ class HotPathExecutor:
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         deadline = time.monotonic() + self._period
-        while self._context.ok():
-            remaining = deadline - time.monotonic()
-            if remaining <= 0.0 or not self._take_hot(int(remaining * 1e9)):
-                break
+        try:
+            while self._context.ok():
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0 or not self._take_hot(int(remaining * 1e9)):
+                    break
+        except Exception:
+            # Ctrl-C shuts the context down from rclpy's signal handler, possibly while a
+            # callback is publishing: that is a shutdown, not a failure of the node.
+            if self._context.ok():
+                raise
+            from rclpy.executors import ExternalShutdownException
+
+            raise ExternalShutdownException() from None
         if self._context.ok():
             # Nothing hot yet (a recorder before discovery): let the timers and services run.
             self._inner.spin_once(timeout_sec=0.0 if self._subscriptions() else self._period)
