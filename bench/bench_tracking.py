@@ -55,6 +55,7 @@ for pkg in ("quad_control", "quad_sim"):
 import numpy as np  # noqa: E402
 
 from quad_control.closed_loop import SensorNoise, fly, tracking_metrics  # noqa: E402
+from quad_control.ladrc import REDUCED_ESO  # noqa: E402
 from quad_control.references import Hover  # noqa: E402
 from quad_control.registry import make_controller  # noqa: E402
 from quad_control.scenario import load_scenario, scenario_from_dict  # noqa: E402
@@ -256,13 +257,16 @@ def compass_search(name, scenarios, budget, start=None, log_every=True):
     return x, best, evals
 
 
-def run_tuning(benchmark, names, budget):
+def run_tuning(benchmark, names, budget, eso_order=None):
     scenarios = tuning_scenarios(benchmark)
     for name in names:
-        x, cost, evals = compass_search(name, scenarios, budget)
+        start = dict(TUNE_START[name])
+        if name == "ladrc" and eso_order is not None:
+            start["eso_order"] = eso_order     # a fixed option, not a searched knob
+        x, cost, evals = compass_search(name, scenarios, budget, start=start)
         print(f"\n[{name}] best tuning cost {cost:.5f} after {evals} evaluations; gains:")
         for k, v in x.items():
-            print(f"    {k}: {v:.4g}")
+            print(f"    {k}: {v}" if isinstance(v, str) else f"    {k}: {v:.4g}")
 
 
 # --- report -------------------------------------------------------------------------------
@@ -272,9 +276,12 @@ ROWS = {
     "lqr": ("lqr", None),
     "ladrc": ("ladrc", None),
     "se3": ("se3", None),
+    # LADRC whose observers use the measured rates too, with its own tuned gains.
+    "ladrc_reduced": ("ladrc", REDUCED_ESO),
     # Ablation: LADRC whose observers do not model the motor lag.
     "ladrc_nolag": ("ladrc", {"eso_actuator_lag": False}),
 }
+LABELS["ladrc_reduced"] = "LADRC red. ESO"
 LABELS["ladrc_nolag"] = "LADRC no-lag"
 CONDITIONS = ("ideal", "noisy")
 
@@ -389,6 +396,8 @@ def main(argv=None):
     parser.add_argument("--tune", action="store_true", help="rerun the gain search instead of the benchmark")
     parser.add_argument("--budget", type=int, default=240,
                         help="tuning: evaluations (pairs of tuning flights) per controller (default: %(default)s)")
+    parser.add_argument("--eso-order", choices=("full", "reduced"), default=None,
+                        help="tuning: LADRC's observer order (default: LADRCConfig's, the paper's full order)")
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     bad = [n for n in names if n not in ROWS]
@@ -396,7 +405,7 @@ def main(argv=None):
         parser.error(f"unknown controller(s) {bad}; valid: {list(ROWS)}")
     scenario = load_scenario(args.scenario)
     if args.tune:
-        run_tuning(scenario, [n for n in names if n in TUNE_KNOBS], args.budget)
+        run_tuning(scenario, [n for n in names if n in TUNE_KNOBS], args.budget, args.eso_order)
         return 0
     if args.duration is not None:
         scenario = scenario_from_dict({

@@ -67,7 +67,7 @@ controller:
     ladrc.omega_c_z: 6.072  # rad/s, altitude controller bandwidth
     ladrc.omega_c_rp: 23.76  # rad/s, roll/pitch controller bandwidth
     ladrc.omega_c_yaw: 2.344  # rad/s, yaw controller bandwidth
-    ladrc.omega_o_xy: 14.23  # rad/s, horizontal observer bandwidth (eq. 35)
+    ladrc.omega_o_xy: 14.23  # rad/s, horizontal observer bandwidth (every observer pole at -w_o)
     ladrc.omega_o_z: 19.2  # rad/s, altitude observer bandwidth
     ladrc.omega_o_rp: 91.05  # rad/s, roll/pitch observer bandwidth
     ladrc.omega_o_yaw: 12.5  # rad/s, yaw observer bandwidth
@@ -75,6 +75,7 @@ controller:
     ladrc.eso_actuator_lag: true  # pass the observer input through the nominal motor lag
     ladrc.eso_position_input: "setpoint"  # position observers' input: setpoint, thrust
     ladrc.eso_discretisation: "zoh_current"  # one of zoh_current, zoh, euler
+    ladrc.eso_order: "full"  # full: the paper's third-order LESO on the output (eqs. 34-35); reduced: a second-order observer of (y', f) from the measured rate
     ladrc.td_enabled: false  # shape references with the tracking differentiator (eqs. 32-33)
     ladrc.td_r_pos: 20.0  # m/s^2, TD speed factor r0 of the position channels
     ladrc.td_r_att: 400.0  # rad/s^2, TD speed factor r0 of the attitude channels

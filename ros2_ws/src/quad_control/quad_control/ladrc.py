@@ -16,14 +16,25 @@ Linear extended state observer (eq. 34, right): states z = (z1, z2, z3) estimate
     z1' = z2 - beta1 (z1 - y),  z2' = z3 - beta2 (z1 - y) + b0 u,  z3' = -beta3 (z1 - y)
 
 with the bandwidth parametrisation of eq. 35, beta = (3 w_o, 3 w_o^2, w_o^3): all observer poles
-at s = -w_o (``omega_o_*``).
+at s = -w_o (``omega_o_*``). That is ``eso_order = "full"``, the paper's observer.
+
+``eso_order = "reduced"`` uses what the odometry measures as well: the rate y' (world
+velocity for x, y, z; body rates for roll, pitch, yaw). A second-order observer estimates
+(y', f) from it, z2' = z3 + b0 u + l1 (y'_meas - z2), z3' = l2 (y'_meas - z2), both poles at
+-w_o, and z1 is the measured y itself. Nothing has to be differentiated out of the position, so
+the estimate of f carries less lag and less noise. With its own gains from the same tuning
+search as PID and LQR (``REDUCED_ESO``) it tracks the paper's spiral better than both on every
+axis, with and without odometry noise. It is not the default because those gains lose the
+vehicle on a large transient the defaults survive: from hover 1 m below and to the side of the
+set-point (test_hover's diagonal case) it tilts past 80 degrees and crashes.
 
 Linear state-error feedback (eq. 38, with the reference derivatives fed forward)::
 
     u0 = r'' + kp (r - z1) + kd (r' - z2),   kp = w_c^2, kd = 2 w_c  (``omega_c_*``)
     u  = (u0 - z3) / b0
 
-Discretisation at the control rate (default 250 Hz, dt = 4 ms), ``eso_discretisation``:
+Discretisation at the control rate (default 250 Hz, dt = 4 ms), ``eso_discretisation``
+(the reduced-order observer is discretised as ``"zoh_current"``, the only choice it takes):
 
 * ``"zoh_current"`` (default): the extended plant (y''' = 0 for the disturbance) is discretised
   exactly with zero-order hold, z[k|k-1] = Phi z[k-1] + Gamma u[k-1], then corrected with the
@@ -71,6 +82,7 @@ from .base import (DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _body_torq
                    _thrust_setpoint, check_positive)
 
 ESO_DISCRETISATIONS = ("zoh_current", "zoh", "euler")
+ESO_ORDERS = ("full", "reduced")
 ESO_POSITION_INPUTS = ("setpoint", "thrust")
 
 
@@ -78,11 +90,14 @@ ESO_POSITION_INPUTS = ("setpoint", "thrust")
 class LADRCConfig(CascadeConfig):
     """LADRC bandwidths (rad/s) and options."""
 
+    # Defaults: bench/bench_tracking.py --tune (the same search and budget as PID and LQR)
+    # for the paper's third-order LESO; REDUCED_ESO below holds the gains tuned the same way
+    # for the reduced-order observer.
     omega_c_xy: float = _f(2.982, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)")
     omega_c_z: float = _f(6.072, "rad/s", "altitude controller bandwidth")
     omega_c_rp: float = _f(23.76, "rad/s", "roll/pitch controller bandwidth")
     omega_c_yaw: float = _f(2.344, "rad/s", "yaw controller bandwidth")
-    omega_o_xy: float = _f(14.23, "rad/s", "horizontal observer bandwidth (eq. 35)")
+    omega_o_xy: float = _f(14.23, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)")
     omega_o_z: float = _f(19.2, "rad/s", "altitude observer bandwidth")
     omega_o_rp: float = _f(91.05, "rad/s", "roll/pitch observer bandwidth")
     omega_o_yaw: float = _f(12.5, "rad/s", "yaw observer bandwidth")
@@ -91,6 +106,8 @@ class LADRCConfig(CascadeConfig):
     eso_position_input: str = _f("setpoint", "-", "position observers' input: "
                                  + ", ".join(ESO_POSITION_INPUTS))
     eso_discretisation: str = _f("zoh_current", "-", "one of " + ", ".join(ESO_DISCRETISATIONS))
+    eso_order: str = _f("full", "-", "full: the paper's third-order LESO on the output (eqs. 34-35); "
+                        "reduced: a second-order observer of (y', f) from the measured rate")
     td_enabled: bool = _f(False, "-",
                           "shape references with the tracking differentiator (eqs. 32-33)")
     td_r_pos: float = _f(20.0, "m/s^2", "TD speed factor r0 of the position channels")
@@ -110,11 +127,23 @@ class LADRCConfig(CascadeConfig):
         if self.eso_discretisation not in ESO_DISCRETISATIONS:
             raise ValueError(f"eso_discretisation: unknown {self.eso_discretisation!r}; "
                              f"valid: {list(ESO_DISCRETISATIONS)}")
+        if self.eso_order not in ESO_ORDERS:
+            raise ValueError(f"eso_order: unknown {self.eso_order!r}; valid: {list(ESO_ORDERS)}")
+        if self.eso_order == "reduced" and self.eso_discretisation != "zoh_current":
+            raise ValueError("eso_order 'reduced' needs eso_discretisation 'zoh_current', "
+                             f"got {self.eso_discretisation!r}")
         if self.eso_position_input not in ESO_POSITION_INPUTS:
             raise ValueError(f"eso_position_input: unknown {self.eso_position_input!r}; "
                              f"valid: {list(ESO_POSITION_INPUTS)}")
         if not 0.0 < self.nlsef_alpha <= 1.0:
             raise ValueError(f"nlsef_alpha: must be in (0, 1], got {self.nlsef_alpha!r}")
+
+
+#: The reduced-order observer with its own gains from the same tuning search as the defaults
+#: (bench/bench_tracking.py --tune --eso-order reduced): ``LADRCConfig(**REDUCED_ESO)``.
+REDUCED_ESO = {"eso_order": "reduced", "omega_c_xy": 5.366, "omega_c_z": 12.29, "omega_c_rp": 30.05,
+               "omega_c_yaw": 6.0, "omega_o_xy": 10.0, "omega_o_z": 19.2, "omega_o_rp": 671.1,
+               "omega_o_yaw": 20.0, "b0_scale": 0.9429}
 
 
 # --- building blocks ---------------------------------------------------------------------
@@ -165,10 +194,25 @@ def current_observer_gain(phi: np.ndarray, pole: float) -> np.ndarray:
 # on arrays of three channels numpy spends far more in call overhead than in the arithmetic,
 # and the controller's compute is half of the lockstep loop's budget.
 @njit(cache=True)
-def _eso_step(transition, input_gain, output_gain, correction, correct, z, u, held, y):
-    """z[k] = Phi z[k-1] + Gamma u + O held (+ L (y - z1[k|k-1]) when ``correct``), per channel."""
+def _eso_step(transition, input_gain, output_gain, correction, correct, reduced, z, u, held, y, rate):
+    """One observer step per channel; returns the new z (n, 3).
+
+    Full order: z[k] = Phi z[k-1] + Gamma u + O held (+ L (y - z1[k|k-1]) when ``correct``).
+    Reduced order: z1 is the measurement ``y`` itself and (z2, z3) follow the rate observer,
+    (z2, z3)[k] = Phi (z2, z3)[k-1] + Gamma u + L (rate - z2[k|k-1]), stored in the lower
+    right blocks of the same arrays.
+    """
     out = np.empty_like(z)
     for i in range(z.shape[0]):
+        if reduced:
+            out[i, 0] = y[i]
+            for r in range(1, 3):
+                out[i, r] = (transition[i, r, 1] * z[i, 1] + transition[i, r, 2] * z[i, 2]
+                             + input_gain[i, r] * u[i])
+            e = rate[i] - out[i, 1]
+            for r in range(1, 3):
+                out[i, r] = out[i, r] + correction[i, r] * e
+            continue
         for r in range(3):
             out[i, r] = ((transition[i, r, 0] * z[i, 0] + transition[i, r, 1] * z[i, 1]
                           + transition[i, r, 2] * z[i, 2])
@@ -207,10 +251,10 @@ def _lagged_input(actuator, applied, lag_mean, lag_step):
 
 
 @njit(cache=True)
-def _ladrc_step(cascade, correct, nlsef, nl_alpha, lag_mean, lag_step, thrust_input,
+def _ladrc_step(cascade, correct, reduced, nlsef, nl_alpha, lag_mean, lag_step, thrust_input,
                 pos, pos_z, pos_u, pos_held, pos_observed, pos_actuator,
                 att, att_z, att_u, att_held, att_observed, att_actuator,
-                position, r_position, r_velocity, r_acceleration, yaw, bx, by, bz,
+                position, velocity, r_position, r_velocity, r_acceleration, yaw, bx, by, bz,
                 attitude, yaw_ref, yaw_rate, rates):
     """One LADRC cascade step from the same building blocks as the interpreted path (observer
     step, state-error feedback, thrust set-point, torque, lagged observer input), updating the
@@ -223,7 +267,7 @@ def _ladrc_step(cascade, correct, nlsef, nl_alpha, lag_mean, lag_step, thrust_in
     p_t, p_b, p_o, p_c, p_kp, p_kd, p_b0, p_limit, p_delta = pos
     a_t, a_b, a_o, a_c, a_kp, a_kd, a_b0, a_limit, a_delta = att
     # position loop -> desired acceleration -> thrust and attitude set-point
-    z = _eso_step(p_t, p_b, p_o, p_c, correct, pos_z, pos_u, pos_observed, position)
+    z = _eso_step(p_t, p_b, p_o, p_c, correct, reduced, pos_z, pos_u, pos_observed, position, velocity)
     pos_z[:, :] = z
     pos_held[:] = position
     acc = _state_error_feedback(pos_z, r_position, r_velocity, r_acceleration, p_kp, p_kd, p_b0,
@@ -238,7 +282,7 @@ def _ladrc_step(cascade, correct, nlsef, nl_alpha, lag_mean, lag_step, thrust_in
     pos_u[:] = observed
     pos_actuator[:] = actuator
     # attitude loop -> angular acceleration -> torque
-    z = _eso_step(a_t, a_b, a_o, a_c, correct, att_z, att_u, att_observed, attitude)
+    z = _eso_step(a_t, a_b, a_o, a_c, correct, reduced, att_z, att_u, att_observed, attitude, rates)
     att_z[:, :] = z
     att_held[:] = attitude
     r = np.empty(3)
@@ -268,10 +312,16 @@ class ExtendedStateObserver:
     input applied until the next sample. ``z`` is (n, 3): estimates of y, y' and f.
     """
 
-    def __init__(self, omega_o, b0, dt: float, method: str = "zoh_current") -> None:
+    def __init__(self, omega_o, b0, dt: float, method: str = "zoh_current", order: str = "full") -> None:
         if method not in ESO_DISCRETISATIONS:
             raise ValueError(f"unknown ESO discretisation {method!r}; "
                              f"valid: {list(ESO_DISCRETISATIONS)}")
+        if order not in ESO_ORDERS:
+            raise ValueError(f"unknown ESO order {order!r}; valid: {list(ESO_ORDERS)}")
+        if order == "reduced" and method != "zoh_current":
+            raise ValueError(f"the reduced-order observer is discretised as 'zoh_current' only, "
+                             f"got {method!r}")
+        self.order = order
         omega_o = np.atleast_1d(np.asarray(omega_o, dtype=float))
         b0 = np.broadcast_to(np.asarray(b0, dtype=float), omega_o.shape)
         self.method = method
@@ -287,11 +337,18 @@ class ExtendedStateObserver:
         for i in range(n):
             a, b = _extended_plant(self.b0[i])
             beta = leso_gains(omega_o[i])
-            if method == "zoh_current":
+            pole = math.exp(-omega_o[i] * self.dt)
+            if order == "reduced":
+                # (y', f) from the measured rate: the lower right 2 x 2 block of the model.
+                phi, gam = _zoh(a[1:, 1:], b[1:], self.dt)
+                self.transition[i, 1:, 1:] = phi
+                self.input_gain[i, 1:] = gam[:, 0]
+                self.correction[i, 1:] = current_observer_gain(phi, pole)
+            elif method == "zoh_current":
                 phi, gam = _zoh(a, b, self.dt)
                 self.transition[i] = phi
                 self.input_gain[i] = gam[:, 0]
-                self.correction[i] = current_observer_gain(phi, math.exp(-omega_o[i] * self.dt))
+                self.correction[i] = current_observer_gain(phi, pole)
             elif method == "zoh":
                 phi, gam = _zoh(a - np.outer(beta, c), np.column_stack([b, beta]), self.dt)
                 self.transition[i] = phi
@@ -307,11 +364,14 @@ class ExtendedStateObserver:
         self._primed = False
 
     def error_poles(self) -> np.ndarray:
-        """(n, 3) eigenvalues of the discrete estimation-error dynamics."""
+        """(n, 3) eigenvalues of the discrete estimation-error dynamics ((n, 2) reduced)."""
         out = []
         c = np.array([1.0, 0.0, 0.0])
         for i in range(self.omega_o.shape[0]):
-            if self.method == "zoh_current":
+            if self.order == "reduced":
+                phi = self.transition[i, 1:, 1:]
+                m = (np.eye(2) - np.outer(self.correction[i, 1:], c[:2])) @ phi
+            elif self.method == "zoh_current":
                 m = (np.eye(3) - np.outer(self.correction[i], c)) @ self.transition[i]
             else:
                 m = self.transition[i]
@@ -339,8 +399,15 @@ class ExtendedStateObserver:
             self._primed = True
             return self.z
         held = y if self.method == "euler" else self._y_held
+        if self.order == "reduced":
+            if rate is None:
+                raise ValueError("a reduced-order observer needs the measured rate")
+            rate = np.asarray(rate, dtype=float)
+        else:
+            rate = y   # unused
         self.z = _eso_step(self.transition, self.input_gain, self.output_gain, self.correction,
-                           self.method == "zoh_current", self.z, self._u, held, y)
+                           self.method == "zoh_current", self.order == "reduced", self.z, self._u,
+                           held, y, rate)
         self._y_held = y.copy()
         return self.z
 
@@ -420,12 +487,12 @@ class _LADRCLoop:
     """
 
     def __init__(self, omega_c, omega_o, b0, dt, method, output_limit, td, nlsef,
-                 lag: float = 0.0) -> None:
+                 lag: float = 0.0, order: str = "full") -> None:
         omega_c = np.asarray(omega_c, dtype=float)
         self.kp = omega_c ** 2
         self.kd = 2.0 * omega_c
         self.b0 = np.asarray(b0, dtype=float)
-        self.eso = ExtendedStateObserver(omega_o, self.b0, dt, method)
+        self.eso = ExtendedStateObserver(omega_o, self.b0, dt, method, order)
         self.output_limit = np.asarray(output_limit, dtype=float)
         self.td = td
         self.nlsef = nlsef  # None or (alpha, delta array)
@@ -503,15 +570,16 @@ class LADRCController(CascadeController):
         lag = float(self.vehicle.motor_time_constant) if c.eso_actuator_lag else 0.0
         self.position_loop = _LADRCLoop(
             [c.omega_c_xy, c.omega_c_xy, c.omega_c_z], [c.omega_o_xy, c.omega_o_xy, c.omega_o_z],
-            b0, dt, c.eso_discretisation, self.cascade.accel_limit, td_pos, nl_pos, lag)
+            b0, dt, c.eso_discretisation, self.cascade.accel_limit, td_pos, nl_pos, lag, c.eso_order)
         self.attitude_loop = _LADRCLoop(
             [c.omega_c_rp, c.omega_c_rp, c.omega_c_yaw],
             [c.omega_o_rp, c.omega_o_rp, c.omega_o_yaw],
-            b0, dt, c.eso_discretisation, self.cascade.alpha_limit, td_att, nl_att, lag)
+            b0, dt, c.eso_discretisation, self.cascade.alpha_limit, td_att, nl_att, lag, c.eso_order)
         # The compiled step needs both loops primed and, without TD, nothing interpreted.
         self._compiled = None if c.td_enabled else (
             self.position_loop.constants(), self.attitude_loop.constants(),
-            c.eso_discretisation == "zoh_current", c.eso_discretisation == "euler", c.nlsef_enabled,
+            c.eso_discretisation == "zoh_current", c.eso_order == "reduced",
+            c.eso_discretisation == "euler", c.nlsef_enabled,
             float(c.nlsef_alpha), self.position_loop._lag_mean, self.position_loop._lag_step,
             c.eso_position_input == "thrust")
 
@@ -525,14 +593,16 @@ class LADRCController(CascadeController):
         pos, att = self.position_loop, self.attitude_loop
         if self._compiled is None or not (pos.primed and att.primed):
             return super()._step(reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref)
-        p_const, a_const, correct, euler, nlsef, alpha, lag_mean, lag_step, thrust_input = self._compiled
+        (p_const, a_const, correct, reduced, euler, nlsef, alpha, lag_mean, lag_step,
+         thrust_input) = self._compiled
         thrust, tx, ty, tz = _ladrc_step(
-            self.cascade.constants, correct, nlsef, alpha, lag_mean, lag_step, thrust_input,
+            self.cascade.constants, correct, reduced, nlsef, alpha, lag_mean, lag_step, thrust_input,
             p_const, pos.eso.z, pos.eso._u, pos.eso._y_held, position if euler else pos.eso._y_held,
             pos._actuator,
             a_const, att.eso.z, att.eso._u, att.eso._y_held, attitude if euler else att.eso._y_held,
             att._actuator,
-            position, reference.position, reference.velocity, reference.acceleration, yaw, *body_z,
+            position, velocity, reference.position, reference.velocity, reference.acceleration, yaw,
+            *body_z,
             attitude, yaw_ref, reference.yaw_rate, rates)
         return WrenchCommand(thrust, (tx, ty, tz))
 

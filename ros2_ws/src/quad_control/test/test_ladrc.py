@@ -52,17 +52,17 @@ def test_current_observer_gain_closed_form():
 
 
 def observe_double_integrator(method, u_of_k, d=-3.0, b0=2.0, x0=((0.5, 0.0), (-1.0, 0.3)),
-                              steps=600):
+                              steps=600, order="full"):
     """Run an ESO on y'' = d + b0 u (two channels, exact ZOH plant); returns (z, x)."""
-    eso = ExtendedStateObserver([40.0, 40.0], [b0, b0], DT, method)
+    eso = ExtendedStateObserver([40.0, 40.0], [b0, b0], DT, method, order)
     x = np.array(x0, dtype=float)                      # rows: (y, y') per channel
     for k in range(steps):
         u = np.asarray(u_of_k(k), dtype=float)
-        eso.observe(x[:, 0], x[:, 1] if k == 0 else None)
+        eso.observe(x[:, 0], x[:, 1] if k == 0 or order == "reduced" else None)
         eso.commit(u)
         acc = d + b0 * u
         x = np.column_stack([x[:, 0] + DT * x[:, 1] + 0.5 * DT * DT * acc, x[:, 1] + DT * acc])
-    return eso.observe(x[:, 0]), x
+    return eso.observe(x[:, 0], x[:, 1] if order == "reduced" else None), x
 
 
 @pytest.mark.parametrize("method", ["zoh_current", "euler"])
@@ -73,6 +73,27 @@ def test_eso_estimates_constant_disturbance_of_double_integrator(method):
     exact = method == "zoh_current"
     np.testing.assert_allclose(z[:, 2], [-3.0, -3.0], rtol=1e-3 if exact else 2e-2)
     np.testing.assert_allclose(z[:, 1], x[:, 1], atol=1e-3 if exact else 5e-2)
+
+
+def test_reduced_order_observer_estimates_rate_and_disturbance_from_the_measured_rate():
+    """Fed the measured y', the second-order observer recovers d exactly (ZOH plant) with both
+    error poles at exp(-w_o dt), and passes y through as z1."""
+    z, x = observe_double_integrator("zoh_current", lambda k: [math.sin(0.01 * k), 0.2],
+                                     order="reduced")
+    np.testing.assert_allclose(z[:, 2], [-3.0, -3.0], rtol=1e-3)
+    np.testing.assert_allclose(z[:, 1], x[:, 1], atol=1e-9)
+    np.testing.assert_array_equal(z[:, 0], x[:, 0])
+    eso = ExtendedStateObserver([40.0, 90.0], [1.0, 1.0], DT, "zoh_current", "reduced")
+    poles = eso.error_poles()
+    assert poles.shape == (2, 2)
+    np.testing.assert_allclose(poles, np.exp(-np.array([[40.0] * 2, [90.0] * 2]) * DT), rtol=1e-4)
+    with pytest.raises(ValueError, match="measured rate"):
+        eso.observe([0.0, 0.0])
+        eso.observe([0.0, 0.0])
+    with pytest.raises(ValueError, match="zoh_current"):
+        ExtendedStateObserver([40.0], [1.0], DT, "euler", "reduced")
+    with pytest.raises(ValueError, match="eso_order"):
+        LADRCConfig(eso_order="half")
 
 
 def test_held_measurement_observer_is_biased_by_the_output_rate():
@@ -140,14 +161,15 @@ def test_tracking_differentiator_follows_a_sine_and_its_derivative():
     assert np.abs(np.array(v2)[late] - 2 * np.cos(2 * t[late])).max() < 0.15
 
 
-def test_leso_estimates_constant_torque_disturbance_in_closed_loop():
+@pytest.mark.parametrize("order", ["full", "reduced"])
+def test_leso_estimates_constant_torque_disturbance_in_closed_loop(order):
     """At hover on the plant core, J0 z3 converges to a constant disturbance torque (within 5 %)."""
     vehicle = load_vehicle()
     torque = np.array([0.3, -0.25, 0.06])
     schedule = DisturbanceSchedule([Pulse(start=0.5, duration=100.0, torque=tuple(torque))])
     start = QuadState.at_rest((0.0, 0.0, 3.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
     sim = Simulator(vehicle, disturbances=schedule, initial_state=start)
-    controller = make_controller("ladrc", vehicle)
+    controller = make_controller("ladrc", vehicle, config={"eso_order": order})
     log = fly(sim, controller, Hover((0.0, 0.0, 3.0)), 5.0)
     assert not log.crashed
     estimate = controller.disturbance_torque_estimate()
@@ -156,11 +178,12 @@ def test_leso_estimates_constant_torque_disturbance_in_closed_loop():
     assert np.linalg.norm(log.error[-1]) < 0.03
 
 
-def test_leso_estimates_the_unknown_extra_mass():
+@pytest.mark.parametrize("order", ["full", "reduced"])
+def test_leso_estimates_the_unknown_extra_mass(order):
     """The altitude observer sees the 10 % heavier plant as a downward force of 0.1 m0 g."""
     vehicle = load_vehicle(mass_scale=1.1)
     start = QuadState.at_rest((0.0, 0.0, 3.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
-    controller = make_controller("ladrc", vehicle)
+    controller = make_controller("ladrc", vehicle, config={"eso_order": order})
     fly(Simulator(vehicle, initial_state=start), controller, Hover((0.0, 0.0, 3.0)), 4.0)
     # f = (true acceleration 0) - (nominal-model acceleration T / m0 - g) with T = 1.1 m0 g.
     expected = vehicle.mass * vehicle.gravity * (1.0 - 1.1)
@@ -169,8 +192,7 @@ def test_leso_estimates_the_unknown_extra_mass():
 
 @pytest.mark.parametrize("options", [{"td_enabled": True}, {"nlsef_enabled": True},
                                      {"td_enabled": True, "nlsef_enabled": True},
-                                     {"eso_discretisation": "zoh"},
-                                     {"eso_discretisation": "euler"},
+                                     {"eso_discretisation": "zoh"}, {"eso_discretisation": "euler"},
                                      {"eso_actuator_lag": False},
                                      {"eso_position_input": "thrust"}])
 def test_options_fly_a_step(options):
@@ -210,7 +232,8 @@ from quad_sim.state import QuadState
 from quad_sim.vehicle import hover_rotor_speed, load_vehicle
 p = load_vehicle()
 rows = []
-for options in ({}, {"nlsef_enabled": True, "td_enabled": True}, {"eso_discretisation": "euler"}):
+for options in ({}, {"nlsef_enabled": True, "td_enabled": True},
+                {"eso_discretisation": "euler"}, {"eso_order": "reduced"}):
     ref = Spiral(SpiralConfig(duration=20.0))
     sim = Simulator(p, initial_state=QuadState.at_rest(ref.start, 0.0, [hover_rotor_speed(p)] * 4))
     ctrl = LADRCController(p, LADRCConfig(**options))
@@ -227,11 +250,13 @@ def test_compiled_observer_and_feedback_match_the_interpreted_code(tmp_path):
     from quad_sim.testing import compiled_and_interpreted
 
     compiled, interpreted = compiled_and_interpreted(_CLOSED_LOOP, tmp_path)
-    assert compiled.shape == (1200, 13) and np.all(np.isfinite(compiled))
+    assert compiled.shape == (1600, 13) and np.all(np.isfinite(compiled))
     assert np.array_equal(compiled, interpreted)
 
 
-@pytest.mark.parametrize("options", [{}, {"nlsef_enabled": True}, {"eso_discretisation": "euler"},
+@pytest.mark.parametrize("options", [{}, {"nlsef_enabled": True},
+                                     {"eso_discretisation": "euler"}, {"eso_order": "reduced"},
+                                     {"eso_order": "reduced", "nlsef_enabled": True},
                                      {"eso_discretisation": "zoh", "eso_position_input": "thrust"},
                                      {"eso_actuator_lag": False}])
 def test_compiled_cascade_step_equals_the_step_by_step_laws(options):

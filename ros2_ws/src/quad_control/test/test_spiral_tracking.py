@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from quad_control.closed_loop import tracking_metrics
+from quad_control.ladrc import REDUCED_ESO
 from quad_control.registry import CONTROLLERS, make_controller
 from quad_control.scenario import load_scenario
 
@@ -15,6 +16,8 @@ def flights(paper_scenario_path):
     for name in sorted(CONTROLLERS):
         log = sc.fly(make_controller(name, sc.vehicle, sc.control_rate_hz))
         out[name] = (log, tracking_metrics(log, sc.pulses))
+    log = sc.fly(make_controller("ladrc", sc.vehicle, sc.control_rate_hz, dict(REDUCED_ESO)))
+    out["ladrc_reduced"] = (log, tracking_metrics(log, sc.pulses))
     return sc, out
 
 
@@ -58,3 +61,13 @@ def test_ladrc_mae_below_lqr_on_every_axis_and_below_pid_on_z(flights):
     lad = out["ladrc"][1].mae
     assert np.all(lad < out["lqr"][1].mae), (lad, out["lqr"][1].mae)
     assert lad[2] < out["pid"][1].mae[2], (lad, out["pid"][1].mae)
+
+
+def test_ladrc_with_the_reduced_order_observer_beats_pid_and_lqr_on_every_axis(flights):
+    """The paper's ordering does hold for LADRC whose observers also use the measured rates
+    (eso_order 'reduced', its own gains from the same tuning search)."""
+    _, out = flights
+    log, m = out["ladrc_reduced"]
+    assert not log.crashed
+    for other in ("pid", "lqr", "ladrc"):
+        assert np.all(m.mae < out[other][1].mae), (other, m.mae, out[other][1].mae)
