@@ -140,7 +140,8 @@ class LADRCConfig(CascadeConfig):
 
 
 #: The reduced-order observer with its own gains from the same tuning search as the defaults
-#: (bench/bench_tracking.py --tune --eso-order reduced): ``LADRCConfig(**REDUCED_ESO)``.
+#: (bench/bench_tracking.py --tune --controllers ladrc --eso-order reduced):
+#: ``LADRCConfig(**REDUCED_ESO)``.
 REDUCED_ESO = {"eso_order": "reduced", "omega_c_xy": 5.366, "omega_c_z": 12.29, "omega_c_rp": 30.05,
                "omega_c_yaw": 6.0, "omega_o_xy": 10.0, "omega_o_z": 19.2, "omega_o_rp": 671.1,
                "omega_o_yaw": 20.0, "b0_scale": 0.9429}

@@ -47,7 +47,8 @@ def test_pulses_visibly_upset_every_controller(flights, name):
 @pytest.mark.xfail(strict=True, reason=(
     "paper Table 4 not reproduced against PID on x and y: with the same tuning effort "
     "(bench_tracking.py --tune) the PID tracks x/y about 30 % better than LADRC "
-    "(MAE x 2.0 vs 2.9 mm, y 2.1 vs 3.1 mm); LADRC wins on z and against LQR"))
+    "(MAE x 2.0 vs 2.9 mm, y 2.1 vs 3.1 mm); LADRC wins on z and against LQR. The reduced-order "
+    "observer option does reproduce it (test below) but its tuned gains crash a 1 m diagonal step"))
 def test_ladrc_mae_below_pid_and_lqr_on_every_axis(flights):
     _, out = flights
     lad = out["ladrc"][1].mae
