@@ -36,8 +36,10 @@ from typing import Tuple
 
 import numpy as np
 
-from .base import Objective, OptimizerResult, uniform_population
+from .base import Objective, OptimizerResult
 from .swarm_common import (
+    initial_swarm,
+    swarm_result,
     STRATEGIES,
     StrategyLearner,
     apply_bounds,
@@ -115,13 +117,8 @@ def minimize(objective: Objective, config: Config | None = None,
     code_of = np.array([STRATEGIES.index(s) for s in names])
     standard, quantum, levy, comprehensive, hybrid = range(5)
 
-    X = uniform_population(objective, n, rng)
-    V = (rng.random((n, dim)) - 0.5) * vmax
-    cost = evaluate_population(objective, X)
+    X, V, cost, pbest_x, pbest_c, gbest_x, gbest_c = initial_swarm(objective, n, vmax, rng)
     nfev = n
-    pbest_x, pbest_c = X.copy(), cost.copy()
-    best_i = int(np.argmin(pbest_c))
-    gbest_x, gbest_c = pbest_x[best_i].copy(), float(pbest_c[best_i])
 
     choice = np.arange(n) % len(names)          # index into ``names``
     learner = StrategyLearner(len(names), cfg.strategy_window, cfg.strategy_min_probability)
@@ -180,14 +177,9 @@ def minimize(objective: Objective, config: Config | None = None,
         mean_cost[k] = float(cost.mean())
         convergence[k] = gbest_c
 
-    return OptimizerResult(
-        x=gbest_x.copy(), cost=gbest_c, convergence=convergence, nfev=nfev, nit=max_it,
-        success=bool(np.isfinite(gbest_c)),
-        message="maximum number of iterations reached" if np.isfinite(gbest_c) else "no finite cost found",
-        history={
-            "strategy_counts": hist_counts,
-            "strategy_probabilities": hist_probs,
-            "strategy_names": names,
-            "mean_cost": mean_cost,
-        },
-    )
+    return swarm_result(gbest_x, gbest_c, convergence, nfev, max_it, {
+        "strategy_counts": hist_counts,
+        "strategy_probabilities": hist_probs,
+        "strategy_names": names,
+        "mean_cost": mean_cost,
+    })

@@ -31,8 +31,10 @@ from typing import Tuple
 
 import numpy as np
 
-from .base import Objective, OptimizerResult, uniform_population
+from .base import Objective, OptimizerResult
 from .swarm_common import (
+    initial_swarm,
+    swarm_result,
     TOPOLOGIES,
     apply_bounds,
     check_name,
@@ -104,17 +106,11 @@ def minimize(objective: Objective, config: Config | None = None,
     cfg = Config() if config is None else config
     rng = np.random.default_rng(rng)
     lower, upper, span = objective_box(objective)
-    dim = lower.shape[0]
     n, n_sub, max_it = cfg.population_size, cfg.n_subswarms, cfg.max_iterations
     vmax = cfg.velocity_clamp * span
 
-    X = uniform_population(objective, n, rng)
-    V = (rng.random((n, dim)) - 0.5) * vmax
-    cost = evaluate_population(objective, X)
+    X, V, cost, pbest_x, pbest_c, gbest_x, gbest_c = initial_swarm(objective, n, vmax, rng)
     nfev = n
-    pbest_x, pbest_c = X.copy(), cost.copy()
-    best_i = int(np.argmin(pbest_c))
-    gbest_x, gbest_c = pbest_x[best_i].copy(), float(pbest_c[best_i])
 
     members = [np.asarray(a) for a in np.array_split(np.arange(n), n_sub)]
     topo = np.array([TOPOLOGIES.index(check_name(cfg.initial_topologies[s % len(cfg.initial_topologies)],
@@ -192,17 +188,12 @@ def minimize(objective: Objective, config: Config | None = None,
         mean_cost[k] = float(cost.mean())
         convergence[k] = gbest_c
 
-    return OptimizerResult(
-        x=gbest_x.copy(), cost=gbest_c, convergence=convergence, nfev=nfev, nit=max_it,
-        success=bool(np.isfinite(gbest_c)),
-        message="maximum number of iterations reached" if np.isfinite(gbest_c) else "no finite cost found",
-        history={
-            "topology": hist_topology,
-            "topology_reason": hist_reason,
-            "topology_names": TOPOLOGIES,
-            "diversity": hist_div,
-            "topology_credit": hist_credit,
-            "mean_cost": mean_cost,
-            "regroups": regroups,
-        },
-    )
+    return swarm_result(gbest_x, gbest_c, convergence, nfev, max_it, {
+        "topology": hist_topology,
+        "topology_reason": hist_reason,
+        "topology_names": TOPOLOGIES,
+        "diversity": hist_div,
+        "topology_credit": hist_credit,
+        "mean_cost": mean_cost,
+        "regroups": regroups,
+    })

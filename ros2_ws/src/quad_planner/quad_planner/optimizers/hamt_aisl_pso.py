@@ -79,8 +79,10 @@ from typing import Tuple
 
 import numpy as np
 
-from .base import Objective, OptimizerResult, uniform_population
+from .base import Objective, OptimizerResult
 from .swarm_common import (
+    initial_swarm,
+    swarm_result,
     N_TOPOLOGY_STATES,
     STRATEGIES,
     TOPOLOGIES,
@@ -274,13 +276,8 @@ def minimize(objective: Objective, config: Config | None = None,
     sizes = np.array([len(idx) for idx in slices])
 
     # --- initialisation (Alg. 1 lines 6-13), iteration 0 of the budget ------
-    X = uniform_population(objective, n, rng)
-    V = (rng.random((n, dim)) - 0.5) * vmax
-    cost = evaluate_population(objective, X)
+    X, V, cost, pbest_x, pbest_c, gbest_x, gbest_c = initial_swarm(objective, n, vmax, rng)
     nfev = n
-    pbest_x, pbest_c = X.copy(), cost.copy()
-    best_i = int(np.argmin(pbest_c))
-    gbest_x, gbest_c = pbest_x[best_i].copy(), float(pbest_c[best_i])
 
     strategy, is_primary = _assign_strategies(cfg, [len(i) for i in slices])
     learner = StrategyLearner(len(STRATEGIES), cfg.strategy_window, cfg.strategy_min_probability)
@@ -530,13 +527,4 @@ def minimize(objective: Objective, config: Config | None = None,
         "q_table": qlearner.Q.copy(),
         "elite_cost": memory.elite_cost.copy(),
     }
-    return OptimizerResult(
-        x=gbest_x.copy(),
-        cost=gbest_c,
-        convergence=convergence,
-        nfev=nfev,
-        nit=max_it,
-        success=bool(np.isfinite(gbest_c)),
-        message="maximum number of iterations reached" if np.isfinite(gbest_c) else "no finite cost found",
-        history=history,
-    )
+    return swarm_result(gbest_x, gbest_c, convergence, nfev, max_it, history)

@@ -21,7 +21,11 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
+from .base import OptimizerResult, uniform_population
+
 __all__ = [
+    "initial_swarm",
+    "swarm_result",
     "TOPOLOGIES",
     "STRATEGIES",
     "check_name",
@@ -76,6 +80,30 @@ def evaluate_population(objective, X: np.ndarray) -> np.ndarray:
         raise ValueError(f"objective returned {cost.shape[0]} costs for {X.shape[0]} points")
     return np.where(np.isnan(cost), np.inf, cost)
 
+
+
+def initial_swarm(objective, n: int, vmax: np.ndarray, rng: np.random.Generator):
+    """The swarm at iteration 0 (n evaluations): positions uniform in the box, velocities
+    uniform in +-vmax/2, personal bests = the positions, and the global best.
+
+    Returns (X, V, cost, pbest_x, pbest_c, gbest_x, gbest_c).
+    """
+    X = uniform_population(objective, n, rng)
+    V = (rng.random((n, X.shape[1])) - 0.5) * vmax
+    cost = evaluate_population(objective, X)
+    pbest_x, pbest_c = X.copy(), cost.copy()
+    best_i = int(np.argmin(pbest_c))
+    return X, V, cost, pbest_x, pbest_c, pbest_x[best_i].copy(), float(pbest_c[best_i])
+
+
+def swarm_result(gbest_x: np.ndarray, gbest_c: float, convergence: np.ndarray, nfev: int, nit: int,
+                 history: dict) -> OptimizerResult:
+    """The OptimizerResult of a swarm that ran its whole iteration budget."""
+    found = bool(np.isfinite(gbest_c))
+    return OptimizerResult(
+        x=gbest_x.copy(), cost=gbest_c, convergence=convergence, nfev=nfev, nit=nit, success=found,
+        message="maximum number of iterations reached" if found else "no finite cost found",
+        history=history)
 
 def objective_box(objective):
     """``(lower, upper, span)`` of an objective as float arrays, validated."""
