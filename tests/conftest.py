@@ -58,16 +58,13 @@ def rclpy_node(ros_domain):
 
 
 @pytest.fixture
-def launch(ros_env, tmp_path):
-    """launch(package, executable, *args) starts `ros2 run ...`; all are stopped at teardown.
-
-    Teardown also checks that no process of any started group is left behind.
-    """
+def processes(ros_env, tmp_path):
+    """start(name, argv) runs a process in its own group, logging to tmp_path/logs/NAME.log;
+    all are stopped at teardown, which also checks that no process of any group is left."""
     started: list[NodeProcess] = []
 
-    def start(package: str, executable: str, *args: str, name: str | None = None) -> NodeProcess:
-        node = NodeProcess.ros2_run(name or f'{package}_{executable}_{len(started)}', package,
-                                    executable, list(args), tmp_path / 'logs', ros_env)
+    def start(name: str, argv: list[str]) -> NodeProcess:
+        node = NodeProcess(name, argv, tmp_path / 'logs' / f'{name}.log', ros_env)
         started.append(node.start())
         return node
 
@@ -76,3 +73,16 @@ def launch(ros_env, tmp_path):
         node.stop(timeout=10.0)
     leftovers = [n.name for n in started if group_alive(n.pid)]
     assert not leftovers, f'processes left behind: {leftovers}'
+
+
+@pytest.fixture
+def launch(processes):
+    """launch(package, executable, *args) starts `ros2 run ...` through ``processes``."""
+    count = [0]
+
+    def start(package: str, executable: str, *args: str, name: str | None = None) -> NodeProcess:
+        count[0] += 1
+        return processes(name or f'{package}_{executable}_{count[0] - 1}',
+                         ['ros2', 'run', package, executable, *args])
+
+    return start

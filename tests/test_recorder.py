@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-from quadstack.launch import NodeProcess, group_alive
 from quadstack.mcap_schema import (DELIMITER, QosOffer, ament_share_directory,
                                    build_message_definition, message_definition,
                                    offered_qos_yaml, parse_message_definition,
@@ -203,23 +202,6 @@ def test_recording_writes_profile_schemas_and_channels(tmp_path):
 
 
 # --- graph tests ---------------------------------------------------------------------------
-
-@pytest.fixture
-def processes(ros_env, tmp_path):
-    """start(name, argv) runs a process in its own group; all are stopped and checked at teardown."""
-    started: list[NodeProcess] = []
-
-    def start(name: str, argv: list[str]) -> NodeProcess:
-        node = NodeProcess(name, argv, tmp_path / 'logs' / f'{name}.log', ros_env)
-        started.append(node.start())
-        return node
-
-    yield start
-    for node in started:
-        node.stop(timeout=10.0)
-    leftovers = [n.name for n in started if group_alive(n.pid)]
-    assert not leftovers, f'processes left behind: {leftovers}'
-
 
 def _publisher(tmp_path, start, steps, rate, depth=1000, second=0, awaited=tuple(STREAMS)):
     script = tmp_path / 'burst_publisher.py'
