@@ -227,8 +227,7 @@ class ControllerNode(Node):
             return None
         q = (ox / norm, oy / norm, oz / norm, ow / norm)
         velocity_world = rotate(q, vx, vy, vz)
-        return QuadState.from_vector(np.array((px, py, pz, *velocity_world, *q, wx, wy, wz,
-                                               0.0, 0.0, 0.0, 0.0)))
+        return QuadState.from_vector((px, py, pz, *velocity_world, *q, wx, wy, wz, 0.0, 0.0, 0.0, 0.0))
 
     # --- outputs --------------------------------------------------------------------------
     def _make_messages(self) -> None:

@@ -497,6 +497,10 @@ class _LADRCLoop:
         self.output_limit = np.asarray(output_limit, dtype=float)
         self.td = td
         self.nlsef = nlsef  # None or (alpha, delta array)
+        # What the compiled feedback reads; without NLSEF delta is unused (any (3,) array).
+        self._nl_alpha, self._nl_delta = (1.0, self.kp) if nlsef is None else nlsef
+        self._nl_alpha = float(self._nl_alpha)
+        self._nl_delta = np.asarray(self._nl_delta, dtype=float)
         if lag > 0.0:
             decay = math.exp(-dt / lag)
             self._lag_step = 1.0 - decay
@@ -515,11 +519,10 @@ class _LADRCLoop:
         z = self.eso.observe(y, y_rate)
         if self.td is not None:
             r, r_rate, r_acc = self.td.update(r, r_rate)
-        alpha, delta = self.nlsef if self.nlsef is not None else (1.0, self.kp)
         return _state_error_feedback(z, np.asarray(r, dtype=float), np.asarray(r_rate, dtype=float),
                                      np.asarray(r_acc, dtype=float), self.kp, self.kd, self.b0,
-                                     self.output_limit, self.nlsef is not None, float(alpha),
-                                     np.asarray(delta, dtype=float))
+                                     self.output_limit, self.nlsef is not None, self._nl_alpha,
+                                     self._nl_delta)
 
     def commit(self, applied) -> None:
         applied = np.asarray(applied, dtype=float)
@@ -537,9 +540,8 @@ class _LADRCLoop:
     def constants(self) -> tuple:
         """What the compiled LADRC step reads of this loop (fixed between reconfigurations)."""
         eso = self.eso
-        delta = self.nlsef[1] if self.nlsef is not None else self.kp
         return (eso.transition, eso.input_gain, eso.output_gain, eso.correction, self.kp, self.kd,
-                self.b0, self.output_limit, np.asarray(delta, dtype=float))
+                self.b0, self.output_limit, self._nl_delta)
 
 
 class LADRCController(CascadeController):

@@ -225,8 +225,10 @@ class HotPathExecutor:
 
     def __init__(self, hot, service_period: float = 0.05, context=None):
         from rclpy.executors import SingleThreadedExecutor
+        from rclpy.impl.implementation_singleton import rclpy_implementation
         from rclpy.subscription import Subscription
 
+        self._rclpy = rclpy_implementation
         if callable(hot):
             self._subscriptions = hot
         else:
@@ -243,13 +245,11 @@ class HotPathExecutor:
         return self._inner.add_node(node)
 
     def _take_hot(self, timeout_ns: int) -> bool:
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-
         subs = self._subscriptions()
         if not subs:
             return False
         if len(subs) != self._wait_size:
-            self._wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, self._context.handle)
+            self._wait_set = self._rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, self._context.handle)
             self._wait_size = len(subs)
         ws = self._wait_set
         ws.clear_entities()
