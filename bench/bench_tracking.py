@@ -14,11 +14,20 @@ and the rough size are comparable.
 Two sensing conditions are flown with the same seed: "ideal" (exact odometry, the paper's
 setting; the Table 4 comparison) and "noisy" (white odometry noise with rotorpy's default
 motion-capture densities, quad_control.closed_loop.SensorNoise.from_density).
-A last row is an ablation: LADRC whose observers do not model the nominal motor lag.
+Two more LADRC rows: the paper's third-order LESO on the output alone (eqs. 34-35, its own
+tuned gains, quad_control.ladrc.FULL_ORDER_ESO), and an ablation whose observers do not model
+the nominal motor lag.
 
 Outside baseline: rotorpy's SE3Control (Lee et al. geometric controller) with its own default
 gains, fed our vehicle's nominal parameters; its cmd_thrust / cmd_moment are our
-WrenchCommand's thrust / torque.
+WrenchCommand's thrust / torque. Those gains were chosen for rotorpy's own vehicle: on ours
+(30 ms motors, 0.23 N*m of yaw authority at hover) its yaw loop limit-cycles (+-0.15 rad/s), the mixer
+saturates two thirds of the time and the lost thrust leaves it hovering 19 cm low even on the
+nominal plant, which is most of its z error.
+
+``--transients`` adds a table of 1 m steps from hover in 26 directions on four plants (lighter
+to heavier than the nominal model): how often each controller crashes, tilts past 0.8 rad or
+has not settled within 5 cm after 6 s.
 
 Goals (printed with pass/fail, per sensing condition): LADRC's MAE at most half of the
 paper's LADRC MAE on every axis, and below rotorpy SE3's MAE on every axis.
@@ -31,11 +40,16 @@ and lighter plants instead of the benchmark's heavier one, other pulse times, si
 1.5 turns of the spiral in 20 s), so the benchmark itself is never tuned on. The tuning
 flights have odometry noise (other seeds): without it every gain grows towards the stability
 limit of the noise-free model and the pulses stop mattering. The cost is the summed per-axis
-MAE of the true position, averaged over the two tuning flights, plus a penalty unless a 1 m
-step from hover (nominal plant) settles without crash or tilt beyond the cascade's limit.
+MAE of the true position, averaged over the two tuning flights, plus a penalty unless 1 m steps
+from hover settle without crash or tilt beyond the cascade's limit. The search runs in two
+stages (TUNING_STAGES): first with one horizontal step on the nominal plant, then, from that
+result, with all four STEP_CASES (climbs and a descent on a plant heavier than the
+benchmark's too).
 
-Run:  /tmp/probe/bin/python bench/bench_tracking.py            (under a minute)
-      /tmp/probe/bin/python bench/bench_tracking.py --tune     (about 30 min per controller)
+Run (after ``scripts/setup.sh --bench`` and ``source scripts/env.sh``):
+      python bench/bench_tracking.py            (under a minute)
+      python bench/bench_tracking.py --tune     (about 5-20 CPU-minutes per controller)
+      python bench/bench_tracking.py --transients   (a few minutes more)
 """
 from __future__ import annotations
 
@@ -55,7 +69,7 @@ for pkg in ("quad_control", "quad_sim"):
 import numpy as np  # noqa: E402
 
 from quad_control.closed_loop import SensorNoise, fly, tracking_metrics  # noqa: E402
-from quad_control.ladrc import REDUCED_ESO  # noqa: E402
+from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO  # noqa: E402
 from quad_control.references import Hover  # noqa: E402
 from quad_control.registry import make_controller  # noqa: E402
 from quad_control.scenario import load_scenario, scenario_from_dict  # noqa: E402
@@ -187,33 +201,47 @@ TUNING_SEEDS = (11, 12)
 BENCH_SEED = 0
 
 
-#: Large-transient check of every tuning evaluation: from hover 1 m away (horizontally) to
-#: the set-point on the nominal plant; penalised if it crashes, tilts beyond the cascade's
-#: tilt limit or has not settled at the end.
-STEP_OFFSET = (0.8, -0.6, 0.0)
+#: Large-transient checks of every tuning evaluation: (mass scale, inertia scale) of the plant
+#: and the start's offset from the hover set-point (1 m each). A horizontal step on the
+#: nominal plant, then climbs and a descent on a plant heavier than the benchmark's (1.2 / 1.25
+#: vs 1.1 / 1.15), where a fast attitude loop rides its torque limit and thrust saturates
+#: while the vehicle tilts. Each is penalised if it crashes, tilts beyond the cascade's tilt
+#: limit or has not settled at the end.
+STEP_CASES = (
+    ((1.0, 1.0), (0.8, -0.6, 0.0)),
+    ((1.2, 1.25), (-0.85, 0.0, -0.52678269)),
+    ((1.2, 1.25), (0.6, -0.6, -0.52915026)),
+    ((1.2, 1.25), (0.0, 0.6, 0.8)),
+)
 STEP_DURATION = 5.0
 STEP_SETTLED = 0.02   # m
 
 
-def step_penalty(scenario, name, overrides):
-    """0 for a clean 1 m step response, else the size of the violations (crash: 1)."""
-    vehicle = scenario.vehicle
+def step_penalty(scenario, name, overrides, cases=STEP_CASES):
+    """0 when every step response of ``cases`` is clean, else the summed size of the
+    violations (a crash counts 1)."""
     target = np.array([0.0, 0.0, 3.0])
-    start = QuadState.at_rest(target + np.array(STEP_OFFSET), 0.0, [hover_rotor_speed(vehicle)] * 4)
-    controller = build(name, vehicle, scenario.control_rate_hz, overrides)
-    log = fly(Simulator(vehicle, initial_state=start), controller, Hover(target), STEP_DURATION,
-              scenario.control_rate_hz)
-    if log.crashed:
-        return 1.0
-    tilt = float(np.abs(log.euler[:, :2]).max())
-    final = float(np.linalg.norm(log.error[-1]))
-    return (max(0.0, tilt - controller.config.max_tilt) + max(0.0, final - STEP_SETTLED))
+    penalty = 0.0
+    for (mass_scale, inertia_scale), offset in cases:
+        vehicle = scenario.vehicle.replace(mass_scale=mass_scale, inertia_scale=inertia_scale)
+        start = QuadState.at_rest(target + np.array(offset), 0.0, [hover_rotor_speed(vehicle)] * 4)
+        # The controller's model is the nominal vehicle; only the plant is scaled.
+        controller = build(name, scenario.vehicle, scenario.control_rate_hz, overrides)
+        log = fly(Simulator(vehicle, initial_state=start), controller, Hover(target),
+                  STEP_DURATION, scenario.control_rate_hz)
+        if log.crashed:
+            penalty += 1.0
+            continue
+        tilt = float(np.abs(log.euler[:, :2]).max())
+        final = float(np.linalg.norm(log.error[-1]))
+        penalty += max(0.0, tilt - controller.config.max_tilt) + max(0.0, final - STEP_SETTLED)
+    return penalty
 
 
-def tuning_cost(scenarios, name, overrides):
+def tuning_cost(scenarios, name, overrides, cases=STEP_CASES):
     """Mean over the tuning flights of the summed per-axis MAE of the *true* position, with
     odometry noise (rotorpy mocap densities) so that gains cannot grow without bound; a
-    crash adds 10 m; plus the 1 m step-response penalty (``step_penalty``)."""
+    crash adds 10 m; plus the 1 m step-response penalty (``step_penalty`` over ``cases``)."""
     total = 0.0
     noise = SensorNoise.from_density(scenarios[0].control_rate_hz)
     for sc, seed in zip(scenarios, TUNING_SEEDS):
@@ -222,10 +250,10 @@ def tuning_cost(scenarios, name, overrides):
         except ValueError:
             return math.inf
         total += float(np.sum(m.mae)) + (10.0 if log.crashed else 0.0)
-    return total / len(scenarios) + step_penalty(scenarios[0], name, overrides)
+    return total / len(scenarios) + step_penalty(scenarios[0], name, overrides, cases)
 
 
-def compass_search(name, scenarios, budget, start=None, log_every=True):
+def compass_search(name, scenarios, budget, start=None, log_every=True, cases=STEP_CASES):
     """Multiplicative compass search over TUNE_KNOBS[name] from ``start`` (TUNE_START).
 
     Each knob in turn is multiplied by f and by 1/f; a step that lowers the cost by at least
@@ -233,7 +261,7 @@ def compass_search(name, scenarios, budget, start=None, log_every=True):
     Stops after ``budget`` evaluations (pairs of tuning flights) or when f < 1.05.
     """
     x = dict(TUNE_START[name] if start is None else start)
-    best = tuning_cost(scenarios, name, x)
+    best = tuning_cost(scenarios, name, x, cases)
     evals = 1
     factor = 1.6
     print(f"[{name}] start cost {best:.5f}", flush=True)
@@ -245,7 +273,7 @@ def compass_search(name, scenarios, budget, start=None, log_every=True):
                     break
                 trial = dict(x)
                 trial[k] = x[k] * f
-                cost = tuning_cost(scenarios, name, trial)
+                cost = tuning_cost(scenarios, name, trial, cases)
                 evals += 1
                 if cost < best * (1.0 - TUNE_MIN_IMPROVEMENT):
                     best, x, improved = cost, trial, True
@@ -257,14 +285,28 @@ def compass_search(name, scenarios, budget, start=None, log_every=True):
     return x, best, evals
 
 
-def run_tuning(benchmark, names, budget, eso_order=None):
+#: The search runs in two stages with the same budget each: stage 1 checks the horizontal
+#: step only, stage 2 continues from its result with every STEP_CASES. Searched from the hand-
+#: set start against all four at once, PID and LQR stalled where each gain that improves the
+#: tracking costs a penalty in one of the heavy-plant steps (PID was still at 13x its final
+#: cost after 92 evaluations).
+TUNING_STAGES = (STEP_CASES[:1], STEP_CASES)
+
+
+def run_tuning(benchmark, names, budget, ladrc_options=None):
+    """Two-stage compass search per controller; ``ladrc_options`` (fixed, not searched)
+    select the LADRC variant, e.g. {"eso_order": "full"}."""
     scenarios = tuning_scenarios(benchmark)
     for name in names:
-        start = dict(TUNE_START[name])
-        if name == "ladrc" and eso_order is not None:
-            start["eso_order"] = eso_order     # a fixed option, not a searched knob
-        x, cost, evals = compass_search(name, scenarios, budget, start=start)
-        print(f"\n[{name}] best tuning cost {cost:.5f} after {evals} evaluations; gains:")
+        x = dict(TUNE_START[name])
+        if name == "ladrc":
+            x.update(ladrc_options or {})
+        for stage, cases in enumerate(TUNING_STAGES, start=1):
+            print(f"[{name}] stage {stage}: {len(cases)} step case(s)", flush=True)
+            x, cost, evals = compass_search(name, scenarios, budget, start=x, cases=cases)
+            print(f"[{name}] stage {stage}: best tuning cost {cost:.5f} after {evals} evaluations",
+                  flush=True)
+        print(f"\n[{name}] gains:")
         for k, v in x.items():
             print(f"    {k}: {v}" if isinstance(v, str) else f"    {k}: {v:.4g}")
 
@@ -276,12 +318,12 @@ ROWS = {
     "lqr": ("lqr", None),
     "ladrc": ("ladrc", None),
     "se3": ("se3", None),
-    # LADRC whose observers use the measured rates too, with its own tuned gains.
-    "ladrc_reduced": ("ladrc", REDUCED_ESO),
+    # LADRC with the paper's third-order LESO on the output alone, with its own tuned gains.
+    "ladrc_full": ("ladrc", FULL_ORDER_ESO),
     # Ablation: LADRC whose observers do not model the motor lag.
     "ladrc_nolag": ("ladrc", {"eso_actuator_lag": False}),
 }
-LABELS["ladrc_reduced"] = "LADRC red. ESO"
+LABELS["ladrc_full"] = "LADRC full LESO"
 LABELS["ladrc_nolag"] = "LADRC no-lag"
 CONDITIONS = ("ideal", "noisy")
 
@@ -384,6 +426,59 @@ def report(scenario, results, noise):
     return ok
 
 
+# --- large transients --------------------------------------------------------------------
+#: Plants of the transient table: (mass scale, inertia scale), lighter to heavier than the
+#: nominal model, the benchmark's plant (1.1 / 1.15) among them.
+TRANSIENT_PLANTS = ((0.9, 0.85), (1.0, 1.0), (1.1, 1.15), (1.2, 1.25))
+TRANSIENT_DURATION = 6.0   # s
+TRANSIENT_SETTLED = 0.05   # m, error norm at the end
+TRANSIENT_TILT = 0.8       # rad, largest roll or pitch allowed on the way (test_hover's bound)
+
+
+def transient_offsets():
+    """26 unit offsets: 8 headings x elevations -45, 0, +45 deg, plus straight up and down."""
+    out = []
+    for az in range(0, 360, 45):
+        for el in (-45, 0, 45):
+            a, e = math.radians(az), math.radians(el)
+            out.append((math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)))
+    return out + [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0)]
+
+
+def transient_table(scenario, names):
+    """Failures of 1 m steps from hover (every transient_offsets() on every TRANSIENT_PLANTS)."""
+    offsets = transient_offsets()
+    target = np.array([0.0, 0.0, 3.0])
+    print(f"Large transients: 1 m steps from hover in {len(offsets)} directions on "
+          f"{len(TRANSIENT_PLANTS)} plants (mass x, inertia x), {TRANSIENT_DURATION:g} s each; a "
+          f"failure is a crash, a tilt above {TRANSIENT_TILT:g} rad or an error above "
+          f"{TRANSIENT_SETTLED * 100:g} cm at the end")
+    header = f"{'controller':<15}|" + "".join(f"{f'{m:g} / {j:g}':>12}" for m, j in TRANSIENT_PLANTS)
+    print(header + f" | {'failures':>8} | worst tilt rad | wall s")
+    for row in names:
+        name, overrides = ROWS[row]
+        t0 = time.perf_counter()
+        fails, worst = [], 0.0
+        for mass_scale, inertia_scale in TRANSIENT_PLANTS:
+            vehicle = scenario.vehicle.replace(mass_scale=mass_scale, inertia_scale=inertia_scale)
+            n = 0
+            for offset in offsets:
+                start = QuadState.at_rest(target + np.array(offset), 0.0,
+                                          [hover_rotor_speed(vehicle)] * 4)
+                log = fly(Simulator(vehicle, initial_state=start),
+                          build(name, vehicle, scenario.control_rate_hz, overrides), Hover(target),
+                          TRANSIENT_DURATION, scenario.control_rate_hz)
+                tilt = float(np.abs(log.euler[:, :2]).max())
+                worst = max(worst, tilt)
+                n += bool(log.crashed or tilt > TRANSIENT_TILT
+                          or np.linalg.norm(log.error[-1]) > TRANSIENT_SETTLED)
+            fails.append(n)
+        total = len(offsets) * len(TRANSIENT_PLANTS)
+        print(f"{LABELS[row]:<15}|" + "".join(f"{f'{n}/{len(offsets)}':>12}" for n in fails)
+              + f" | {f'{sum(fails)}/{total}':>8} | {worst:14.3f} | {time.perf_counter() - t0:6.1f}",
+              flush=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -394,10 +489,15 @@ def main(argv=None):
     parser.add_argument("--duration", type=float, default=None,
                         help="override the spiral duration, s (default: the scenario's)")
     parser.add_argument("--tune", action="store_true", help="rerun the gain search instead of the benchmark")
+    parser.add_argument("--transients", action="store_true",
+                        help="also fly 1 m steps from hover in 26 directions on 4 plants "
+                             "(a few minutes)")
     parser.add_argument("--budget", type=int, default=240,
-                        help="tuning: evaluations (pairs of tuning flights) per controller (default: %(default)s)")
-    parser.add_argument("--eso-order", choices=("full", "reduced"), default=None,
-                        help="tuning: LADRC's observer order (default: LADRCConfig's, the paper's full order)")
+                        help="tuning: evaluations (pairs of tuning flights) per controller and stage (default: %(default)s)")
+    parser.add_argument("--eso-order", choices=ESO_ORDERS, default=None,
+                        help="tuning: LADRC's observer order (default: LADRCConfig's)")
+    parser.add_argument("--eso-position-input", choices=ESO_POSITION_INPUTS, default=None,
+                        help="tuning: LADRC's position-observer input (default: LADRCConfig's)")
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     bad = [n for n in names if n not in ROWS]
@@ -405,7 +505,9 @@ def main(argv=None):
         parser.error(f"unknown controller(s) {bad}; valid: {list(ROWS)}")
     scenario = load_scenario(args.scenario)
     if args.tune:
-        run_tuning(scenario, [n for n in names if n in TUNE_KNOBS], args.budget, args.eso_order)
+        options = {k: v for k, v in (("eso_order", args.eso_order),
+                                     ("eso_position_input", args.eso_position_input)) if v is not None}
+        run_tuning(scenario, [n for n in names if n in TUNE_KNOBS], args.budget, options)
         return 0
     if args.duration is not None:
         scenario = scenario_from_dict({
@@ -431,6 +533,9 @@ def main(argv=None):
                                     seed=BENCH_SEED)
             results[row][c] = (m, log, wall)
     report(scenario, results, noise)
+    if args.transients:
+        print()
+        transient_table(scenario, names)
     return 0
 
 

@@ -17,9 +17,14 @@
 #                       pulses: [{start s, duration s, torque [x, y, z] N*m body FLU,
 #                                 force [x, y, z] N world ENU (optional)}]
 #                     The roll/pitch pulses use about 40 % of the default vehicle's roll/pitch
-#                     torque authority at hover (~2.3 N*m), the yaw pulse about 55 % of its yaw
-#                     authority (~0.22 N*m): strong enough to upset well-tuned controllers,
-#                     small enough that the rotors can still fight them.
+#                     torque authority at hover (~2.3 N*m) on each axis (55 % for the combined
+#                     one: at 0.65 N*m per axis the default LADRC's error peaked at 7 mm, under
+#                     twice its error before the pulse + 5 mm), the yaw pulse about 87 % of its yaw
+#                     authority (~0.23 N*m): strong enough to upset well-tuned controllers,
+#                     small enough that the rotors can still fight them. The yaw pulse is above
+#                     the cascade's yaw-acceleration limit (4 rad/s^2 x J_z = 0.13 N*m nominal):
+#                     at 0.12 N*m the default LADRC compensated it almost at once (heading moved
+#                     by 0.004 rad; PID 0.056, LQR 0.149), so the pulse did not upset it visibly.
 vehicle:
   mass_scale: 1.1
   inertia_scale: 1.15
@@ -35,5 +40,5 @@ disturbances:
   pulses:
     - {start: 8.0,  duration: 0.3, torque: [0.9, 0.0, 0.0]}     # roll
     - {start: 16.0, duration: 0.3, torque: [0.0, -0.9, 0.0]}    # pitch
-    - {start: 24.0, duration: 0.5, torque: [0.0, 0.0, 0.12]}    # yaw
-    - {start: 32.0, duration: 0.3, torque: [-0.65, 0.65, 0.0]}  # roll + pitch
+    - {start: 24.0, duration: 0.5, torque: [0.0, 0.0, 0.2]}     # yaw
+    - {start: 32.0, duration: 0.3, torque: [-0.9, 0.9, 0.0]}    # roll + pitch

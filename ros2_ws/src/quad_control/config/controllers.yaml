@@ -36,20 +36,20 @@ controller:
     lqr.max_thrust_fraction: 0.95  # 1, highest collective thrust, fraction of max_thrust
     lqr.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     lqr.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
-    lqr.q_pos_xy: 536.9  # 1/m^2, weight of horizontal position error
-    lqr.q_pos_z: 1074.0  # 1/m^2, weight of altitude error
-    lqr.q_vel_xy: 0.9766  # s^2/m^2, weight of horizontal velocity error
-    lqr.q_vel_z: 4.0  # s^2/m^2, weight of vertical velocity error
-    lqr.q_att_rp: 4.0  # 1/rad^2, weight of roll/pitch angle
+    lqr.q_pos_xy: 81.92  # 1/m^2, weight of horizontal position error
+    lqr.q_pos_z: 419.4  # 1/m^2, weight of altitude error
+    lqr.q_vel_xy: 0.2384  # s^2/m^2, weight of horizontal velocity error
+    lqr.q_vel_z: 6.4  # s^2/m^2, weight of vertical velocity error
+    lqr.q_att_rp: 0.6104  # 1/rad^2, weight of roll/pitch angle
     lqr.q_att_yaw: 4.0  # 1/rad^2, weight of yaw error
-    lqr.q_rate_rp: 0.05  # s^2/rad^2, weight of roll/pitch rates
+    lqr.q_rate_rp: 0.5243  # s^2/rad^2, weight of roll/pitch rates
     lqr.q_rate_yaw: 0.05  # s^2/rad^2, weight of yaw rate
     lqr.r_thrust: 0.05  # 1/N^2, weight of collective thrust deviation
-    lqr.r_torque_rp: 2.98  # 1/(N*m)^2, weight of roll/pitch torque
+    lqr.r_torque_rp: 1.164  # 1/(N*m)^2, weight of roll/pitch torque
     lqr.r_torque_yaw: 50.0  # 1/(N*m)^2, weight of yaw torque
     lqr.integral: true  # append integrators of the x, y, z and yaw errors
-    lqr.q_int_xy: 703.7  # 1/(m*s)^2, weight of the horizontal error integral
-    lqr.q_int_z: 268.4  # 1/(m*s)^2, weight of the altitude error integral
+    lqr.q_int_xy: 113.9  # 1/(m*s)^2, weight of the horizontal error integral
+    lqr.q_int_z: 167.8  # 1/(m*s)^2, weight of the altitude error integral
     lqr.q_int_yaw: 1.0  # 1/(rad*s)^2, weight of the yaw error integral
     lqr.i_limit_xy: 3.0  # m/s^2, bound of the horizontal integral contribution
     lqr.i_limit_z: 4.0  # m/s^2, bound of the vertical integral contribution
@@ -63,19 +63,19 @@ controller:
     ladrc.max_thrust_fraction: 0.95  # 1, highest collective thrust, fraction of max_thrust
     ladrc.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     ladrc.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
-    ladrc.omega_c_xy: 2.982  # rad/s, horizontal controller bandwidth (kp = w^2, kd = 2 w)
-    ladrc.omega_c_z: 6.072  # rad/s, altitude controller bandwidth
-    ladrc.omega_c_rp: 23.76  # rad/s, roll/pitch controller bandwidth
-    ladrc.omega_c_yaw: 2.344  # rad/s, yaw controller bandwidth
-    ladrc.omega_o_xy: 14.23  # rad/s, horizontal observer bandwidth (every observer pole at -w_o)
-    ladrc.omega_o_z: 19.2  # rad/s, altitude observer bandwidth
-    ladrc.omega_o_rp: 91.05  # rad/s, roll/pitch observer bandwidth
-    ladrc.omega_o_yaw: 12.5  # rad/s, yaw observer bandwidth
-    ladrc.b0_scale: 0.9429  # 1, input gain b0 relative to the nominal model (1 = nominal)
+    ladrc.omega_c_xy: 4.499  # rad/s, horizontal controller bandwidth (kp = w^2, kd = 2 w)
+    ladrc.omega_c_z: 8.638  # rad/s, altitude controller bandwidth
+    ladrc.omega_c_rp: 15.75  # rad/s, roll/pitch controller bandwidth
+    ladrc.omega_c_yaw: 12.14  # rad/s, yaw controller bandwidth
+    ladrc.omega_o_xy: 19.08  # rad/s, horizontal observer bandwidth (every observer pole at -w_o)
+    ladrc.omega_o_z: 30.72  # rad/s, altitude observer bandwidth
+    ladrc.omega_o_rp: 129.5  # rad/s, roll/pitch observer bandwidth
+    ladrc.omega_o_yaw: 40.48  # rad/s, yaw observer bandwidth
+    ladrc.b0_scale: 0.625  # 1, input gain b0 relative to the nominal model (1 = nominal)
     ladrc.eso_actuator_lag: true  # pass the observer input through the nominal motor lag
-    ladrc.eso_position_input: "setpoint"  # position observers' input: setpoint, thrust
+    ladrc.eso_position_input: "thrust"  # position observers' input: setpoint, thrust
     ladrc.eso_discretisation: "zoh_current"  # one of zoh_current, zoh, euler
-    ladrc.eso_order: "full"  # full: the paper's third-order LESO on the output (eqs. 34-35); reduced: a second-order observer of (y', f) from the measured rate
+    ladrc.eso_order: "reduced"  # reduced: a second-order observer of (y', f) from the measured rate (eqs. 36-37); full: the third-order LESO on the output (eqs. 34-35)
     ladrc.td_enabled: false  # shape references with the tracking differentiator (eqs. 32-33)
     ladrc.td_r_pos: 20.0  # m/s^2, TD speed factor r0 of the position channels
     ladrc.td_r_att: 400.0  # rad/s^2, TD speed factor r0 of the attitude channels

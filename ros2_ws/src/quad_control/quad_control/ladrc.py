@@ -11,22 +11,29 @@ into force and torque with the nominal mass and inertia (F = m0 u, tau = J0 u), 
 units b0 = 1/m0 (position) and 1/J0 (attitude), from ``params.nominal()``. In virtual units
 b0 = ``b0_scale`` (default 1, i.e. exactly the nominal model).
 
-Linear extended state observer (eq. 34, right): states z = (z1, z2, z3) estimate (y, y', f)::
+Extended state observer (``eso_order``), both orders with every observer pole at s = -w_o
+(``omega_o_*``, the bandwidth parametrisation of eq. 35):
+
+* ``"reduced"`` (default), the paper's attitude observer (Section 4.3.4, eqs. 36-37): the gyro
+  measures the angular rate best, so the observer takes the measured rate y' as its input and
+  estimates (y', f); z1 is the measured y itself::
+
+    z2' = z3 + b0 u + l1 (y'_meas - z2),  z3' = l2 (y'_meas - z2),  (l1, l2) = (2 w_o, w_o^2)
+
+  The odometry measures the world velocity too, so the position channels use the same
+  observer on it. Nothing has to be differentiated out of a position, so the estimate of f
+  carries less lag and less noise.
+* ``"full"``: the third-order LESO of eq. 34 on the output alone, z = (z1, z2, z3) estimating
+  (y, y', f)::
 
     z1' = z2 - beta1 (z1 - y),  z2' = z3 - beta2 (z1 - y) + b0 u,  z3' = -beta3 (z1 - y)
 
-with the bandwidth parametrisation of eq. 35, beta = (3 w_o, 3 w_o^2, w_o^3): all observer poles
-at s = -w_o (``omega_o_*``). That is ``eso_order = "full"``, the paper's observer.
+  with beta = (3 w_o, 3 w_o^2, w_o^3) (eq. 35). ``FULL_ORDER_ESO`` holds its own tuned gains.
 
-``eso_order = "reduced"`` uses what the odometry measures as well: the rate y' (world
-velocity for x, y, z; body rates for roll, pitch, yaw). A second-order observer estimates
-(y', f) from it, z2' = z3 + b0 u + l1 (y'_meas - z2), z3' = l2 (y'_meas - z2), both poles at
--w_o, and z1 is the measured y itself. Nothing has to be differentiated out of the position, so
-the estimate of f carries less lag and less noise. With its own gains from the same tuning
-search as PID and LQR (``REDUCED_ESO``) it tracks the paper's spiral better than both on every
-axis, with and without odometry noise. It is not the default because those gains lose the
-vehicle on a large transient the defaults survive: from hover 1 m below and to the side of the
-set-point (test_hover's diagonal case) it tilts past 80 degrees and crashes.
+Both were tuned with the same search and budget as PID and LQR (bench/bench_tracking.py
+--tune). On the paper's spiral with its four pulses and exact odometry (the paper's setting)
+the reduced-order LADRC has the lowest MAE of the three controllers on every axis, the paper's
+Table 4 ordering; with the full-order LESO it loses to PID on x and y.
 
 Linear state-error feedback (eq. 38, with the reference derivatives fed forward)::
 
@@ -48,12 +55,12 @@ Discretisation at the control rate (default 250 Hz, dt = 4 ms), ``eso_discretisa
 * ``"euler"``: forward Euler of the continuous LESO, the textbook implementation; its poles
   1 - w_o dt leave the unit circle for w_o > 2/dt (500 rad/s at 250 Hz).
 
-Observer inputs. ``eso_position_input = "setpoint"`` (default, the textbook cascade) feeds the
-position observers the limited acceleration set-point handed to the attitude loop, so the
-attitude loop's lag is part of the estimated total disturbance and gets compensated;
-``"thrust"`` feeds them the acceleration the commanded thrust produces along the *current*
-body axis, which keeps that lag out of z3 (useful when the attitude loop is slow compared
-with w_o, where compensating the lag makes the position loop oscillate). With
+Observer inputs. ``eso_position_input = "thrust"`` (default) feeds the position observers the
+acceleration the commanded thrust produces along the *current* body axis, which keeps the
+attitude loop's lag out of z3; ``"setpoint"`` (the textbook cascade) feeds them the limited
+acceleration set-point handed to the attitude loop, so that lag is part of the estimated total
+disturbance and gets compensated. Tuned the same way, the thrust-fed observers track better
+(tuning cost 0.0071 vs 0.0124 m with the reduced order, 0.0113 vs 0.0129 m with the full one). With
 ``eso_actuator_lag`` (default on) every observer input also passes through the nominal first-
 order motor lag (``motor_time_constant``) before entering the observer.
 
@@ -90,24 +97,24 @@ ESO_POSITION_INPUTS = ("setpoint", "thrust")
 class LADRCConfig(CascadeConfig):
     """LADRC bandwidths (rad/s) and options."""
 
-    # Defaults: bench/bench_tracking.py --tune (the same search and budget as PID and LQR)
-    # for the paper's third-order LESO; REDUCED_ESO below holds the gains tuned the same way
-    # for the reduced-order observer.
-    omega_c_xy: float = _f(2.982, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)")
-    omega_c_z: float = _f(6.072, "rad/s", "altitude controller bandwidth")
-    omega_c_rp: float = _f(23.76, "rad/s", "roll/pitch controller bandwidth")
-    omega_c_yaw: float = _f(2.344, "rad/s", "yaw controller bandwidth")
-    omega_o_xy: float = _f(14.23, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)")
-    omega_o_z: float = _f(19.2, "rad/s", "altitude observer bandwidth")
-    omega_o_rp: float = _f(91.05, "rad/s", "roll/pitch observer bandwidth")
-    omega_o_yaw: float = _f(12.5, "rad/s", "yaw observer bandwidth")
-    b0_scale: float = _f(0.9429, "1", "input gain b0 relative to the nominal model (1 = nominal)")
+    # Defaults: bench/bench_tracking.py --tune --controllers ladrc (the same two-stage search
+    # and budget as PID and LQR) for the default options; FULL_ORDER_ESO below holds the gains
+    # tuned the same way for the paper's third-order LESO.
+    omega_c_xy: float = _f(4.499, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)")
+    omega_c_z: float = _f(8.638, "rad/s", "altitude controller bandwidth")
+    omega_c_rp: float = _f(15.75, "rad/s", "roll/pitch controller bandwidth")
+    omega_c_yaw: float = _f(12.14, "rad/s", "yaw controller bandwidth")
+    omega_o_xy: float = _f(19.08, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)")
+    omega_o_z: float = _f(30.72, "rad/s", "altitude observer bandwidth")
+    omega_o_rp: float = _f(129.5, "rad/s", "roll/pitch observer bandwidth")
+    omega_o_yaw: float = _f(40.48, "rad/s", "yaw observer bandwidth")
+    b0_scale: float = _f(0.625, "1", "input gain b0 relative to the nominal model (1 = nominal)")
     eso_actuator_lag: bool = _f(True, "-", "pass the observer input through the nominal motor lag")
-    eso_position_input: str = _f("setpoint", "-", "position observers' input: "
+    eso_position_input: str = _f("thrust", "-", "position observers' input: "
                                  + ", ".join(ESO_POSITION_INPUTS))
     eso_discretisation: str = _f("zoh_current", "-", "one of " + ", ".join(ESO_DISCRETISATIONS))
-    eso_order: str = _f("full", "-", "full: the paper's third-order LESO on the output (eqs. 34-35); "
-                        "reduced: a second-order observer of (y', f) from the measured rate")
+    eso_order: str = _f("reduced", "-", "reduced: a second-order observer of (y', f) from the measured "
+                        "rate (eqs. 36-37); full: the third-order LESO on the output (eqs. 34-35)")
     td_enabled: bool = _f(False, "-",
                           "shape references with the tracking differentiator (eqs. 32-33)")
     td_r_pos: float = _f(20.0, "m/s^2", "TD speed factor r0 of the position channels")
@@ -131,7 +138,8 @@ class LADRCConfig(CascadeConfig):
             raise ValueError(f"eso_order: unknown {self.eso_order!r}; valid: {list(ESO_ORDERS)}")
         if self.eso_order == "reduced" and self.eso_discretisation != "zoh_current":
             raise ValueError("eso_order 'reduced' needs eso_discretisation 'zoh_current', "
-                             f"got {self.eso_discretisation!r}")
+                             f"got {self.eso_discretisation!r} (the other discretisations are "
+                             "for eso_order 'full')")
         if self.eso_position_input not in ESO_POSITION_INPUTS:
             raise ValueError(f"eso_position_input: unknown {self.eso_position_input!r}; "
                              f"valid: {list(ESO_POSITION_INPUTS)}")
@@ -139,12 +147,12 @@ class LADRCConfig(CascadeConfig):
             raise ValueError(f"nlsef_alpha: must be in (0, 1], got {self.nlsef_alpha!r}")
 
 
-#: The reduced-order observer with its own gains from the same tuning search as the defaults
-#: (bench/bench_tracking.py --tune --controllers ladrc --eso-order reduced):
-#: ``LADRCConfig(**REDUCED_ESO)``.
-REDUCED_ESO = {"eso_order": "reduced", "omega_c_xy": 5.366, "omega_c_z": 12.29, "omega_c_rp": 30.05,
-               "omega_c_yaw": 6.0, "omega_o_xy": 10.0, "omega_o_z": 19.2, "omega_o_rp": 671.1,
-               "omega_o_yaw": 20.0, "b0_scale": 0.9429}
+#: The paper's third-order LESO (eqs. 34-35) with its own gains from the same tuning search as
+#: the defaults (bench/bench_tracking.py --tune --controllers ladrc --eso-order full):
+#: ``LADRCConfig(**FULL_ORDER_ESO)``.
+FULL_ORDER_ESO = {"eso_order": "full", "omega_c_xy": 3.772, "omega_c_z": 6.439, "omega_c_rp": 17.71,
+                  "omega_c_yaw": 2.344, "omega_o_xy": 10.0, "omega_o_z": 21.59, "omega_o_rp": 96.56,
+                  "omega_o_yaw": 4.883, "b0_scale": 0.8891}
 
 
 # --- building blocks ---------------------------------------------------------------------

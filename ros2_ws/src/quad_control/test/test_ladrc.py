@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from quad_control.closed_loop import fly
-from quad_control.ladrc import (ExtendedStateObserver, LADRCConfig, TrackingDifferentiator,
-                                current_observer_gain, fal, fhan, leso_gains)
+from quad_control.ladrc import (FULL_ORDER_ESO, ExtendedStateObserver, LADRCConfig,
+                                TrackingDifferentiator, current_observer_gain, fal, fhan, leso_gains)
 from quad_control.references import Hover, Step
 from quad_control.registry import make_controller
 from quad_sim.disturbance import DisturbanceSchedule, Pulse
@@ -94,6 +94,10 @@ def test_reduced_order_observer_estimates_rate_and_disturbance_from_the_measured
         ExtendedStateObserver([40.0], [1.0], DT, "euler", "reduced")
     with pytest.raises(ValueError, match="eso_order"):
         LADRCConfig(eso_order="half")
+    # The default order is the reduced one: another discretisation asks for the full order.
+    with pytest.raises(ValueError, match="for eso_order 'full'"):
+        LADRCConfig(eso_discretisation="euler")
+    assert LADRCConfig(eso_order="full", eso_discretisation="euler").eso_order == "full"
 
 
 def test_held_measurement_observer_is_biased_by_the_output_rate():
@@ -161,7 +165,11 @@ def test_tracking_differentiator_follows_a_sine_and_its_derivative():
     assert np.abs(np.array(v2)[late] - 2 * np.cos(2 * t[late])).max() < 0.15
 
 
-@pytest.mark.parametrize("order", ["full", "reduced"])
+#: Each observer order with its own tuned gains.
+ORDERS = {"reduced": {}, "full": FULL_ORDER_ESO}
+
+
+@pytest.mark.parametrize("order", sorted(ORDERS))
 def test_leso_estimates_constant_torque_disturbance_in_closed_loop(order):
     """At hover on the plant core, J0 z3 converges to a constant disturbance torque (within 5 %)."""
     vehicle = load_vehicle()
@@ -169,7 +177,7 @@ def test_leso_estimates_constant_torque_disturbance_in_closed_loop(order):
     schedule = DisturbanceSchedule([Pulse(start=0.5, duration=100.0, torque=tuple(torque))])
     start = QuadState.at_rest((0.0, 0.0, 3.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
     sim = Simulator(vehicle, disturbances=schedule, initial_state=start)
-    controller = make_controller("ladrc", vehicle, config={"eso_order": order})
+    controller = make_controller("ladrc", vehicle, config=dict(ORDERS[order]))
     log = fly(sim, controller, Hover((0.0, 0.0, 3.0)), 5.0)
     assert not log.crashed
     estimate = controller.disturbance_torque_estimate()
@@ -178,12 +186,12 @@ def test_leso_estimates_constant_torque_disturbance_in_closed_loop(order):
     assert np.linalg.norm(log.error[-1]) < 0.03
 
 
-@pytest.mark.parametrize("order", ["full", "reduced"])
+@pytest.mark.parametrize("order", sorted(ORDERS))
 def test_leso_estimates_the_unknown_extra_mass(order):
     """The altitude observer sees the 10 % heavier plant as a downward force of 0.1 m0 g."""
     vehicle = load_vehicle(mass_scale=1.1)
     start = QuadState.at_rest((0.0, 0.0, 3.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
-    controller = make_controller("ladrc", vehicle, config={"eso_order": order})
+    controller = make_controller("ladrc", vehicle, config=dict(ORDERS[order]))
     fly(Simulator(vehicle, initial_state=start), controller, Hover((0.0, 0.0, 3.0)), 4.0)
     # f = (true acceleration 0) - (nominal-model acceleration T / m0 - g) with T = 1.1 m0 g.
     expected = vehicle.mass * vehicle.gravity * (1.0 - 1.1)
@@ -192,9 +200,11 @@ def test_leso_estimates_the_unknown_extra_mass(order):
 
 @pytest.mark.parametrize("options", [{"td_enabled": True}, {"nlsef_enabled": True},
                                      {"td_enabled": True, "nlsef_enabled": True},
-                                     {"eso_discretisation": "zoh"}, {"eso_discretisation": "euler"},
+                                     {"eso_order": "full"},
+                                     {"eso_order": "full", "eso_discretisation": "zoh"},
+                                     {"eso_order": "full", "eso_discretisation": "euler"},
                                      {"eso_actuator_lag": False},
-                                     {"eso_position_input": "thrust"}])
+                                     {"eso_position_input": "setpoint"}])
 def test_options_fly_a_step(options):
     vehicle = load_vehicle()
     start = QuadState.at_rest((0.0, 0.0, 3.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
@@ -233,7 +243,7 @@ from quad_sim.vehicle import hover_rotor_speed, load_vehicle
 p = load_vehicle()
 rows = []
 for options in ({}, {"nlsef_enabled": True, "td_enabled": True},
-                {"eso_discretisation": "euler"}, {"eso_order": "reduced"}):
+                {"eso_order": "full", "eso_discretisation": "euler"}, {"eso_order": "full"}):
     ref = Spiral(SpiralConfig(duration=20.0))
     sim = Simulator(p, initial_state=QuadState.at_rest(ref.start, 0.0, [hover_rotor_speed(p)] * 4))
     ctrl = LADRCController(p, LADRCConfig(**options))
@@ -255,9 +265,12 @@ def test_compiled_observer_and_feedback_match_the_interpreted_code(tmp_path):
 
 
 @pytest.mark.parametrize("options", [{}, {"nlsef_enabled": True},
-                                     {"eso_discretisation": "euler"}, {"eso_order": "reduced"},
-                                     {"eso_order": "reduced", "nlsef_enabled": True},
-                                     {"eso_discretisation": "zoh", "eso_position_input": "thrust"},
+                                     {"eso_order": "full", "eso_discretisation": "euler"},
+                                     {"eso_order": "full"},
+                                     {"eso_order": "full", "nlsef_enabled": True},
+                                     {"eso_order": "full", "eso_discretisation": "zoh",
+                                      "eso_position_input": "setpoint"},
+                                     {"eso_position_input": "setpoint"},
                                      {"eso_actuator_lag": False}])
 def test_compiled_cascade_step_equals_the_step_by_step_laws(options):
     """LADRC's one-call compiled step gives the same bits as the generic cascade's laws."""

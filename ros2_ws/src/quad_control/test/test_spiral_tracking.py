@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from quad_control.closed_loop import tracking_metrics
-from quad_control.ladrc import REDUCED_ESO
+from quad_control.ladrc import FULL_ORDER_ESO
 from quad_control.registry import CONTROLLERS, make_controller
 from quad_control.scenario import load_scenario
 
@@ -16,8 +16,8 @@ def flights(paper_scenario_path):
     for name in sorted(CONTROLLERS):
         log = sc.fly(make_controller(name, sc.vehicle, sc.control_rate_hz))
         out[name] = (log, tracking_metrics(log, sc.pulses))
-    log = sc.fly(make_controller("ladrc", sc.vehicle, sc.control_rate_hz, dict(REDUCED_ESO)))
-    out["ladrc_reduced"] = (log, tracking_metrics(log, sc.pulses))
+    log = sc.fly(make_controller("ladrc", sc.vehicle, sc.control_rate_hz, dict(FULL_ORDER_ESO)))
+    out["ladrc_full"] = (log, tracking_metrics(log, sc.pulses))
     return sc, out
 
 
@@ -44,31 +44,20 @@ def test_pulses_visibly_upset_every_controller(flights, name):
             assert np.abs(log.euler[window, 2]).max() > 0.05
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "paper Table 4 not reproduced against PID on x and y: with the same tuning effort "
-    "(bench_tracking.py --tune) the PID tracks x/y about 30 % better than LADRC "
-    "(MAE x 2.0 vs 2.9 mm, y 2.1 vs 3.1 mm); LADRC wins on z and against LQR. The reduced-order "
-    "observer option does reproduce it (test below) but its tuned gains crash a 1 m diagonal step"))
 def test_ladrc_mae_below_pid_and_lqr_on_every_axis(flights):
+    """The paper's Table 4 ordering, with every controller tuned the same way."""
     _, out = flights
     lad = out["ladrc"][1].mae
     for other in ("pid", "lqr"):
         assert np.all(lad < out[other][1].mae), (other, lad, out[other][1].mae)
 
 
-def test_ladrc_mae_below_lqr_on_every_axis_and_below_pid_on_z(flights):
-    """The part of the paper's ordering that does reproduce."""
+def test_the_full_order_leso_tracks_but_does_not_reproduce_the_ordering(flights):
+    """With the paper's third-order LESO on the output alone (its own tuned gains) LADRC
+    tracks the spiral but loses to PID on x and y: the ordering needs the measured rates."""
     _, out = flights
-    lad = out["ladrc"][1].mae
-    assert np.all(lad < out["lqr"][1].mae), (lad, out["lqr"][1].mae)
-    assert lad[2] < out["pid"][1].mae[2], (lad, out["pid"][1].mae)
-
-
-def test_ladrc_with_the_reduced_order_observer_beats_pid_and_lqr_on_every_axis(flights):
-    """The paper's ordering does hold for LADRC whose observers also use the measured rates
-    (eso_order 'reduced', its own gains from the same tuning search)."""
-    _, out = flights
-    log, m = out["ladrc_reduced"]
+    log, m = out["ladrc_full"]
     assert not log.crashed
-    for other in ("pid", "lqr", "ladrc"):
-        assert np.all(m.mae < out[other][1].mae), (other, m.mae, out[other][1].mae)
+    assert np.all(m.mae < 0.01), m.mae
+    assert np.all(m.mae[:2] > out["pid"][1].mae[:2]), (m.mae, out["pid"][1].mae)
+    assert np.all(m.mae > out["ladrc"][1].mae), (m.mae, out["ladrc"][1].mae)
