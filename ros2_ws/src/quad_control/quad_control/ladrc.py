@@ -9,7 +9,7 @@ torque) and ``u`` the channel's virtual input: the world acceleration (m/s^2) fo
 the body angular acceleration (rad/s^2) for roll, pitch, yaw. The shared cascade turns those
 into force and torque with the nominal mass and inertia (F = m0 u, tau = J0 u), so in physical
 units b0 = 1/m0 (position) and 1/J0 (attitude), from ``params.nominal()``. In virtual units
-b0 = ``b0_scale`` (default 1, i.e. exactly the nominal model).
+b0 = ``b0_scale`` (1 is exactly the nominal model; the tuned default is 0.625).
 
 Extended state observer (``eso_order``), both orders with every observer pole at s = -w_o
 (``omega_o_*``, the bandwidth parametrisation of eq. 35):
@@ -60,9 +60,9 @@ acceleration the commanded thrust produces along the *current* body axis, which 
 attitude loop's lag out of z3; ``"setpoint"`` (the textbook cascade) feeds them the limited
 acceleration set-point handed to the attitude loop, so that lag is part of the estimated total
 disturbance and gets compensated. Tuned the same way, the thrust-fed observers track better
-(tuning cost 0.0071 vs 0.0124 m with the reduced order, 0.0113 vs 0.0129 m with the full one). With
-``eso_actuator_lag`` (default on) every observer input also passes through the nominal first-
-order motor lag (``motor_time_constant``) before entering the observer.
+(tuning cost 0.0071 vs 0.0124 m with the reduced order, 0.0113 vs 0.0129 m with the full one).
+With ``eso_actuator_lag`` (default on) every observer input also passes through the nominal
+first-order motor lag (``motor_time_constant``) before entering the observer.
 
 Options (off by default, as in the paper's linear design):
 
@@ -309,16 +309,19 @@ def _ladrc_step(cascade, correct, reduced, nlsef, nl_alpha, lag_mean, lag_step, 
 
 
 class ExtendedStateObserver:
-    """Third-order LESOs for several channels, discretised as selected (module docstring).
+    """Extended state observers for several channels (module docstring).
 
     Args:
         omega_o: (n,) observer bandwidths, rad/s.
         b0: (n,) input gains (channel units of y'' per unit of u).
         dt: sample time, s.
-        method: one of :data:`ESO_DISCRETISATIONS`.
+        method: one of :data:`ESO_DISCRETISATIONS` (``"zoh_current"`` only for the reduced order).
+        order: ``"full"``, the third-order LESO on y (eqs. 34-35), or ``"reduced"``, the
+            second-order observer on the measured rate (eqs. 36-37).
 
-    Per period call :meth:`observe` with the new measurement, then :meth:`commit` with the
-    input applied until the next sample. ``z`` is (n, 3): estimates of y, y' and f.
+    Per period call :meth:`observe` with the new measurement (and, for the reduced order, the
+    measured rate), then :meth:`commit` with the input applied until the next sample. ``z`` is
+    (n, 3): estimates of y, y' and f (for the reduced order z1 is the measured y).
     """
 
     def __init__(self, omega_o, b0, dt: float, method: str = "zoh_current", order: str = "full") -> None:
