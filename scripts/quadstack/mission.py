@@ -292,7 +292,10 @@ class Flight:
         if st.crashed:
             self.result.notes.append(f'the vehicle crashed: {st.crash_reason}')
         if st.rejected_commands:
-            self.result.notes.append(f'{st.rejected_commands} commands rejected by the plant')
+            n = st.rejected_commands
+            self.result.notes.append(f'{n} command{"s" if n != 1 else ""} rejected by the plant (unreadable, '
+                                     'non-finite or not for the pending step, e.g. a second answer '
+                                     'to odometry it re-sent while waiting)')
         # Every step's messages must be in the file before the recorder stops.
         need = {'/odom': steps + 1, '/cmd': steps, '/disturbance': steps, '/reference': steps}
 
