@@ -21,9 +21,9 @@ the nominal motor lag.
 Outside baseline: rotorpy's SE3Control (Lee et al. geometric controller) with its own default
 gains, fed our vehicle's nominal parameters; its cmd_thrust / cmd_moment are our
 WrenchCommand's thrust / torque. Those gains were chosen for rotorpy's own vehicle: on ours
-(30 ms motors, 0.23 N*m of yaw authority at hover) its yaw loop limit-cycles (+-0.15 rad/s), the mixer
-saturates two thirds of the time and the lost thrust leaves it hovering 19 cm low even on the
-nominal plant, which is most of its z error.
+(30 ms motors, 0.23 N*m of yaw authority at hover) its yaw loop limit-cycles (+-0.15 rad/s),
+the mixer saturates two thirds of the time and the lost thrust leaves it hovering 19 cm low
+even on the nominal plant, which is most of its z error.
 
 ``--transients`` adds a table of 1 m steps from hover in 26 directions on four plants (lighter
 to heavier than the nominal model): how often each controller crashes, tilts past 0.8 rad or
