@@ -305,7 +305,7 @@ def _body_torque(k, ax, ay, az, wx, wy, wz):
 class CascadeController:
     """Base class: runs the shared cascade; subclasses supply the position and attitude laws.
 
-    Subclasses implement
+    Subclasses set ``config_class`` (their config dataclass) and implement
 
     * ``_position_law(position, velocity, reference) -> (3,)`` desired world acceleration and
       ``_position_commit(setpoint)`` (the :class:`AttitudeSetpoint` it turned into);
@@ -318,14 +318,16 @@ class CascadeController:
     """
 
     name = "cascade"
+    #: The config dataclass of the subclass; ``config=None`` means its defaults.
+    config_class = CascadeConfig
 
-    def __init__(self, vehicle, config, rate_hz: float = DEFAULT_RATE_HZ) -> None:
+    def __init__(self, vehicle, config=None, rate_hz: float = DEFAULT_RATE_HZ) -> None:
         rate_hz = float(rate_hz)
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise ValueError(f"rate_hz: must be > 0, got {rate_hz!r}")
         self.rate_hz = rate_hz
         self.dt = 1.0 / rate_hz
-        self.config = config
+        self.config = config if config is not None else self.config_class()
         self.invalid_inputs = 0
         self._yaw_prev = None
         self._yaw_turns = 0.0

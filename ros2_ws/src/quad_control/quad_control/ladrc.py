@@ -85,7 +85,7 @@ from numba import njit
 
 from quad_sim.state import WrenchCommand
 
-from .base import (DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _body_torque, _f,
+from .base import (CascadeConfig, CascadeController, _body_torque, _f,
                    _thrust_setpoint, check_positive)
 
 ESO_DISCRETISATIONS = ("zoh_current", "zoh", "euler")
@@ -564,10 +564,7 @@ class LADRCController(CascadeController):
     """
 
     name = "ladrc"
-
-    def __init__(self, vehicle, config: LADRCConfig | None = None,
-                 rate_hz: float = DEFAULT_RATE_HZ) -> None:
-        super().__init__(vehicle, config if config is not None else LADRCConfig(), rate_hz)
+    config_class = LADRCConfig
 
     def _configure(self) -> None:
         c = self.config

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .base import (DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _f, check_nonnegative,
+from .base import (CascadeConfig, CascadeController, _f, check_nonnegative,
                    check_positive, exact_discrete_lowpass)
 
 #: State names of the linearisation, in order (the integral states follow when enabled).
@@ -128,10 +128,7 @@ class LQRController(CascadeController):
     """
 
     name = "lqr"
-
-    def __init__(self, vehicle, config: LQRConfig | None = None,
-                 rate_hz: float = DEFAULT_RATE_HZ) -> None:
-        super().__init__(vehicle, config if config is not None else LQRConfig(), rate_hz)
+    config_class = LQRConfig
 
     def _configure(self) -> None:
         c = self.config

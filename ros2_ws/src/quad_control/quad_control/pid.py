@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import (DEFAULT_RATE_HZ, CascadeConfig, CascadeController, _f, check_nonnegative,
+from .base import (CascadeConfig, CascadeController, _f, check_nonnegative,
                    check_positive, exact_discrete_lowpass)
 
 
@@ -130,10 +130,7 @@ class PIDController(CascadeController):
     """
 
     name = "pid"
-
-    def __init__(self, vehicle, config: PIDConfig | None = None,
-                 rate_hz: float = DEFAULT_RATE_HZ) -> None:
-        super().__init__(vehicle, config if config is not None else PIDConfig(), rate_hz)
+    config_class = PIDConfig
 
     def _configure(self) -> None:
         c = self.config

@@ -11,15 +11,15 @@ import dataclasses
 from dataclasses import dataclass
 
 from .base import DEFAULT_RATE_HZ, config_from
-from .ladrc import LADRCConfig, LADRCController
-from .lqr import LQRConfig, LQRController
-from .pid import PIDConfig, PIDController
+from .ladrc import LADRCController
+from .lqr import LQRController
+from .pid import PIDController
 
 #: name -> controller class
 CONTROLLERS = {"pid": PIDController, "lqr": LQRController, "ladrc": LADRCController}
 
 #: name -> config dataclass
-CONFIGS = {"pid": PIDConfig, "lqr": LQRConfig, "ladrc": LADRCConfig}
+CONFIGS = {name: cls.config_class for name, cls in CONTROLLERS.items()}
 
 
 def _check_name(name: str) -> str:
