@@ -217,18 +217,29 @@ STEP_DURATION = 5.0
 STEP_SETTLED = 0.02   # m
 
 
+#: Set-point of every step from hover (STEP_CASES and the transient table), m.
+STEP_TARGET = (0.0, 0.0, 3.0)
+
+
+def fly_step(scenario, name, overrides, plant_scales, offset, duration):
+    """(log, controller) of a step from hover ``offset`` m away from STEP_TARGET on the
+    scenario's vehicle with (mass, inertia) ``plant_scales``; the controller's model is the
+    nominal vehicle whatever the scales (controllers ignore them)."""
+    vehicle = scenario.vehicle.replace(mass_scale=plant_scales[0], inertia_scale=plant_scales[1])
+    target = np.array(STEP_TARGET)
+    start = QuadState.at_rest(target + np.array(offset), 0.0, [hover_rotor_speed(vehicle)] * 4)
+    controller = build(name, vehicle, scenario.control_rate_hz, overrides)
+    log = fly(Simulator(vehicle, initial_state=start), controller, Hover(target), duration,
+              scenario.control_rate_hz)
+    return log, controller
+
+
 def step_penalty(scenario, name, overrides, cases=STEP_CASES):
     """0 when every step response of ``cases`` is clean, else the summed size of the
     violations (a crash counts 1)."""
-    target = np.array([0.0, 0.0, 3.0])
     penalty = 0.0
-    for (mass_scale, inertia_scale), offset in cases:
-        vehicle = scenario.vehicle.replace(mass_scale=mass_scale, inertia_scale=inertia_scale)
-        start = QuadState.at_rest(target + np.array(offset), 0.0, [hover_rotor_speed(vehicle)] * 4)
-        # The controller's model is the nominal vehicle; only the plant is scaled.
-        controller = build(name, scenario.vehicle, scenario.control_rate_hz, overrides)
-        log = fly(Simulator(vehicle, initial_state=start), controller, Hover(target),
-                  STEP_DURATION, scenario.control_rate_hz)
+    for plant_scales, offset in cases:
+        log, controller = fly_step(scenario, name, overrides, plant_scales, offset, STEP_DURATION)
         if log.crashed:
             penalty += 1.0
             continue
@@ -386,12 +397,11 @@ def report(scenario, results, noise):
           f"{noise.velocity * 100:.1f} cm/s, {math.degrees(noise.attitude):.2f} deg, "
           f"{noise.angular_velocity:.4f} rad/s), seed {BENCH_SEED}")
     print()
-    print(f"MAE per axis (m), whole flight")
+    print("MAE per axis (m), whole flight")
     print(f"{'controller':<15}|{'ideal x':>8}{'y':>8}{'z':>8} |{'noisy x':>8}{'y':>8}{'z':>8} |"
           f"{'paper x':>8}{'y':>8}{'z':>8} | max|e| ideal x    y      z | crashed | wall s")
     for row, res in results.items():
-        mi, li = res["ideal"][0], res["ideal"][1]
-        mn, ln = res["noisy"][0], res["noisy"][1]
+        mi, mn = res["ideal"][0], res["noisy"][0]
         paper = PAPER_MAE.get(row)
         pp = "".join(fmt(p) for p in paper) if paper else " " * 24
         crashed = ",".join(c for c in CONDITIONS if res[c][1].crashed) or "no"
@@ -448,7 +458,6 @@ def transient_offsets():
 def transient_table(scenario, names):
     """Failures of 1 m steps from hover (every transient_offsets() on every TRANSIENT_PLANTS)."""
     offsets = transient_offsets()
-    target = np.array([0.0, 0.0, 3.0])
     print(f"Large transients: 1 m steps from hover in {len(offsets)} directions on "
           f"{len(TRANSIENT_PLANTS)} plants (mass x, inertia x), {TRANSIENT_DURATION:g} s each; a "
           f"failure is a crash, a tilt above {TRANSIENT_TILT:g} rad or an error above "
@@ -459,15 +468,10 @@ def transient_table(scenario, names):
         name, overrides = ROWS[row]
         t0 = time.perf_counter()
         fails, worst = [], 0.0
-        for mass_scale, inertia_scale in TRANSIENT_PLANTS:
-            vehicle = scenario.vehicle.replace(mass_scale=mass_scale, inertia_scale=inertia_scale)
+        for plant_scales in TRANSIENT_PLANTS:
             n = 0
             for offset in offsets:
-                start = QuadState.at_rest(target + np.array(offset), 0.0,
-                                          [hover_rotor_speed(vehicle)] * 4)
-                log = fly(Simulator(vehicle, initial_state=start),
-                          build(name, vehicle, scenario.control_rate_hz, overrides), Hover(target),
-                          TRANSIENT_DURATION, scenario.control_rate_hz)
+                log, _ = fly_step(scenario, name, overrides, plant_scales, offset, TRANSIENT_DURATION)
                 tilt = float(np.abs(log.euler[:, :2]).max())
                 worst = max(worst, tilt)
                 n += bool(log.crashed or tilt > TRANSIENT_TILT
