@@ -49,6 +49,7 @@ __all__ = [
     "Obstacle",
     "Hill",
     "Terrain",
+    "BestKnown",
     "PlanningProblem",
     "validate",
     "load_scenario",
@@ -209,6 +210,20 @@ class Terrain:
         return h
 
 
+@dataclass(frozen=True)
+class BestKnown:
+    """The best solution known for a map, as recorded in its file (informational).
+
+    cost: eq. 18 cost of the best plan (dimensionless, 1.0 = the straight
+    line's length, see :mod:`quad_planner.cost`); length: m, its smoothed path
+    length; how: the command (or search) that found it, so it can be re-run.
+    """
+
+    cost: float
+    length: float
+    how: str = ""
+
+
 @dataclass(frozen=True, eq=False)
 class PlanningProblem:
     """A 3D path-planning request (paper Sections 2.2-2.3).
@@ -242,6 +257,10 @@ class PlanningProblem:
     terrain : Terrain or None
     name : str
         Label for logs and results.
+    best_known : BestKnown or None
+        The best solution known for exactly this problem (from its map file).
+        :meth:`replace` drops it when anything but ``name`` changes, since it
+        then no longer describes the problem.
     """
 
     start: np.ndarray
@@ -260,6 +279,7 @@ class PlanningProblem:
     max_initial_heading: float = math.radians(90.0)
     terrain: Terrain | None = None
     name: str = "custom"
+    best_known: BestKnown | None = None
 
     def __post_init__(self):
         for key in ("start", "goal", "bounds_min", "bounds_max"):
@@ -277,10 +297,20 @@ class PlanningProblem:
         for key in ("safety_margin", "weight_length", "weight_threat", "max_turn_angle",
                     "max_climb_angle", "max_initial_heading"):
             object.__setattr__(self, key, float(getattr(self, key)))
+        if isinstance(self.best_known, Mapping):
+            object.__setattr__(self, "best_known", BestKnown(**self.best_known))
+        elif self.best_known is not None and not isinstance(self.best_known, BestKnown):
+            raise PlanningError(ErrorCode.INVALID_REQUEST,
+                                f"best_known must be a BestKnown or a mapping, got {type(self.best_known).__name__}")
 
     # -- convenience -----------------------------------------------------
     def replace(self, **changes) -> "PlanningProblem":
-        """A copy with some fields changed (``dataclasses.replace``)."""
+        """A copy with some fields changed (``dataclasses.replace``).
+
+        ``best_known`` is dropped unless only ``name`` changes or it is given.
+        """
+        if "best_known" not in changes and set(changes) - {"name"}:
+            changes["best_known"] = None
         return replace(self, **changes)
 
     @property
@@ -324,6 +354,8 @@ class PlanningProblem:
         }
         if self.terrain is not None:
             d["terrain"] = {"hills": [vars(h).copy() for h in self.terrain.hills]}
+        if self.best_known is not None:
+            d["best_known"] = vars(self.best_known).copy()
         return d
 
 
@@ -679,7 +711,7 @@ _DEG_KEYS = {"max_turn_angle_deg": "max_turn_angle", "max_climb_angle_deg": "max
              "max_initial_heading_deg": "max_initial_heading"}
 _PLAIN_KEYS = {"name", "bounds_min", "bounds_max", "start", "goal", "n_waypoints", "z_min", "z_max",
                "safety_margin", "weight_length", "weight_threat"}
-_SCENARIO_KEYS = _PLAIN_KEYS | set(_DEG_KEYS) | {"obstacles", "terrain", "description"}
+_SCENARIO_KEYS = _PLAIN_KEYS | set(_DEG_KEYS) | {"obstacles", "terrain", "description", "best_known"}
 
 
 def _number(value: Any, where: str) -> float:
@@ -708,8 +740,9 @@ def problem_from_dict(data: Mapping, source: str = "<dict>") -> PlanningProblem:
     ``z_min``, ``z_max``, ``safety_margin``, ``weight_length``,
     ``weight_threat``, ``max_turn_angle_deg``, ``max_climb_angle_deg``,
     ``max_initial_heading_deg`` (degrees here, radians in the dataclass),
-    ``obstacles`` (list of ``{kind, center, radius[, height]}``) and
-    ``terrain`` (``{hills: [{x, y, height, sigma}, ...]}``).
+    ``obstacles`` (list of ``{kind, center, radius[, height]}``),
+    ``terrain`` (``{hills: [{x, y, height, sigma}, ...]}``) and
+    ``best_known`` (``{cost, length[, how]}``, see :class:`BestKnown`).
 
     Raises :class:`ScenarioError` naming the offending field.  Semantic checks
     (occupied start, ...) are :func:`validate`'s job.
@@ -782,6 +815,19 @@ def problem_from_dict(data: Mapping, source: str = "<dict>") -> PlanningProblem:
                 raise ScenarioError(f"field '{where}.sigma': must be > 0")
             hills.append(Hill(**vals))
         kwargs["terrain"] = Terrain(tuple(hills))
+    if data.get("best_known") is not None:
+        best = data["best_known"]
+        if not isinstance(best, Mapping):
+            raise ScenarioError("field 'best_known': expected a mapping with 'cost', 'length' and 'how'")
+        _check_keys(best, ("cost", "length", "how"), "best_known.")
+        vals = {}
+        for key in ("cost", "length"):
+            if key not in best:
+                raise ScenarioError(f"field 'best_known.{key}': required")
+            vals[key] = _number(best[key], f"best_known.{key}")
+            if not (math.isfinite(vals[key]) and vals[key] > 0.0):
+                raise ScenarioError(f"field 'best_known.{key}': must be a finite number > 0, got {best[key]!r}")
+        kwargs["best_known"] = BestKnown(vals["cost"], vals["length"], str(best.get("how", "")))
     return PlanningProblem(**kwargs)
 
 

@@ -244,6 +244,10 @@ def test_angles_in_yaml_are_degrees():
     ({"start": [0, 0, 5], "goal": [10, 0, 5], "terrain": {"hills": [{"x": 0, "y": 0, "height": 1}]}},
      "terrain.hills[0].sigma"),
     ({"start": [0, 0, 5], "goal": [10, 0, 5], "n_waypoints": 7.5}, "n_waypoints"),
+    ({"start": [0, 0, 5], "goal": [10, 0, 5], "best_known": {"cost": 1.1}}, "best_known.length"),
+    ({"start": [0, 0, 5], "goal": [10, 0, 5], "best_known": {"cost": -1.0, "length": 12.0}}, "best_known.cost"),
+    ({"start": [0, 0, 5], "goal": [10, 0, 5], "best_known": {"cost": 1.1, "length": 12.0, "by": "me"}},
+     "best_known.by"),
 ])
 def test_scenario_errors_name_the_field(tmp_path, data, field):
     with pytest.raises(ScenarioError) as info:
@@ -268,3 +272,16 @@ def test_problem_is_frozen_and_replace_works():
         p.start[0] = 3.0  # read-only array
     q = p.replace(goal=[150.0, 190.0, 10.0])
     assert q.goal[1] == 190.0 and p.goal[1] == 180.0
+
+
+def test_best_known_record_loads_round_trips_and_goes_with_a_changed_problem(tmp_path):
+    p = load_map("baffles")
+    assert p.best_known.cost > 1.0 and p.best_known.length > p.straight_distance
+    assert "bench/best_known.py" in p.best_known.how
+    q = load_scenario(write(tmp_path, p.to_dict()))
+    assert q.best_known == p.best_known
+    # a record describes exactly this problem: renaming keeps it, any other change drops it
+    assert p.replace(name="copy").best_known == p.best_known
+    assert p.replace(start=[60.0, 471.0, 25.0]).best_known is None
+    assert p.replace(obstacles=()).best_known is None
+    assert "best_known" not in load_map("default").to_dict()
