@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from quad_planner.free_space import path_length_lower_bound
 from quad_planner.optimizers import OPTIMIZERS, available, get_optimizer
 from quad_planner.planning import plan
 from quad_planner.problem import load_map, obstacle_clearance
@@ -43,7 +44,7 @@ class ShiftedSphere:
 
 @pytest.fixture(scope="module")
 def maps():
-    return {name: load_map(name) for name in ("empty", "small", "default")}
+    return {name: load_map(name) for name in ("empty", "small", "default", "baffles", "ridge")}
 
 
 def test_registry_lists_the_baselines_and_rejects_unknown_names():
@@ -166,10 +167,18 @@ def test_collision_free_on_the_small_map(name, maps):
         assert_collision_free(maps["small"], plan(maps["small"], name, seed=seed))
 
 
+@pytest.mark.parametrize("map_name", ["default", "baffles", "ridge"])
 @pytest.mark.parametrize("name", NAMES)
-def test_collision_free_on_the_default_map(name, maps):
-    p = maps["default"]
+def test_collision_free_and_no_shorter_than_geometry_allows(name, map_name, maps):
+    """Paper-scale maps: a collision-free path, at least as long as the geometric lower bound.
+
+    The bound (quad_planner.free_space.path_length_lower_bound) holds for every
+    collision-free path: the straight line on the default map, whose obstacles
+    can all be flown over, and the planar shortest route around the columns
+    that reach above the ceiling (combined with the climb) on baffles and ridge.
+    """
+    p = maps[map_name]
     r = plan(p, name, seed=0)
     assert_collision_free(p, r)
-    # the straight line is blocked, so the path must detour, but within reason
-    assert p.straight_distance * 1.005 < r.length < 2.0 * p.straight_distance
+    bound = path_length_lower_bound(p)
+    assert bound * (1 - 1e-9) <= r.length < 2.0 * p.straight_distance
