@@ -27,7 +27,9 @@ and with HAMT-AISL-PSO's budget (180 x 50, "equal budget").  It is optional
 
 Best-known reference: HAMT-AISL-PSO and PSO with ``--reference-factor`` (20) times the
 iterations on ``--reference-seeds`` seeds; the best cost seen anywhere in the run (reference
-or benchmark runs) is the best-known cost.
+or benchmark runs, and the map file's ``best_known`` record if it has one) is the best-known
+cost.  ``--map`` takes any map spec of ``quad_planner.maps.resolve_map`` (bundled name,
+``generated/<split>/<i>``, ``gen:<seed>`` or a YAML path).
 
 Goals (printed with pass/fail, whatever the numbers are): HAMT-AISL-PSO's mean cost at
 least 25 % below PSO's (the paper reports 25.20 %) and its cost std the lowest; at least
@@ -62,6 +64,7 @@ import numpy as np  # noqa: E402
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(_ROOT, "ros2_ws", "src", "quad_planner"))
 
+from quad_planner.maps import MAP_SPEC_HELP, resolve_map  # noqa: E402
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402
 from quad_planner.optimizers.base import OptimizerResult  # noqa: E402
 
@@ -172,12 +175,12 @@ def _register_plugins(use_pyswarms: bool) -> None:
 _PROBLEM = None
 
 
-def _init_worker(map_name: str, use_pyswarms: bool) -> None:
+def _init_worker(map_spec: str, use_pyswarms: bool) -> None:
     global _PROBLEM
-    from quad_planner.problem import load_map
+    from quad_planner.maps import resolve_map
 
     _register_plugins(use_pyswarms)
-    _PROBLEM = load_map(map_name)
+    _PROBLEM = resolve_map(map_spec)
 
 
 def _run_one(task):
@@ -356,7 +359,7 @@ def print_goals(rows, summary, best_known):
 
 def save(summary, algorithms, results, best_known, args, goal_rows):
     os.makedirs(args.out, exist_ok=True)
-    stem = os.path.join(args.out, f"planner_{args.map}")
+    stem = os.path.join(args.out, "planner_" + "".join(c if c.isalnum() or c in "-_" else "_" for c in args.map))
     arrays = {"best_known": np.array(best_known)}
     for name in algorithms:
         rows = [r for r in results if r["kind"] == "bench" and r["algorithm"] == name]
@@ -403,7 +406,7 @@ def main(argv=None):
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=100, help="seeded runs per algorithm (quick mode: 10)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes")
-    parser.add_argument("--map", default="default", help="bundled map name (quad_planner/config/maps)")
+    parser.add_argument("--map", default="default", help=f"map spec: {MAP_SPEC_HELP}")
     parser.add_argument("--seed0", type=int, default=0, help="first seed")
     parser.add_argument("--algorithms", default=",".join(PAPER_ALGORITHMS),
                         help="comma-separated registry names (default: the paper's six)")
@@ -419,6 +422,10 @@ def main(argv=None):
     if args.runs < 1 or args.workers < 1:
         parser.error("--runs and --workers must be >= 1")
 
+    try:
+        problem = resolve_map(args.map)
+    except ValueError as exc:
+        parser.error(str(exc))
     algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
     unknown = [a for a in algorithms if a not in OPTIMIZERS]
     if unknown:
@@ -454,13 +461,14 @@ def main(argv=None):
 
     reference_rows = [r for r in results if r["kind"] == "reference"]
     costs = [r["cost"] for r in results if r["success"]]
+    if problem.best_known is not None:
+        # The map file's record (a longer search) counts as one more run.
+        costs.append(problem.best_known.cost)
     best_known = float(min(costs)) if costs else float("nan")
     summary = summarise(results, bench_algorithms, best_known)
     if args.timing_runs > 0:
-        from quad_planner.problem import load_map
-
         print(f"  sequential timing: {args.timing_runs} plans per algorithm", file=sys.stderr, flush=True)
-        seq = sequential_timing(load_map(args.map), bench_algorithms, args.timing_runs)
+        seq = sequential_timing(problem, bench_algorithms, args.timing_runs)
     else:
         seq = {}
     for name in bench_algorithms:

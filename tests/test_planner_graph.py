@@ -5,7 +5,7 @@ import math
 import subprocess
 
 import pytest
-from quadstack.waiting import spin_until
+from quadstack.waiting import spin_until, wait_for
 
 DEFAULT_START = (100.0, 100.0, 20.0)
 DEFAULT_GOAL = (740.0, 720.0, 40.0)
@@ -142,3 +142,29 @@ def test_a_long_plan_does_not_block_parameter_calls(planner, rclpy_node):
     assert not future.done(), 'the long plan should still be running while parameters answer'
     spin_until(rclpy_node.executor, future.done, 180.0, what='the long plan')
     assert future.result().success
+
+
+def test_map_parameter_takes_every_map_spec(launch, rclpy_node):
+    """A generated held-out map by spec: the node plans on the same map this process resolves."""
+    from quad_msgs.srv import PlanPath
+    from quad_planner.maps import resolve_map
+
+    spec = 'generated/test/0'
+    problem = resolve_map(spec)
+    process = launch('quad_planner', 'planner', '--ros-args', '-p', f'map:={spec}')
+    client = rclpy_node.create_client(PlanPath, 'plan_path')
+    assert client.wait_for_service(timeout_sec=30.0), process.log_tail()
+    answer = call(rclpy_node, client, request(start=tuple(problem.start), goal=tuple(problem.goal), seed=1))
+    assert answer.success, answer.message
+    assert f"map '{spec}' with {len(problem.obstacles)} obstacles" in process.log_tail(40)
+    # A point inside the map's first obstacle is occupied there (and only there).
+    inside = problem.obstacles[0].center + [0.0, 0.0, problem.z_min]
+    assert call(rclpy_node, client, request(start=tuple(inside), goal=tuple(problem.goal))).error_code == \
+        PlanPath.Response.START_OCCUPIED
+
+
+def test_unknown_map_spec_fails_at_start_naming_it(launch):
+    planner = launch('quad_planner', 'planner', '--ros-args', '-p', 'map:=generated/train/999')
+    wait_for(lambda: planner.poll() is not None, 30.0, what='the planner to refuse its map')
+    assert planner.poll() != 0
+    assert "parameter 'map' = 'generated/train/999'" in planner.log_tail() and 'out of range' in planner.log_tail()

@@ -310,9 +310,9 @@ class Flight:
             raise MissionError(f'{exc}: recorded {recorded()}, expected at least {need}') from None
 
     def _plan_endpoints(self):
-        from quad_planner.problem import available_maps, load_map, load_scenario
+        from quad_planner.maps import resolve_map
         plan = self.s.plan
-        problem = load_map(plan.map) if plan.map in available_maps() else load_scenario(plan.map)
+        problem = resolve_map(plan.map)
         start = plan.start if plan.start is not None else tuple(problem.start)
         goal = plan.goal if plan.goal is not None else tuple(problem.goal)
         return [float(v) for v in start], [float(v) for v in goal]

@@ -30,13 +30,14 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from .optimizers import OPTIMIZERS
 from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan
-from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps, load_map, load_scenario
+from .maps import MAP_SPEC_HELP, resolve_map
+from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps
 
 LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 PARAMETERS = [
-    Param('map', 'default', f'bundled map name ({", ".join(available_maps())}) or a scenario YAML path'),
+    Param('map', 'default', f'map spec: {MAP_SPEC_HELP}; bundled maps: {", ".join(available_maps())}'),
     Param('default_algorithm', DEFAULT_ALGORITHM, 'algorithm used when a request leaves it empty',
           choices=tuple(sorted(OPTIMIZERS))),
     Param('frame_id', 'world', 'frame of the published path and markers'),
@@ -93,8 +94,7 @@ class PlannerNode(Node):
         super().__init__('planner', **kwargs)
         self.p = declare(self, PARAMETERS)
         try:
-            name = self.p['map']
-            self.problem = load_map(name) if name in available_maps() else load_scenario(name)
+            self.problem = resolve_map(self.p['map'])
         except (OSError, ValueError, PlanningError) as exc:
             raise ParameterError(f"parameter 'map' = {self.p['map']!r}: {exc}") from None
         self.obstacles_pub = self.create_publisher(MarkerArray, 'obstacles', LATCHED_QOS)
