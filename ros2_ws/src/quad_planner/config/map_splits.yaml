@@ -21,6 +21,6 @@ splits:
     description: generated maps for tuning algorithm settings (seeds 1000-1049)
     generated: {first_seed: 1000, count: 50}
   test:
-    description: held-out maps, never tuned on (bundled baffles and ridge, seeds 5000-5019)
-    bundled: [baffles, ridge]
+    description: held-out maps, never tuned on (bundled baffles, decoy and ridge; seeds 5000-5019)
+    bundled: [baffles, decoy, ridge]
     generated: {first_seed: 5000, count: 20}

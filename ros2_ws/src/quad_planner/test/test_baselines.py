@@ -44,7 +44,7 @@ class ShiftedSphere:
 
 @pytest.fixture(scope="module")
 def maps():
-    return {name: load_map(name) for name in ("empty", "small", "default", "baffles", "ridge")}
+    return {name: load_map(name) for name in ("empty", "small", "default", "baffles", "decoy", "ridge")}
 
 
 def test_registry_lists_the_baselines_and_rejects_unknown_names():
@@ -167,7 +167,7 @@ def test_collision_free_on_the_small_map(name, maps):
         assert_collision_free(maps["small"], plan(maps["small"], name, seed=seed))
 
 
-@pytest.mark.parametrize("map_name", ["default", "baffles", "ridge"])
+@pytest.mark.parametrize("map_name", ["default", "baffles", "decoy", "ridge"])
 @pytest.mark.parametrize("name", NAMES)
 def test_collision_free_and_no_shorter_than_geometry_allows(name, map_name, maps):
     """Paper-scale maps: a collision-free path, at least as long as the geometric lower bound.
@@ -175,7 +175,7 @@ def test_collision_free_and_no_shorter_than_geometry_allows(name, map_name, maps
     The bound (quad_planner.free_space.path_length_lower_bound) holds for every
     collision-free path: the straight line on the default map, whose obstacles
     can all be flown over, and the planar shortest route around the columns
-    that reach above the ceiling (combined with the climb) on baffles and ridge.
+    that reach above the ceiling (combined with the climb) on baffles, decoy and ridge.
     """
     p = maps[map_name]
     r = plan(p, name, seed=0)

@@ -111,8 +111,8 @@ def test_splits_are_disjoint_and_hold_out_the_bundled_search_maps():
     train, test = splits["train"], splits["test"]
     assert not set(train.seeds) & set(test.seeds)
     assert train.count >= 50 and test.count >= 20
-    assert {"baffles", "ridge"} <= set(test.bundled) and not set(train.bundled) & set(test.bundled)
-    assert list_maps("test")[:2] == ("baffles", "ridge")
+    assert {"baffles", "decoy", "ridge"} <= set(test.bundled) and not set(train.bundled) & set(test.bundled)
+    assert list_maps("test")[:3] == ("baffles", "decoy", "ridge")
     assert list_maps("train") == tuple(f"generated/train/{i}" for i in range(train.count))
     with pytest.raises(ValueError, match="valid splits: test, train"):
         list_maps("validation")

@@ -1,4 +1,4 @@
-"""The bundled maps that test search (baffles, ridge) have the geometry they claim.
+"""The bundled maps that test search (baffles, decoy, ridge) have the geometry they claim.
 
 Checked with planar geometry of our own (quad_planner.free_space and a few lines
 here), never the planner's cost code.  For each map:
@@ -38,8 +38,10 @@ import pytest
 from quad_planner import free_space as fs
 from quad_planner.problem import load_map
 
+#: A gap flank that is a point of the map box's edge rather than a column.
+EDGE = "box edge"
 #: Per map: corridors as {name: (open gaps, horizontal length stated in the map file, m)}
-#: and the gaps as pairs of column centres (x, y) that flank them.
+#: and the gaps as pairs of flanks: column centres (x, y), or (EDGE, (x, y)).
 MAPS = {
     "baffles": {
         "gaps": {
@@ -50,6 +52,17 @@ MAPS = {
             "A south + B south": (("A south", "B south"), 949.0),
             "A north + B south": (("A north", "B south"), 1142.1),
             "A north + B north": (("A north", "B north"), 1165.8),
+        },
+    },
+    "decoy": {
+        "gaps": {
+            "A south": ((324, 148), (329, 282)), "A north": ((327, 562), (326, 790)),
+            "B south": ((648, 85), (651, 318)), "B north": ((652, 860), (EDGE, (652, 1000))),
+        },
+        "corridors": {
+            "A south + B south": (("A south", "B south"), 1104.9),
+            "A north + B north": (("A north", "B north"), 1273.2),
+            "A north + B south": (("A north", "B south"), 1273.6),
         },
     },
     "ridge": {
@@ -100,16 +113,21 @@ def test_every_obstacle_covers_the_flight_band_at_full_radius(bundled):
         assert ob.center[2] <= p.z_min and ob.center[2] + ob.height >= p.z_max, (i, ob.center, ob.height)
 
 
-def _column(problem, xy):
+def _flank(problem, spec):
+    if spec[0] == EDGE:
+        xy = np.asarray(spec[1], dtype=float)
+        on_edge = np.isclose(xy, problem.bounds_min[:2]) | np.isclose(xy, problem.bounds_max[:2])
+        assert on_edge.any(), f"{xy} is not on the map box's edge"
+        return xy
     for ob in problem.obstacles:
-        if np.allclose(ob.center[:2], xy):
+        if np.allclose(ob.center[:2], spec):
             return ob.center[:2]
-    raise AssertionError(f"no obstacle at {xy}: the map changed, update MAPS")
+    raise AssertionError(f"no obstacle at {spec}: the map changed, update MAPS")
 
 
 def _plug(problem, pair):
-    """A disc midway between the gap's two columns, reaching both centres: with them it closes the gap."""
-    c0, c1 = (_column(problem, xy) for xy in pair)
+    """A disc midway between the gap's two flanks, reaching both: with them it closes the gap."""
+    c0, c1 = (_flank(problem, spec) for spec in pair)
     return np.array([*(0.5 * (c0 + c1)), 0.5 * float(np.linalg.norm(c1 - c0))])
 
 
