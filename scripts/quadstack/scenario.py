@@ -7,7 +7,8 @@ A scenario is a YAML file (``scripts/scenarios/*.yaml``) with these keys:
   tracking:     a spiral tracking scenario in quad_control.scenario's format (vehicle, spiral,
                 control_rate_hz, disturbances), inline or as a path relative to this file
   plan:         instead of tracking: plan with the planner service, then fly the smoothed path
-                  map: bundled map name or scenario YAML (default: default)
+                  map: a map spec of quad_planner.maps.resolve_map: bundled name, generated/<split>/<i>,
+                    gen:<seed> or a scenario YAML path (default: default)
                   algorithm: registry name (default: hamt_aisl_pso)
                   seed: int (default 0; the command line may override it)
                   start, goal: [x, y, z] m (default: the map's)
