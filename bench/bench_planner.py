@@ -401,6 +401,21 @@ def save(summary, algorithms, results, best_known, args, goal_rows):
     print(f"\nsaved {stem}.npz, {stem}_convergence.csv, {stem}.json" + (", PNG" if args.png else ""))
 
 
+def map_and_algorithms(parser: argparse.ArgumentParser, map_spec: str, algorithms_csv: str):
+    """The problem a ``--map`` spec names and the ``--algorithms`` list, or a parser error naming what is valid."""
+    from quad_planner.problem import PlanningError
+
+    try:
+        problem = resolve_map(map_spec)
+    except (ValueError, PlanningError) as exc:
+        parser.error(f"--map {map_spec}: {exc}")
+    algorithms = [a.strip() for a in algorithms_csv.split(",") if a.strip()]
+    unknown = [a for a in algorithms if a not in OPTIMIZERS]
+    if unknown:
+        parser.error(f"unknown algorithm(s) {unknown}; valid: {', '.join(OPTIMIZERS)}")
+    return problem, algorithms
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -422,14 +437,7 @@ def main(argv=None):
     if args.runs < 1 or args.workers < 1:
         parser.error("--runs and --workers must be >= 1")
 
-    try:
-        problem = resolve_map(args.map)
-    except ValueError as exc:
-        parser.error(str(exc))
-    algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
-    unknown = [a for a in algorithms if a not in OPTIMIZERS]
-    if unknown:
-        parser.error(f"unknown algorithm(s) {unknown}; valid: {', '.join(OPTIMIZERS)}")
+    problem, algorithms = map_and_algorithms(parser, args.map, args.algorithms)
     use_pyswarms = not args.no_pyswarms and _have_pyswarms()
     if not args.no_pyswarms and not use_pyswarms:
         print("pyswarms not installed (requirements-bench.txt): outside baseline skipped", file=sys.stderr)

@@ -31,7 +31,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(_HERE), "ros2_ws", "src", "quad_
 
 import bench_planner  # noqa: E402  (its worker functions run the plans)
 from quad_planner import free_space  # noqa: E402
-from quad_planner.maps import MAP_SPEC_HELP, resolve_map  # noqa: E402
+from quad_planner.maps import MAP_SPEC_HELP  # noqa: E402
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402
 from quad_planner.planning import MAX_ITERATIONS_CAP  # noqa: E402
 
@@ -48,14 +48,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.workers < 1 or args.factor < 1:
         parser.error("--seeds, --workers and --factor must be >= 1")
-    try:
-        problem = resolve_map(args.map)
-    except ValueError as exc:
-        parser.error(str(exc))
-    algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
-    unknown = [a for a in algorithms if a not in OPTIMIZERS]
-    if unknown:
-        parser.error(f"unknown algorithm(s) {unknown}; valid: {', '.join(OPTIMIZERS)}")
+    problem, algorithms = bench_planner.map_and_algorithms(parser, args.map, args.algorithms)
     tasks = []
     for name in algorithms:
         iterations = OPTIMIZERS[name][1]().max_iterations * args.factor
