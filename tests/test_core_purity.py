@@ -10,7 +10,7 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
 # The ROS side of each package: nodes, the parameter helper they share, the service client.
-ROS_MODULES = {'ros_support', 'plan_client'}
+ROS_MODULES = {'plan_client'}
 BLOCKED = ['rclpy', 'rclpy.node', 'rcl_interfaces', 'ament_index_python', 'quad_msgs', 'geometry_msgs',
            'nav_msgs', 'std_msgs', 'rosgraph_msgs', 'visualization_msgs', 'std_srvs', 'builtin_interfaces']
 

@@ -757,7 +757,7 @@ def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str
 
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
-    from quad_sim.ros_support import HotPathExecutor
+    from quad_util.params import HotPathExecutor
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 

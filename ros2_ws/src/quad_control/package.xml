@@ -9,7 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
-  <exec_depend>quad_sim</exec_depend>
+  <exec_depend>quad_sim</exec_depend>  <!-- the plant core: vehicle, state -->
+  <exec_depend>quad_util</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

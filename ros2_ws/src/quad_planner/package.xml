@@ -9,7 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
-  <exec_depend>quad_sim</exec_depend>  <!-- quad_sim.ros_params: the shared parameter table helper -->
+  <exec_depend>quad_util</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>

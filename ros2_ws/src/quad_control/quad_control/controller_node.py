@@ -27,11 +27,11 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
-from quad_sim.cdr import read_odometry
-from quad_sim.ros_support import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare,
-                                 read_raw, run_node)
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
+from quad_util.cdr import read_odometry
+from quad_util.params import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare,
+                              read_raw, run_node)
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 

@@ -21,7 +21,7 @@ import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from quad_msgs.srv import PlanPath
-from quad_sim.ros_support import Param, ParameterError, declare, run_node
+from quad_util.params import Param, ParameterError, declare, run_node
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node

@@ -39,13 +39,13 @@ from std_srvs.srv import Trigger
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from quad_util.cdr import read_thrust_torque
+from quad_util.params import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare, read_raw,
+                              run_node)
 from rosgraph_msgs.msg import Clock
 
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
-from .cdr import read_thrust_torque
-from .ros_support import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare, read_raw,
-                          run_node)
 from .state import QuadState, WrenchCommand, rotate_inverse
 from .vehicle import hover_rotor_speed, load_vehicle
 

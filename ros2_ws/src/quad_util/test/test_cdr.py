@@ -1,4 +1,4 @@
-"""quad_sim.cdr reads the lockstep messages exactly as rclpy serialises them."""
+"""quad_util.cdr reads the lockstep messages exactly as rclpy serialises them."""
 import struct
 
 import numpy as np
@@ -8,7 +8,7 @@ rclpy_serialization = pytest.importorskip('rclpy.serialization')
 
 from nav_msgs.msg import Odometry  # noqa: E402
 from quad_msgs.msg import ThrustTorque  # noqa: E402
-from quad_sim.cdr import read_odometry, read_thrust_torque  # noqa: E402
+from quad_util.cdr import read_odometry, read_thrust_torque  # noqa: E402
 
 serialize = rclpy_serialization.serialize_message
 
