@@ -108,8 +108,9 @@ class Probe:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticStatus
         from quad_msgs.msg import SimStatus
+        from quad_util.qos import LATCHED_QOS
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.qos import QoSProfile
         from rclpy.signals import SignalHandlerOptions
 
         self.rclpy = rclpy
@@ -120,9 +121,8 @@ class Probe:
         self.executor.add_node(self.node)
         self.status = None
         self.recorder = None
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.node.create_subscription(SimStatus, 'status', self._on_status, QoSProfile(depth=100))
-        self.node.create_subscription(DiagnosticStatus, '/recorder/status', self._on_recorder, latched)
+        self.node.create_subscription(DiagnosticStatus, '/recorder/status', self._on_recorder, LATCHED_QOS)
 
     def _on_status(self, msg) -> None:
         self.status = msg

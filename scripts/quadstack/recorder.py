@@ -369,7 +369,7 @@ class Recorder:
 
     def __init__(self, config: RecorderConfig, context=None, node_name: str = 'recorder'):
         from diagnostic_msgs.msg import DiagnosticStatus
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from quad_util.qos import LATCHED_QOS
 
         import rclpy
 
@@ -384,9 +384,7 @@ class Recorder:
         self._skipped: set[str] = set()                  # types we cannot import (warned once)
         self._matched: dict[str, int] = {}
         self._last_progress = (time.monotonic(), 0)
-        status_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._status_pub = self.node.create_publisher(DiagnosticStatus, '~/status', status_qos)
+        self._status_pub = self.node.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
         self.status_topic = self._status_pub.topic_name
         self._discovery_timer = self.node.create_timer(config.discovery_period, self.discover)
         self._flush_timer = self.node.create_timer(min(config.max_chunk_age / 2, 0.25),
@@ -757,7 +755,7 @@ def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str
 
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
-    from quad_util.params import HotPathExecutor
+    from quad_util.executor import HotPathExecutor
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 

@@ -29,22 +29,15 @@ from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
-from quad_util.cdr import read_odometry
-from quad_util.params import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare,
-                              read_raw, run_node)
+from quad_util.cdr import read_odometry, read_raw
+from quad_util.executor import HotPathExecutor
+from quad_util.node import ThrottledWarning, run_node
+from quad_util.params import Param, ParameterError, declare
+from quad_util.qos import LATCHED_QOS, LOCKSTEP_QOS, STREAM_QOS
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .references import Hover, PathReference, Spiral, SpiralConfig, Step
 from .registry import CONTROLLERS, config_from_parameters, make_controller, parameter_table
-
-# As the plant's streams: a recorder matching late or lagging behind loses nothing.
-STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
-                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-ODOM_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
-                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 REFERENCES = ('spiral', 'hover', 'step', 'path')
 _SPIRAL = SpiralConfig()
@@ -107,8 +100,8 @@ class ControllerNode(Node):
         self.ref_pub = self.create_publisher(PoseStamped, 'reference', STREAM_QOS)
         self.err_pub = self.create_publisher(Vector3Stamped, 'tracking_error', STREAM_QOS)
         self._make_messages()
-        # Raw: the loop reads the 13 numbers it needs straight from the CDR bytes (quad_sim.cdr).
-        self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, ODOM_QOS, raw=True)
+        # Raw: the loop reads the 13 numbers it needs straight from the CDR bytes (quad_util.cdr).
+        self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, LOCKSTEP_QOS, raw=True)
         if p['reference'] == 'path':
             self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
         self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
@@ -217,7 +210,7 @@ class ControllerNode(Node):
 
     @staticmethod
     def _state(values) -> QuadState | None:
-        """Odometry's 13 numbers (``quad_sim.cdr.read_odometry``) as a QuadState (velocity
+        """Odometry's 13 numbers (``quad_util.cdr.read_odometry``) as a QuadState (velocity
         rotated into world), or None if non-finite."""
         if not math.isfinite(sum(values)):  # a NaN or inf anywhere propagates into the sum
             return None

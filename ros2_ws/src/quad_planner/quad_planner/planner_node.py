@@ -21,19 +21,17 @@ import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from quad_msgs.srv import PlanPath
-from quad_util.params import Param, ParameterError, declare, run_node
+from quad_util.node import run_node
+from quad_util.params import Param, ParameterError, declare
+from quad_util.qos import LATCHED_QOS
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .optimizers import OPTIMIZERS
 from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan
 from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps, load_map, load_scenario
-
-LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 PARAMETERS = [
     Param('map', 'default', f'bundled map name ({", ".join(available_maps())}) or a scenario YAML path'),

@@ -38,24 +38,17 @@ from quad_msgs.srv import InjectDisturbance, ResetSim
 from std_srvs.srv import Trigger
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from quad_util.cdr import read_thrust_torque
-from quad_util.params import (HotPathExecutor, Param, ParameterError, ThrottledWarning, declare, read_raw,
-                              run_node)
+from quad_util.cdr import read_raw, read_thrust_torque
+from quad_util.executor import HotPathExecutor
+from quad_util.node import ThrottledWarning, run_node
+from quad_util.params import Param, ParameterError, declare
+from quad_util.qos import LOCKSTEP_QOS, STREAM_QOS
 from rosgraph_msgs.msg import Clock
 
 from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
 from .state import QuadState, WrenchCommand, rotate_inverse
 from .vehicle import hover_rotor_speed, load_vehicle
-
-# Deep, reliable, transient-local writer histories (40 s of steps): a recorder that lags
-# behind, or whose subscription matches a moment after the run began, still gets every step
-# (a volatile reader that matches late never sees what was written before).
-STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
-                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-COMMAND_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
-                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 PARAMETERS = [
     Param('vehicle_file', '', 'vehicle YAML (quad_sim.vehicle format); empty = the packaged default'),
@@ -111,8 +104,8 @@ class PlantNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, 'pose', STREAM_QOS)
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
         self._make_messages()
-        # Raw: the loop reads the five numbers it needs straight from the CDR bytes (quad_sim.cdr).
-        self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, COMMAND_QOS, raw=True)
+        # Raw: the loop reads the five numbers it needs straight from the CDR bytes (quad_util.cdr).
+        self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, LOCKSTEP_QOS, raw=True)
         self.create_service(ResetSim, 'reset', self._on_reset)
         self.create_service(InjectDisturbance, 'inject_disturbance', self._on_inject)
         self.create_service(Trigger, 'start', self._on_start)

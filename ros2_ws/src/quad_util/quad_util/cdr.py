@@ -57,3 +57,14 @@ def read_thrust_torque(data: bytes) -> tuple[int, int, int, float, float, float,
         return None
     sec, nanosec, offset = _after_header(data)
     return (sec, nanosec, *_COMMAND.unpack_from(data, 4 + _align(offset, 8)))
+
+
+def read_raw(data: bytes, reader, msg_type, fields):
+    """``reader(data)`` (a reader of this module), or for bytes it does not read (another
+    encapsulation) ``fields(msg)`` of the message rclpy deserialises. Malformed data raises."""
+    values = reader(data)
+    if values is None:
+        from rclpy.serialization import deserialize_message
+
+        values = fields(deserialize_message(data, msg_type))
+    return values

@@ -1,0 +1,53 @@
+"""The standard ``main`` of a quadstack node, and throttled warnings for its hot paths.
+
+``run_node`` is the ros2/demos shape: shutdown on Ctrl-C or an external shutdown, a clear
+fatal message and exit code 2 for an invalid configuration (``ParameterError``).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from .params import ParameterError
+
+
+def run_node(factory, name: str, args=None, executor_factory=None) -> None:
+    """Create the node with `factory()` and spin it until Ctrl-C / shutdown.
+
+    A ParameterError while creating it logs ``invalid configuration: ...`` and exits with 2.
+    `executor_factory(node)` builds the executor (default: rclpy's single-threaded one).
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        executor = executor_factory(node) if executor_factory else SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except ParameterError as exc:
+        rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
+        raise SystemExit(2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+class ThrottledWarning:
+    """A logger's warnings at most once per ``period`` s of wall time for each kind of reason."""
+
+    def __init__(self, logger, period: float = 2.0):
+        self._logger = logger
+        self._period = period
+        self._last: dict[str, float] = {}
+
+    def __call__(self, kind: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._last.get(kind, -math.inf) > self._period:
+            self._last[kind] = now
+            self._logger.warn(text)

@@ -1,0 +1,32 @@
+"""Every QoS profile the quadstack nodes use, defined once.
+
+Three kinds of traffic, three profiles (all KEEP_LAST and RELIABLE):
+
+``STREAM_QOS``  (depth 10000, transient-local) — what the plant and the controller publish
+    every step: odom, /clock, disturbance, pose, status, cmd, reference, tracking_error.
+    Reliable, because the recorder must lose nothing and a lost lockstep message stalls the
+    loop until the plant re-sends. Transient-local with a deep history (10,000 samples = 40 s
+    of steps at 250 Hz), because a recorder that lags behind, or whose subscription matches a
+    moment after the run began, must still get every step: a volatile reader that matches late
+    never sees what was written before. Volatile readers (the controller, a CLI) still match.
+
+``LOCKSTEP_QOS``  (depth 100, volatile) — the reader side of the loop: the plant's
+    subscription to cmd and the controller's subscription to odom. Volatile, because a node
+    that starts late must answer the step that is pending now, not replay history (the plant
+    re-sends the pending odometry while it waits). Depth 100 absorbs bursts while the reader is
+    busy (a free-running plant keeps publishing).
+
+``LATCHED_QOS``  (depth 1, transient-local) — state rather than a stream: the planner's
+    obstacles and path, the recorder's status, and the controller's subscription to the path.
+    The last sample is what matters, and a late subscriber gets it at once.
+"""
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LOCKSTEP_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
