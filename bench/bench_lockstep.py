@@ -24,10 +24,9 @@ import textwrap
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'scripts'))
+from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
 
-from quadstack.launch import DomainLease, NodeProcess, ros_environment, stop_all  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 PONG = textwrap.dedent('''
     import rclpy

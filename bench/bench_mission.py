@@ -20,10 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'scripts'))
-
-from quadstack import mission, scenario  # noqa: E402
+from quad_bringup import mission, scenario
 
 PER_STEP = ('/odom', '/clock', '/disturbance', '/cmd', '/reference', '/tracking_error')
 

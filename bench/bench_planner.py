@@ -59,11 +59,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(_ROOT, "ros2_ws", "src", "quad_planner"))
-
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402
 from quad_planner.optimizers.base import OptimizerResult  # noqa: E402
+
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 PAPER_ALGORITHMS = ("pso", "damt_pso", "aisl_pso", "hamt_aisl_pso", "ga", "aco")
 PROPOSED = "hamt_aisl_pso"

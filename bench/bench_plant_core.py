@@ -34,13 +34,9 @@ import time
 
 import numpy as np
 
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(_ROOT, "ros2_ws", "src", "quad_sim"))
-
-from quad_sim.dynamics import PlantConfig, Simulator  # noqa: E402
-from quad_sim.state import QuadState, WrenchCommand, quaternion_to_rotation_matrix  # noqa: E402
-from quad_sim.vehicle import (ROTOR_SPIN, VehicleParams, hover_rotor_speed, load_vehicle,  # noqa: E402
-                              rotor_positions)
+from quad_sim.dynamics import PlantConfig, Simulator
+from quad_sim.state import QuadState, WrenchCommand, quaternion_to_rotation_matrix
+from quad_sim.vehicle import ROTOR_SPIN, VehicleParams, hover_rotor_speed, load_vehicle, rotor_positions
 
 GOAL = 20.0
 

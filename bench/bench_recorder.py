@@ -2,13 +2,13 @@
 """Recorder throughput with zero loss, and replay conversion speed.
 
 Part 1: a publisher process sends nav_msgs/Odometry on several topics at a fixed total rate
-(reliable, KEEP_LAST depth like the plant's STREAM_QOS); the recorder (scripts/record.py, its own
-process) records them; the file is read back and compared with what was sent. The rate doubles
+(reliable, KEEP_LAST depth like the plant's STREAM_QOS); the recorder (ros2 run quad_bringup recorder,
+its own process) records them; the file is read back and compared with what was sent. The rate doubles
 until messages are lost or the publisher cannot keep up; the last loss-free rate is the
 recorder's sustained rate. Goal: the graph's load, 250 Hz x 7 streamed topics = 1750 msg/s.
 
-Part 2: a 60,000-message recording of the graph's topics (quadstack.recorder.write_sample_recording)
-is decoded with quadstack.rerun_convert (column-wise CDR) and with mcap_ros2 per message, and
+Part 2: a 60,000-message recording of the graph's topics (quad_bringup.recorder.write_sample_recording)
+is decoded with quad_bringup.rerun_convert (column-wise CDR) and with mcap_ros2 per message, and
 converted to .rrd. Goal: the whole conversion within 5 s.
 
 Run:  source scripts/env.sh && python bench/bench_recorder.py [--rates 1000 2000 ...]
@@ -22,9 +22,6 @@ import tempfile
 import textwrap
 import time
 from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'scripts'))
 
 GOAL_RATE = 1750.0          # msg/s the recorder must sustain (250 Hz x 7 streams)
 GOAL_CONVERT_S = 5.0        # s for a 60,000-message recording
@@ -66,13 +63,6 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def recorder_pid(node) -> int:
-    """The recorder's python process (the venv bootstrapper re-executes it as a child)."""
-    children = Path(f'/proc/{node.pid}/task/{node.pid}/children')
-    kids = children.read_text().split() if children.exists() else []
-    return int(kids[-1]) if kids else node.pid
-
-
 def count_messages(path: Path) -> dict[str, int]:
     from mcap.reader import make_reader
 
@@ -90,7 +80,7 @@ class StatusWatcher:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-        from quadstack.recorder import RecorderStatus
+        from quad_bringup.recorder import RecorderStatus
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
@@ -136,9 +126,9 @@ class StatusWatcher:
 
 
 def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Path) -> dict:
-    from quadstack.launch import DomainLease, NodeProcess, ros_environment, stop_all
-    from quadstack.recorder import recorder_command
-    from quadstack.waiting import wait_for
+    from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+    from quad_bringup.recorder import recorder_command
+    from quad_bringup.waiting import wait_for
 
     script = workdir / 'bench_publisher.py'
     script.write_text(PUBLISHER)
@@ -155,7 +145,7 @@ def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Pat
             status = StatusWatcher(lease.domain_id)
             try:
                 status.spin_until(lambda s: s.covers(names), 60, 'the recorder to match the publisher')
-                pid = recorder_pid(recorder)
+                pid = recorder.node_pid()   # the recorder itself, not the ros2 run wrapper
                 cpu0, wall0 = cpu_seconds(pid), time.monotonic()
                 line = wait_for(lambda: next((x for x in publisher.log_tail(5).splitlines()
                                               if x.startswith('SENT')), None) or status.spin(0.05),
@@ -180,8 +170,8 @@ def bench_conversion(messages: int, workdir: Path, seed: int) -> dict:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from quadstack.recorder import write_sample_recording
-    from quadstack.rerun_convert import convert, read_topics
+    from quad_bringup.recorder import write_sample_recording
+    from quad_bringup.rerun_convert import convert, read_topics
 
     path = workdir / 'sample.mcap'
     per_second = 6 * 250 + 50 + 5          # topics of the sample at their rates

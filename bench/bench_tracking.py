@@ -59,26 +59,21 @@ import os
 import sys
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-for pkg in ("quad_control", "quad_sim"):
-    path = os.path.join(ROOT, "ros2_ws", "src", pkg)
-    if path not in sys.path:
-        sys.path.insert(0, path)
+import numpy as np
 
-import numpy as np  # noqa: E402
+from quad_bringup.paths import tracking_scenario
+from quad_control.closed_loop import SensorNoise, fly, tracking_metrics
+from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO
+from quad_control.references import Hover
+from quad_control.registry import make_controller
+from quad_control.scenario import load_scenario, scenario_from_dict
+from quad_sim.disturbance import schedule_from_dict
+from quad_sim.dynamics import Simulator
+from quad_sim.state import QuadState, WrenchCommand
+from quad_sim.vehicle import ROTOR_SPIN, hover_rotor_speed, rotor_positions
 
-from quad_control.closed_loop import SensorNoise, fly, tracking_metrics  # noqa: E402
-from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO  # noqa: E402
-from quad_control.references import Hover  # noqa: E402
-from quad_control.registry import make_controller  # noqa: E402
-from quad_control.scenario import load_scenario, scenario_from_dict  # noqa: E402
-from quad_sim.disturbance import schedule_from_dict  # noqa: E402
-from quad_sim.dynamics import Simulator  # noqa: E402
-from quad_sim.state import QuadState, WrenchCommand  # noqa: E402
-from quad_sim.vehicle import ROTOR_SPIN, hover_rotor_speed, rotor_positions  # noqa: E402
-
-DEFAULT_SCENARIO = os.path.join(HERE, "scenarios", "paper_spiral.yaml")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_SCENARIO = str(tracking_scenario("paper_spiral"))
 
 #: Paper Table 4, MAE in m for x, y, z.
 PAPER_MAE = {"pid": (0.1551, 0.1065, 0.0255), "lqr": (0.1126, 0.0830, 0.0210),

@@ -1,37 +1,35 @@
 """Fixtures for the graph tests: real nodes in separate processes, talking over DDS.
 
-Every test gets its own ROS_DOMAIN_ID (leased machine-wide, see quadstack.launch.DomainLease)
+Every test gets its own ROS_DOMAIN_ID (leased machine-wide, see quad_bringup.launch.DomainLease)
 and loopback-only discovery, so parallel workers and parallel CI runs never cross-talk.
+The packages come from the workspace overlay (`source scripts/env.sh`; a symlink install, so
+these are the source files).
 """
 from __future__ import annotations
 
 import os
-import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'scripts'))
-
-from quadstack.launch import DomainLease, NodeProcess, group_alive, ros_environment  # noqa: E402
-from quadstack.waiting import spin_until, wait_for  # noqa: E402,F401  (helpers for tests: from quadstack.waiting import ...)
-
 
 def pytest_configure(config):
-    if not os.environ.get('AMENT_PREFIX_PATH') or 'quad_msgs' not in os.environ.get('AMENT_PREFIX_PATH', ''):
+    if not os.environ.get('AMENT_PREFIX_PATH') or 'quad_bringup' not in os.environ.get('AMENT_PREFIX_PATH', ''):
         raise pytest.UsageError('the quadstack environment is not active: run the tests with '
                                 'scripts/test.sh, or `source scripts/env.sh` first')
 
 
 @pytest.fixture
 def ros_domain():
+    from quad_bringup.launch import DomainLease
+
     with DomainLease() as lease:
         yield lease.domain_id
 
 
 @pytest.fixture
 def ros_env(ros_domain):
+    from quad_bringup.launch import ros_environment
+
     return ros_environment(ros_domain)
 
 
@@ -61,6 +59,8 @@ def rclpy_node(ros_domain):
 def processes(ros_env, tmp_path):
     """start(name, argv) runs a process in its own group, logging to tmp_path/logs/NAME.log;
     all are stopped at teardown, which also checks that no process of any group is left."""
+    from quad_bringup.launch import NodeProcess, group_alive
+
     started: list[NodeProcess] = []
 
     def start(name: str, argv: list[str]) -> NodeProcess:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from quadstack.waiting import spin_until, wait_for
+from quad_bringup.waiting import spin_until, wait_for
 
 SPIRAL_S = 12.0
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from quadstack.waiting import spin_until, wait_for
+from quad_bringup.waiting import spin_until, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -92,7 +92,8 @@ def test_ros2_run_unknown_executable_fails_like_ros2run():
 
 def test_ros2_pkg_executables_lists_every_node():
     listed = set(run_ros2('pkg', 'executables').stdout.splitlines())
-    expected = {f'{p} {e}' for p, e, _ in NODE_EXECUTABLES} | {'quad_planner plan_client'}
+    expected = {f'{p} {e}' for p, e, _ in NODE_EXECUTABLES} | {'quad_planner plan_client'} | {
+        f'quad_bringup {e}' for e in ('mission', 'recorder', 'replay')}
     assert expected <= listed
     assert run_ros2('pkg', 'executables', 'quad_sim').stdout.split() == ['quad_sim', 'plant']
 

@@ -4,14 +4,11 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
-import pytest
-from quadstack.waiting import spin_until
+from quad_bringup.waiting import spin_until
 
-ROOT = Path(__file__).resolve().parents[1]
-MISSION = [sys.executable, str(ROOT / 'scripts' / 'mission.py'), '--no-progress']
+MISSION = ['ros2', 'run', 'quad_bringup', 'mission', '--no-progress']
 # Topics of a spiral flight and the least each must hold for the smoke scenario's 1000 steps.
 EXPECTED = {'/odom': 1001, '/clock': 1001, '/disturbance': 1000, '/pose': 80, '/status': 10,
             '/cmd': 1000, '/reference': 1000, '/tracking_error': 1000}
@@ -76,7 +73,7 @@ def test_smoke_scenario_end_to_end(ros_env, ros_domain, tmp_path):
     assert schemas[channels['/cmd'].schema_id].name == 'quad_msgs/msg/ThrustTorque'
     assert b'MSG: geometry_msgs/Vector3' in schemas[channels['/cmd'].schema_id].data
 
-    from quadstack.rerun_convert import rrd_entities
+    from quad_bringup.rerun_convert import rrd_entities
     entities = rrd_entities(out / 'run.rrd')
     assert entities, 'the Rerun recording has no entities'
     for figure in ('tracking.png', 'errors.png', 'path_3d.png'):
@@ -153,10 +150,3 @@ def test_bad_scenarios_and_existing_outputs_are_refused(tmp_path, ros_env):
     assert (existing / 'keep.txt').read_text() == 'mine'
     assert subprocess.run([*MISSION, '--help'], capture_output=True, text=True, env=ros_env,
                           timeout=60).stdout.count('--controller') >= 1
-
-
-@pytest.mark.parametrize('name', ['paper_spiral', 'planned_mission', 'smoke'])
-def test_bundled_scenarios_load(name):
-    from quadstack.scenario import load
-    scenario = load(name)
-    assert scenario.controller == 'ladrc'

@@ -5,7 +5,7 @@ import math
 import subprocess
 
 import pytest
-from quadstack.waiting import spin_until
+from quad_bringup.waiting import spin_until
 
 DEFAULT_START = (100.0, 100.0, 20.0)
 DEFAULT_GOAL = (740.0, 720.0, 40.0)

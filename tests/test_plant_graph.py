@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from quadstack.waiting import spin_until, wait_for
+from quad_bringup.waiting import spin_until, wait_for
 
 HOVER = ['--ros-args', '-p', 'initial_position:=[0.0, 0.0, 2.0]']
 

@@ -1,10 +1,11 @@
 """The MCAP recorder: file format (pure) and, over DDS, nothing lost, latched topics, signals.
 
-Graph tests start the recorder (scripts/record.py) and a publisher helper as separate processes
+Graph tests start the recorder (ros2 run quad_bringup recorder) and a publisher helper as separate processes
 on the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
 """
 from __future__ import annotations
 
+import os
 import re
 import signal
 import sys
@@ -14,15 +15,14 @@ from pathlib import Path
 
 import pytest
 
-from quadstack.mcap_schema import (DELIMITER, QosOffer, ament_share_directory,
+from quad_bringup.mcap_schema import (DELIMITER, QosOffer, ament_share_directory,
                                    build_message_definition, message_definition,
                                    offered_qos_yaml, parse_message_definition,
                                    parse_offered_qos_yaml)
-from quadstack.recorder import (McapRecording, RecorderConfig, RecorderStatus, TopicStatus,
+from quad_bringup.recorder import (McapRecording, RecorderConfig, RecorderStatus, TopicStatus,
                                 recorder_command, request_qos, select_topics)
-from quadstack.waiting import spin_until, wait_for
+from quad_bringup.waiting import spin_until, wait_for
 
-ROOT = Path(__file__).resolve().parents[1]
 STREAMS = {'/odom': 'nav_msgs/msg/Odometry', '/cmd': 'quad_msgs/msg/ThrustTorque',
            '/tracking_error': 'geometry_msgs/msg/Vector3Stamped'}
 LATCHED = {'/path': 'nav_msgs/msg/Path'}
@@ -306,7 +306,7 @@ def _read_prefix(path):
 
 
 def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
-    from quadstack.rerun_convert import read_run
+    from quad_bringup.rerun_convert import read_run
 
     first, second = 400, 3000
     publisher, go = _publisher(tmp_path, processes, first, rate=1000.0, second=second)
@@ -343,7 +343,8 @@ def test_sigterm_finalises_the_file(tmp_path, processes, rclpy_node):
     spin_until(rclpy_node.executor, lambda: 'status' in status and status['status'].topics.get('/odom')
                and status['status'].topics['/odom'].messages == steps, 20, what='all messages')
     assert set(status['status'].topics) == {'/odom', '/path'}
-    recorder.signal(signal.SIGTERM)
+    # To the recorder itself: `ros2 run`, like ros2run, dies of a SIGTERM sent to it.
+    os.kill(recorder.node_pid(), signal.SIGTERM)
     wait_for(lambda: recorder.poll() is not None, 15, what='the recorder to exit')
     assert recorder.poll() == 0
     _, summary, messages = _messages(output)
@@ -355,7 +356,7 @@ def test_sigterm_finalises_the_file(tmp_path, processes, rclpy_node):
 def test_record_cli_help_and_refuses_to_overwrite(tmp_path, ros_env):
     import subprocess
 
-    out = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'record.py'), '--help'],
+    out = subprocess.run(['ros2', 'run', 'quad_bringup', 'recorder', '--help'],
                          capture_output=True, text=True, env=ros_env, timeout=60)
     assert out.returncode == 0 and '--topics' in out.stdout and '/<node>/status' in out.stdout
     existing = tmp_path / 'exists.mcap'
@@ -375,12 +376,11 @@ def test_recorder_module_imports_without_rclpy():
                 if name == 'rclpy' or name.startswith('rclpy.'):
                     raise ImportError('rclpy blocked')
         sys.meta_path.insert(0, Block())
-        sys.path.insert(0, sys.argv[1])
-        import quadstack.mcap_schema, quadstack.recorder, quadstack.rerun_convert, quadstack.figures
-        import quadstack.blueprint
+        import quad_bringup.mcap_schema, quad_bringup.recorder, quad_bringup.rerun_convert
+        import quad_bringup.figures, quad_bringup.blueprint
         assert 'rclpy' not in sys.modules
         print('ok')
     ''')
-    out = subprocess.run([sys.executable, '-c', code, str(Path(ROOT) / 'scripts')], capture_output=True,
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True,
                          text=True, timeout=60)
     assert out.stdout.strip() == 'ok', out.stderr

@@ -1,6 +1,6 @@
 """Replay: column-wise CDR decoding, RunData, the .rrd conversion, blueprints and figures.
 
-Recordings here are written without a graph (quadstack.recorder.write_sample_recording / McapRecording
+Recordings here are written without a graph (quad_bringup.recorder.write_sample_recording / McapRecording
 with real CDR from rclpy's serializer); test_recorder.py covers recordings made over DDS.
 """
 from __future__ import annotations
@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadstack import blueprint as bp
-from quadstack.mcap_schema import QosOffer, message_definition
-from quadstack.recorder import McapRecording, write_sample_recording
-from quadstack.rerun_convert import (LayoutError, convert, decode_columns, import_with_rerun,
+from quad_bringup import blueprint as bp
+from quad_bringup.mcap_schema import QosOffer, message_definition
+from quad_bringup.recorder import McapRecording, write_sample_recording
+from quad_bringup.rerun_convert import (LayoutError, convert, decode_columns, import_with_rerun,
                                      parse_schema, read_run, rrd_entities)
 
-ROOT = Path(__file__).resolve().parents[1]
+REPLAY = ['ros2', 'run', 'quad_bringup', 'replay']
 SAMPLE_SECONDS = 4.0
 
 
@@ -177,10 +177,11 @@ def test_convert_writes_the_expected_entities(sample, tmp_path):
 def test_shipped_blueprint_loads_and_matches_rerun_importer(sample, tmp_path):
     from rerun.chunk import RrdReader
 
-    assert bp.SHIPPED.is_file()
-    (entry,) = RrdReader(bp.SHIPPED).blueprints()
+    shipped_path = bp.shipped_blueprint()
+    assert shipped_path.is_file()
+    (entry,) = RrdReader(shipped_path).blueprints()
     assert entry.application_id == bp.MCAP_APPLICATION_ID
-    shipped = RrdReader(bp.SHIPPED)
+    shipped = RrdReader(shipped_path)
     import pyarrow as pa
 
     def leaves(value):
@@ -210,7 +211,7 @@ def test_shipped_blueprint_loads_and_matches_rerun_importer(sample, tmp_path):
         return sorted(uuid.sub('ID', f'{c.entity_path} {strings(c.to_record_batch())}')
                       for c in reader.stream(store=store))
 
-    assert contents(bp.write_blueprint(tmp_path / 'again.rbl')) == contents(bp.SHIPPED)
+    assert contents(bp.write_blueprint(tmp_path / 'again.rbl')) == contents(shipped_path)
 
     # What the layout refers to exists in Rerun's own import of a recording.
     rrd = tmp_path / 'imported.rrd'
@@ -242,13 +243,13 @@ def test_shipped_blueprint_loads_and_matches_rerun_importer(sample, tmp_path):
         for path in re.findall(r'(\.[\w.]+)!?', last):                 # '.a.b' or pack(.a!, .b!)
             assert str(field_type(kind, path)) == 'double', (entity, selector, path)
     assert reader.blueprints()                      # the layout travels inside the file
-    verify = subprocess.run(['rerun', 'rrd', 'verify', str(bp.SHIPPED)], capture_output=True,
+    verify = subprocess.run(['rerun', 'rrd', 'verify', str(shipped_path)], capture_output=True,
                             text=True, timeout=120)
     assert verify.returncode == 0, verify.stderr
 
 
 def test_figures_and_their_numbers(sample, tmp_path):
-    from quadstack.figures import FIGURES, make_figures, tracking_metrics
+    from quad_bringup.figures import FIGURES, make_figures, tracking_metrics
 
     result = make_figures(sample, tmp_path, convergence={'hamt_aisl_pso': [5.0, 3.0, 2.5]})
     assert set(FIGURES) <= set(result.paths) and result.message == 'ok'
@@ -272,21 +273,19 @@ def test_figures_and_their_numbers(sample, tmp_path):
 
 def test_replay_cli(sample, tmp_path):
     out = tmp_path / 'cli.rrd'
-    done = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'replay.py'), str(sample), '--save',
-                           str(out), '--figures', str(tmp_path / 'figs')], capture_output=True, text=True,
-                          timeout=120)
+    done = subprocess.run([*REPLAY, str(sample), '--save', str(out), '--figures', str(tmp_path / 'figs')],
+                          capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert out.stat().st_size > 0 and (tmp_path / 'figs' / 'errors.png').exists()
     assert '/world/vehicle' in rrd_entities(out)
-    bad = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'replay.py'), str(tmp_path / 'none.mcap')],
-                         capture_output=True, text=True, timeout=60)
+    bad = subprocess.run([*REPLAY, str(tmp_path / 'none.mcap')], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'no such file' in bad.stderr
 
 
 @pytest.mark.skipif(not Path('/usr/share/vulkan/icd.d').is_dir() or shutil.which('rerun') is None,
                     reason='no Vulkan driver (apt-get install mesa-vulkan-drivers)')
 def test_headless_screenshot_of_the_replay(sample, tmp_path):
-    from quadstack.rerun_convert import screenshot
+    from quad_bringup.rerun_convert import screenshot
 
     rrd = tmp_path / 'shot.rrd'
     convert(sample, rrd)

@@ -11,15 +11,6 @@ for _path in (_SIM_ROOT, _PKG_ROOT):
 
 import pytest  # noqa: E402
 
-#: bench/scenarios/paper_spiral.yaml of the repository (three levels above the package).
-PAPER_SCENARIO = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(_PKG_ROOT))),
-                              "bench", "scenarios", "paper_spiral.yaml")
-
-
-@pytest.fixture(scope="session")
-def paper_scenario_path():
-    return PAPER_SCENARIO
-
 
 @pytest.fixture(scope="session")
 def package_roots():

@@ -1,33 +1,8 @@
-"""The scenario file format shared by the bench, the tests and the orchestrator."""
-import numpy as np
+"""The scenario file format shared by the bench, the tests and the orchestrator (the shipped
+files themselves are tested with them, in quad_bringup)."""
 import pytest
-import yaml
 
-from quad_control.scenario import SCENARIO_KEYS, load_scenario, scenario_from_dict
-
-
-def test_paper_scenario_loads(paper_scenario_path):
-    sc = load_scenario(paper_scenario_path)
-    assert sc.vehicle.mass_scale > 1.0 and sc.vehicle.inertia_scale > 1.0
-    assert sc.control_rate_hz == 250.0
-    assert len(sc.pulses) == 4
-    # Pulses on roll, pitch and yaw, all inside the flight.
-    axes = np.array([np.abs(p.torque) > 0 for p in sc.pulses]).any(axis=0)
-    assert axes.all()
-    assert all(0.0 < p.start and p.end < sc.spiral.duration for p in sc.pulses)
-    ref = sc.reference()
-    np.testing.assert_allclose(ref(0.0).position, [5.0, 0.0, 3.0])
-    sim = sc.simulator(ref)
-    np.testing.assert_allclose(sim.state.position, [5.0, 0.0, 3.0])
-
-
-def test_keys_are_documented_in_the_file(paper_scenario_path):
-    with open(paper_scenario_path, encoding="utf-8") as fh:
-        text = fh.read()
-    header = "".join(line for line in text.splitlines(True) if line.startswith("#"))
-    for key in SCENARIO_KEYS:
-        assert f"{key}:" in header
-    assert set(yaml.safe_load(text)) == set(SCENARIO_KEYS)
+from quad_control.scenario import load_scenario, scenario_from_dict
 
 
 def test_unknown_keys_are_rejected():

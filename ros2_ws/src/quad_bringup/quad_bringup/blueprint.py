@@ -11,11 +11,12 @@ Two layouts, because the two ways of opening a recording produce different entit
   blueprint applies to recordings of the same application id, and rerun 0.41 does not apply an
   .rbl opened beside a .mcap (the .mcap is "imported", the .rbl goes to the viewer catalog), so:
       rerun mcap convert run.mcap --application-id quadstack -o run_mcap.rrd
-      rerun run_mcap.rrd scripts/quadstack/quadstack.rbl
-  or `python scripts/replay.py run.mcap --importer --save run_mcap.rrd` (layout embedded).
-- replay_blueprint(): for the recordings quadstack.rerun_convert writes (embedded in them).
+      rerun run_mcap.rrd $(ros2 pkg prefix quad_bringup)/share/quad_bringup/rerun/quadstack.rbl
+  or `ros2 run quad_bringup replay run.mcap --importer --save run_mcap.rrd` (layout embedded).
+- replay_blueprint(): for the recordings quad_bringup.rerun_convert writes (embedded in them).
 
-Regenerate the shipped file:  python scripts/quadstack/blueprint.py  (see --help).
+The shipped file is share/quad_bringup/rerun/quadstack.rbl (quad_bringup.paths.rerun_layout());
+regenerate it in the source tree:  python -m quad_bringup.blueprint  (see --help).
 """
 from __future__ import annotations
 
@@ -23,7 +24,9 @@ import argparse
 import sys
 from pathlib import Path
 
-SHIPPED = Path(__file__).with_name('quadstack.rbl')
+from quad_bringup.paths import rerun_layout, source_directory
+
+SHIPPED_NAME = 'quadstack.rbl'
 MCAP_APPLICATION_ID = 'quadstack'
 LAYOUTS = ('mcap', 'replay')
 
@@ -35,7 +38,7 @@ def replay_blueprint():
     """3D scene beside position/error/command/disturbance plots, on the sim_time timeline."""
     import rerun.blueprint as rrb
 
-    from quadstack.rerun_convert import SIM_TIME
+    from quad_bringup.rerun_convert import SIM_TIME
 
     scene = rrb.Spatial3DView(name='scene (world ENU)', origin='/world',
                               contents=['+ /world/**'])
@@ -124,7 +127,12 @@ def mcap_blueprint(namespace: str = ''):
                          rrb.TimePanel(timeline='ros2_timestamp'), collapse_panels=False)
 
 
-def write_blueprint(path: str | Path = SHIPPED, layout: str = 'mcap',
+def shipped_blueprint() -> Path:
+    """The installed MCAP layout, share/quad_bringup/rerun/quadstack.rbl."""
+    return rerun_layout(SHIPPED_NAME)
+
+
+def write_blueprint(path: str | Path, layout: str = 'mcap',
                     application_id: str | None = None, namespace: str = '') -> Path:
     """Save a layout as an .rbl file; returns its path."""
     if layout not in LAYOUTS:
@@ -132,7 +140,7 @@ def write_blueprint(path: str | Path = SHIPPED, layout: str = 'mcap',
     if layout == 'mcap':
         blueprint, default_id = mcap_blueprint(namespace), MCAP_APPLICATION_ID
     else:
-        from quadstack.rerun_convert import APPLICATION_ID
+        from quad_bringup.rerun_convert import APPLICATION_ID
         blueprint, default_id = replay_blueprint(), APPLICATION_ID
     path = Path(path)
     blueprint.save(application_id or default_id, path)
@@ -140,10 +148,13 @@ def write_blueprint(path: str | Path = SHIPPED, layout: str = 'mcap',
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog='blueprint.py', description=__doc__.split('\n\n')[0])
-    p.add_argument('-o', '--output', default=str(SHIPPED), help=f'.rbl to write (default {SHIPPED})')
+    source = source_directory()
+    default = None if source is None else source / 'rerun' / SHIPPED_NAME
+    p = argparse.ArgumentParser(prog='python -m quad_bringup.blueprint', description=__doc__.split('\n\n')[0])
+    p.add_argument('-o', '--output', default=default, required=default is None,
+                   help=f'.rbl to write (default: the source tree\'s shipped file, {default})')
     p.add_argument('--layout', choices=LAYOUTS, default='mcap',
-                   help="'mcap': Rerun's own MCAP import (the shipped file); 'replay': replay.py output")
+                   help="'mcap': Rerun's own MCAP import (the shipped file); 'replay': the layout of ros2 run quad_bringup replay")
     p.add_argument('--application-id', default=None,
                    help=f'application id the blueprint applies to (default {MCAP_APPLICATION_ID!r} '
                         'for mcap, the replay id for replay)')
@@ -154,5 +165,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     sys.exit(main())

@@ -1,24 +1,21 @@
-#!/usr/bin/env python3
-"""Replay a quadstack MCAP recording in Rerun, and draw its figures.
+"""`ros2 run quad_bringup replay`: replay a quadstack MCAP recording in Rerun, and draw its figures.
 
-  python scripts/replay.py run.mcap --save run.rrd     # full conversion to a Rerun recording
-  python scripts/replay.py run.mcap                    # the same, straight into a viewer
-  python scripts/replay.py run.mcap --importer --save run_mcap.rrd   # Rerun's own importer + layout
-  python scripts/replay.py run.mcap --save run.rrd --figures --screenshot run.png
+  ros2 run quad_bringup replay run.mcap --save run.rrd     # full conversion to a Rerun recording
+  ros2 run quad_bringup replay run.mcap                    # the same, straight into a viewer
+  ros2 run quad_bringup replay run.mcap --importer --save run_mcap.rrd   # Rerun's own importer + layout
+  ros2 run quad_bringup replay run.mcap --save run.rrd --figures --screenshot run.png
 """
 import argparse
 import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog='replay.py', description='Convert a quadstack MCAP recording '
+    p = argparse.ArgumentParser(prog='replay', description='Convert a quadstack MCAP recording '
                                 'into a Rerun recording (3D scene, time series on sim_time) and '
                                 'matplotlib figures.')
-    p.add_argument('mcap', help='recording written by scripts/record.py')
+    p.add_argument('mcap', help='recording written by ros2 run quad_bringup recorder')
     p.add_argument('--save', metavar='RRD', help='write an .rrd instead of opening a viewer')
     p.add_argument('--importer', action='store_true',
                    help="use Rerun's own MCAP importer (no quadstack decoding) with the shipped layout")
@@ -32,7 +29,7 @@ def main(argv=None) -> int:
                    help='simulated time shown in the screenshot (default: 70%% of the run)')
     args = p.parse_args(argv)
 
-    from quadstack import rerun_convert
+    from quad_bringup import rerun_convert
 
     if not Path(args.mcap).is_file():
         p.error(f'{args.mcap}: no such file')
@@ -46,7 +43,7 @@ def main(argv=None) -> int:
     print(f'{args.mcap} -> {target}: {len(result.entities)} entities, {result.samples} samples, '
           f'read {result.read_seconds:.2f} s, log {result.log_seconds:.2f} s; {result.message}')
     if args.figures is not None:
-        from quadstack.figures import make_figures
+        from quad_bringup.figures import make_figures
 
         convergence = json.loads(Path(args.convergence).read_text()) if args.convergence else None
         figures = make_figures(args.mcap, args.figures or None, convergence=convergence)

@@ -1,6 +1,7 @@
 # Paper Section 5.3 / Table 4 tracking scenario: the 3-D spiral with four pulse torques, flown
 # by a vehicle whose true mass and inertia differ from the nominal model the controllers use.
-# Read by quad_control.scenario.load_scenario() (bench/bench_tracking.py, tests, orchestrator).
+# Read by quad_control.scenario.load_scenario() (bench/bench_tracking.py, tests, orchestrator),
+# found as quad_bringup.paths.tracking_scenario('paper_spiral').
 #
 # Keys (SI units throughout):
 #   vehicle:          quad_sim vehicle. Optional `file`: vehicle YAML (relative to this file;

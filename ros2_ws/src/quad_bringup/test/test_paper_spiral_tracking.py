@@ -1,5 +1,6 @@
-"""Paper Section 5.3 closed loop (no ROS): the spiral with the four pulses of
-bench/scenarios/paper_spiral.yaml, on the uncertain plant, for every controller."""
+"""Paper Section 5.3 closed loop (no ROS): the spiral with the four pulses of the shipped
+tracking scenario (share/quad_bringup/scenarios/tracking/paper_spiral.yaml), on the uncertain
+plant, for every controller."""
 import numpy as np
 import pytest
 
@@ -8,10 +9,12 @@ from quad_control.ladrc import FULL_ORDER_ESO
 from quad_control.registry import CONTROLLERS, make_controller
 from quad_control.scenario import load_scenario
 
+from quad_bringup.paths import tracking_scenario
+
 
 @pytest.fixture(scope="module")
-def flights(paper_scenario_path):
-    sc = load_scenario(paper_scenario_path)
+def flights():
+    sc = load_scenario(tracking_scenario('paper_spiral'))
     out = {}
     for name in sorted(CONTROLLERS):
         log = sc.fly(make_controller(name, sc.vehicle, sc.control_rate_hz))

@@ -104,6 +104,19 @@ class NodeProcess:
     def pid(self) -> int:
         return self.process.pid
 
+    def node_pid(self) -> int:
+        """The pid of the node itself: `ros2 run` runs the executable as its child, so this is
+        the innermost descendant of the started process (that process when it has no child)."""
+        pid = self.process.pid
+        while True:
+            try:
+                children = (Path('/proc') / str(pid) / 'task' / str(pid) / 'children').read_text().split()
+            except (FileNotFoundError, ProcessLookupError):
+                return pid
+            if not children:
+                return pid
+            pid = int(children[-1])
+
     def poll(self) -> int | None:
         return None if self.process is None else self.process.poll()
 

@@ -1,6 +1,6 @@
 """Mission scenarios for the orchestrator: what to fly, with which vehicle, pulses and plan.
 
-A scenario is a YAML file (``scripts/scenarios/*.yaml``) with these keys:
+A scenario is a YAML file (bundled: ``share/quad_bringup/scenarios/*.yaml``) with these keys:
 
   description:  one line shown in --help and the summary
   controller:   pid | lqr | ladrc (default ladrc; the command line may override it or say all)
@@ -31,7 +31,8 @@ from quad_control.scenario import Scenario as TrackingScenario
 from quad_control.scenario import scenario_from_dict
 from quad_control.registry import CONTROLLERS
 
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / 'scenarios'
+from quad_bringup.paths import scenario_directory
+
 TOP_KEYS = ('description', 'controller', 'tracking', 'plan', 'path', 'vehicle', 'disturbances',
             'control_rate_hz', 'duration')
 PLAN_KEYS = ('map', 'algorithm', 'seed', 'start', 'goal')
@@ -74,12 +75,15 @@ class MissionScenario:
         return 'planned path' if self.plan is not None else 'spiral'
 
 
-def available_scenarios(directory: Path = SCENARIO_DIR) -> list[str]:
-    return sorted(p.stem for p in Path(directory).glob('*.yaml'))
+def available_scenarios(directory: Path | None = None) -> list[str]:
+    """Names of the bundled scenarios (or of the YAML files in `directory`)."""
+    directory = scenario_directory() if directory is None else Path(directory)
+    return sorted(p.stem for p in directory.glob('*.yaml'))
 
 
-def resolve(name_or_path: str, directory: Path = SCENARIO_DIR) -> Path:
+def resolve(name_or_path: str, directory: Path | None = None) -> Path:
     """A bundled scenario name (``smoke``) or a path to a YAML file."""
+    directory = scenario_directory() if directory is None else Path(directory)
     candidate = Path(name_or_path)
     if candidate.suffix in ('.yaml', '.yml') or os.sep in name_or_path:
         if not candidate.is_file():

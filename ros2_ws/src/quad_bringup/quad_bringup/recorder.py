@@ -1,7 +1,9 @@
 """Record every topic of the ROS 2 graph to an MCAP file that rosbag2, Foxglove and Rerun read.
 
+    ros2 run quad_bringup recorder -o run.mcap [--topics /odom /cmd ...]
+
 File format (MCAP "ros2" profile, as rosbag2_storage_mcap writes it in Jazzy):
-  - schemas: name ``pkg/msg/Type``, encoding ``ros2msg``, full definition (quadstack.mcap_schema);
+  - schemas: name ``pkg/msg/Type``, encoding ``ros2msg``, full definition (quad_bringup.mcap_schema);
   - channels: message encoding ``cdr``; metadata ``offered_qos_profiles`` (the publishers' QoS
     as the graph reports them, YAML) and ``topic_type_hash`` (``RIHS01_…``);
   - messages: the serialised CDR bytes as received (raw subscriptions, never re-encoded);
@@ -48,8 +50,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from quadstack.mcap_schema import (MESSAGE_ENCODING, PROFILE, QosOffer, channel_metadata,
-                                   canonical_type_name, message_definition)
+from quad_bringup.mcap_schema import (MESSAGE_ENCODING, PROFILE, QosOffer, channel_metadata,
+                                      canonical_type_name, message_definition)
 
 COMPRESSIONS = ('zstd', 'lz4', 'none')
 LIBRARY = 'quadstack-recorder'
@@ -711,7 +713,7 @@ def _rotate(q, v, inverse=False):
 def build_parser() -> argparse.ArgumentParser:
     defaults = RecorderConfig()
     p = argparse.ArgumentParser(
-        prog='record.py', description='Record ROS 2 topics to an MCAP file (rosbag2-compatible '
+        prog='recorder', description='Record ROS 2 topics to an MCAP file (rosbag2-compatible '
         '"ros2" profile). Stop with SIGINT/SIGTERM to finalise the file. Readiness: '
         'diagnostic_msgs/DiagnosticStatus on /<node>/status ("recording N topics").')
     p.add_argument('-o', '--output', required=True, help='MCAP file to write')
@@ -745,9 +747,9 @@ def config_from_args(args: argparse.Namespace) -> RecorderConfig:
 
 
 def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str) -> list[str]:
-    """argv that starts the recorder as its own process (for NodeProcess / subprocess)."""
-    script = Path(__file__).resolve().parents[1] / 'record.py'
-    cmd = [sys.executable, str(script), '-o', str(output)]
+    """argv that starts the recorder as its own process (for NodeProcess / subprocess):
+    ``ros2 run quad_bringup recorder -o OUTPUT [--topics ...] [extra ...]``."""
+    cmd = ['ros2', 'run', 'quad_bringup', 'recorder', '-o', str(output)]
     if topics:
         cmd += ['--topics', *topics]
     return cmd + list(extra)
@@ -767,7 +769,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     config = config_from_args(args)
     if Path(config.output).exists() and not config.overwrite:
-        print(f'record.py: {config.output} exists (use --overwrite)', file=sys.stderr)
+        print(f'recorder: {config.output} exists (use --overwrite)', file=sys.stderr)
         return 2
 
     # Own handlers: the first SIGINT/SIGTERM only ends the spin loop, so queued messages are
@@ -780,7 +782,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stop.append(signum)
 
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    rclpy.init(args=['record.py', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     recorder = None
     summary = None
     try:

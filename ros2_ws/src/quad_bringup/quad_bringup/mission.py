@@ -27,10 +27,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from quadstack.launch import DomainLease, NodeProcess, ros_environment, stop_all
-from quadstack.scenario import MissionScenario
+from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+from quad_bringup.scenario import MissionScenario
 
-SCRIPTS = Path(__file__).resolve().parents[1]
 PLANT_TOPICS = ('odom', '/clock', 'disturbance', 'pose', 'status')
 CONTROLLER_TOPICS = ('cmd', 'reference', 'tracking_error')
 PLANNER_TOPICS = ('obstacles', 'path')
@@ -128,7 +127,7 @@ class Probe:
         self.status = msg
 
     def _on_recorder(self, msg) -> None:
-        from quadstack.recorder import RecorderStatus
+        from quad_bringup.recorder import RecorderStatus
         self.recorder = RecorderStatus.from_message(msg)
 
     def spin(self, seconds: float = 0.05) -> None:
@@ -207,8 +206,10 @@ class Flight:
         from quad_msgs.srv import PlanPath
         from std_srvs.srv import Trigger
 
+        from quad_bringup.recorder import recorder_command
+
         s, probe = self.s, self.probe
-        self.start('recorder', [sys.executable, str(SCRIPTS / 'record.py'), '-o', str(self.result.recording)])
+        self.start('recorder', recorder_command(self.result.recording))
         probe.wait(lambda: probe.recorder is not None and probe.recorder.state == 'recording', 60.0,
                    'the recorder', self.watch)
         rate = s.tracking.control_rate_hz
@@ -328,8 +329,8 @@ class Flight:
                     self.result.notes.append(f'recorder exited with {code}: {node.log_tail(5)}')
 
     def _analyse(self) -> None:
-        from quadstack.figures import make_figures, tracking_metrics
-        from quadstack.rerun_convert import convert, read_run
+        from quad_bringup.figures import make_figures, tracking_metrics
+        from quad_bringup.rerun_convert import convert, read_run
 
         if not self.result.recording.exists():
             self.result.notes.append('no recording was written')

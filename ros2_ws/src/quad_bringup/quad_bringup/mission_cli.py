@@ -1,5 +1,5 @@
-#!/usr/bin/env python3
-"""Run the quadstack graph on a scenario, record every topic to MCAP, and summarise the flight.
+"""`ros2 run quad_bringup mission`: run the quadstack graph on a scenario, record every topic to
+MCAP, and summarise the flight.
 
 Starts plant, controller, recorder (and, for a planned mission, the planner) as separate
 processes with `ros2 run` semantics on a ROS_DOMAIN_ID of its own, flies the scenario in
@@ -10,25 +10,23 @@ logs; summary.json collects the numbers.
 
 Open the results with `rerun <folder>/run.rrd` (3D scene and time series on simulated time).
 The raw MCAP opens in Rerun's own importer with the shipped layout:
-`python scripts/replay.py <folder>/run.mcap --importer --save run_mcap.rrd && rerun run_mcap.rrd`.
+`ros2 run quad_bringup replay <folder>/run.mcap --importer --save run_mcap.rrd && rerun run_mcap.rrd`.
 """
 import argparse
 import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from quadstack import scenario as scenarios  # noqa: E402
+from quad_bringup import scenario as scenarios
 
 
 def build_parser() -> argparse.ArgumentParser:
     bundled = scenarios.available_scenarios()
-    parser = argparse.ArgumentParser(prog='run_mission', description=__doc__,
+    parser = argparse.ArgumentParser(prog='mission', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--scenario', default='planned_mission',
                         help=f"bundled scenario ({', '.join(bundled)}) or a scenario YAML path "
-                             '(format: scripts/quadstack/scenario.py); default: planned_mission')
+                             '(format: quad_bringup/scenario.py); default: planned_mission')
     parser.add_argument('--controller', default=None, choices=['pid', 'lqr', 'ladrc', 'all'],
                         help="flight controller; 'all' flies pid, lqr and ladrc in turn and prints a "
                              "Table-4-style comparison (default: the scenario's, ladrc)")
@@ -37,7 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated seconds to fly (default: the whole reference)')
     parser.add_argument('--output', type=Path, default=None,
-                        help='output folder (default: runs/<scenario>-<date-time>); never silently overwritten')
+                        help='output folder (default: runs/<scenario>-<date-time> in the current directory); never '
+                             'silently overwritten')
     parser.add_argument('--force', action='store_true', help='replace an existing output folder')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID to use (default: a free one leased for this run)')
@@ -48,25 +47,24 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        from quadstack import mission
+        from quad_bringup import mission
         scenario = scenarios.load(args.scenario)
         controllers = ['pid', 'lqr', 'ladrc'] if args.controller == 'all' else [args.controller or scenario.controller]
         if args.duration is not None and not args.duration > 0:
             raise scenarios.ScenarioError(f'--duration must be positive, got {args.duration}')
-        root = Path(__file__).resolve().parents[1]
-        output = args.output or root / 'runs' / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+        output = args.output or Path('runs') / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
         mission.prepare_output(output, args.force)
         print(f'quadstack: {scenario.name} with {", ".join(controllers)} -> {output}', flush=True)
         results = mission.run(scenario, controllers, output, seed=args.seed, duration=args.duration,
                               domain_id=args.domain_id, progress=not args.no_progress)
     except scenarios.ScenarioError as exc:
-        print(f'run_mission: invalid scenario: {exc}', file=sys.stderr)
+        print(f'mission: invalid scenario: {exc}', file=sys.stderr)
         return 2
     except mission.Interrupted as exc:
-        print(f'\nrun_mission: {exc}; every node was stopped and the recording finalised', file=sys.stderr)
+        print(f'\nmission: {exc}; every node was stopped and the recording finalised', file=sys.stderr)
         return 130
     except mission.MissionError as exc:
-        print(f'\nrun_mission: FAILED: {exc}', file=sys.stderr)
+        print(f'\nmission: FAILED: {exc}', file=sys.stderr)
         return 1
     print(mission.summary_text(scenario, results))
     return 0 if all(not r.crashed for r in results) else 1

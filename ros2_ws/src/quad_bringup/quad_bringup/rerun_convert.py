@@ -15,7 +15,7 @@ waits in lockstep; repeated stamps are dropped (the last copy is kept). A stamp 
 
 Conventions: world ENU "world", body FLU "base_link", quaternions [x, y, z, w], SI units.
 
-Writing: quadstack.blueprint lays out the views; log_run sends every series with
+Writing: quad_bringup.blueprint lays out the views; log_run sends every series with
 ``rr.send_columns`` (one call per entity), the map and the planned path as static data.
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from quadstack.mcap_schema import parse_message_definition, split_type_name
+from quad_bringup.mcap_schema import parse_message_definition, split_type_name
 
 APPLICATION_ID = 'quadstack_replay'
 SIM_TIME = 'sim_time'
@@ -683,7 +683,7 @@ def convert(mcap_path: str | Path, rrd_path: str | Path | None = None,
 
     Pass `run` (read_run of the same file) to skip reading the MCAP again.
     """
-    from quadstack.blueprint import replay_blueprint
+    from quad_bringup.blueprint import replay_blueprint
 
     started = time.perf_counter()
     if run is None:
@@ -717,8 +717,8 @@ def rrd_entities(rrd_path: str | Path) -> dict[str, int]:
 def import_with_rerun(mcap_path: str | Path, rrd_path: str | Path | None = None,
                       spawn: bool = False, application_id: str = 'quadstack') -> ConvertResult:
     """Rerun's own MCAP importer, nothing of ours, plus the MCAP blueprint embedded in the file
-    (an .rbl opened beside a .mcap is not applied by rerun 0.41, see quadstack.blueprint)."""
-    from quadstack.blueprint import mcap_blueprint
+    (an .rbl opened beside a .mcap is not applied by rerun 0.41, see quad_bringup.blueprint)."""
+    from quad_bringup.blueprint import mcap_blueprint
 
     started = time.perf_counter()
     recording = _open_recording(application_id, mcap_path, rrd_path, spawn, 'import_with_rerun')

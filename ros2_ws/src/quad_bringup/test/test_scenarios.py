@@ -1,0 +1,81 @@
+"""The shipped scenario files, found in the package's share folder (or the source tree)."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from quad_bringup import paths
+from quad_bringup.scenario import ScenarioError, available_scenarios, load
+from quad_control.scenario import SCENARIO_KEYS, load_scenario
+
+
+@pytest.mark.parametrize('name', ['paper_spiral', 'planned_mission', 'smoke'])
+def test_bundled_scenarios_load(name):
+    assert name in available_scenarios()
+    scenario = load(name)
+    assert scenario.controller == 'ladrc' and scenario.name == name
+
+
+def test_unknown_scenario_names_the_bundled_ones():
+    with pytest.raises(ScenarioError, match='bundled: paper_spiral, planned_mission, smoke'):
+        load('no_such_scenario')
+
+
+def test_mission_paper_spiral_flies_the_tracking_scenario_file():
+    mission = load('paper_spiral')
+    tracking = load_scenario(paths.tracking_scenario('paper_spiral'))
+    assert mission.tracking.spiral == tracking.spiral
+    assert mission.tracking.pulses == tracking.pulses
+    assert mission.tracking.vehicle == tracking.vehicle
+
+
+def test_paper_scenario_loads():
+    sc = load_scenario(paths.tracking_scenario('paper_spiral'))
+    assert sc.vehicle.mass_scale > 1.0 and sc.vehicle.inertia_scale > 1.0
+    assert sc.control_rate_hz == 250.0
+    assert len(sc.pulses) == 4
+    # Pulses on roll, pitch and yaw, all inside the flight.
+    axes = np.array([np.abs(p.torque) > 0 for p in sc.pulses]).any(axis=0)
+    assert axes.all()
+    assert all(0.0 < p.start and p.end < sc.spiral.duration for p in sc.pulses)
+    ref = sc.reference()
+    np.testing.assert_allclose(ref(0.0).position, [5.0, 0.0, 3.0])
+    sim = sc.simulator(ref)
+    np.testing.assert_allclose(sim.state.position, [5.0, 0.0, 3.0])
+
+
+def test_keys_are_documented_in_the_tracking_file():
+    text = paths.tracking_scenario('paper_spiral').read_text(encoding='utf-8')
+    header = ''.join(line for line in text.splitlines(True) if line.startswith('#'))
+    for key in SCENARIO_KEYS:
+        assert f'{key}:' in header
+    assert set(yaml.safe_load(text)) == set(SCENARIO_KEYS)
+
+
+def test_share_folder_comes_from_the_ament_index():
+    from ament_index_python.packages import get_package_share_directory
+
+    share = paths.share_directory()
+    assert share == paths.Path(get_package_share_directory('quad_bringup'))
+    for path in (paths.tracking_scenario(), paths.rerun_layout(), paths.scenario_directory() / 'smoke.yaml'):
+        assert path.is_file() and share in path.parents
+    with pytest.raises(FileNotFoundError, match='nothing.yaml'):
+        paths.tracking_scenario('nothing')
+
+
+def test_without_ros_the_source_tree_is_used():
+    code = ("import sys\n"
+            "sys.modules['ament_index_python'] = None\n"
+            "sys.modules['ament_index_python.packages'] = None\n"
+            "from quad_bringup import paths\n"
+            "from quad_bringup.scenario import load\n"
+            "print(paths.share_directory())\n"
+            "print(load('paper_spiral').tracking.spiral.radius)\n")
+    env = {k: v for k, v in os.environ.items() if k != 'AMENT_PREFIX_PATH'}
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, env=env, timeout=60)
+    assert out.returncode == 0, out.stderr
+    share, radius = out.stdout.split()
+    assert share == str(paths.source_directory()) and float(radius) == 5.0
