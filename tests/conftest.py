@@ -8,8 +8,12 @@ these are the source files).
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import pytest
+
+if TYPE_CHECKING:
+    from quad_bringup.launch import NodeProcess
 
 
 def pytest_configure(config):

@@ -1,7 +1,6 @@
 """The workspace is laid out like a normal ROS 2 workspace: shared kit, bringup, thin scripts."""
 from __future__ import annotations
 
-import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
