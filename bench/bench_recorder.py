@@ -7,7 +7,7 @@ its own process) records them; the file is read back and compared with what was 
 until messages are lost or the publisher cannot keep up; the last loss-free rate is the
 recorder's sustained rate. Goal: the graph's load, 250 Hz x 7 streamed topics = 1750 msg/s.
 
-Part 2: a 60,000-message recording of the graph's topics (quad_bringup.recorder.write_sample_recording)
+Part 2: a 60,000-message recording of the graph's topics (quad_bringup.recorder.sample.write_sample_recording)
 is decoded with quad_bringup.rerun_convert (column-wise CDR) and with mcap_ros2 per message, and
 converted to .rrd. Goal: the whole conversion within 5 s.
 
@@ -80,7 +80,7 @@ class StatusWatcher:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-        from quad_bringup.recorder import RecorderStatus
+        from quad_bringup.recorder.status import RecorderStatus
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
@@ -127,7 +127,7 @@ class StatusWatcher:
 
 def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Path) -> dict:
     from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
-    from quad_bringup.recorder import recorder_command
+    from quad_bringup.recorder.node import recorder_command
     from quad_bringup.waiting import wait_for
 
     script = workdir / 'bench_publisher.py'
@@ -170,7 +170,7 @@ def bench_conversion(messages: int, workdir: Path, seed: int) -> dict:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from quad_bringup.recorder import write_sample_recording
+    from quad_bringup.recorder.sample import write_sample_recording
     from quad_bringup.rerun_convert import convert, read_topics
 
     path = workdir / 'sample.mcap'

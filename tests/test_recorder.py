@@ -18,8 +18,9 @@ from quad_bringup.mcap_schema import (DELIMITER, QosOffer, ament_share_directory
                                    build_message_definition, message_definition,
                                    offered_qos_yaml, parse_message_definition,
                                    parse_offered_qos_yaml)
-from quad_bringup.recorder import (McapRecording, RecorderConfig, RecorderStatus, TopicStatus,
-                                recorder_command, request_qos, select_topics)
+from quad_bringup.recorder.mcap_writer import McapRecording
+from quad_bringup.recorder.node import RecorderConfig, recorder_command, request_qos, select_topics
+from quad_bringup.recorder.status import RecorderStatus, TopicStatus
 from quad_bringup.waiting import spin_until, wait_for
 
 STREAMS = {'/odom': 'nav_msgs/msg/Odometry', '/cmd': 'quad_msgs/msg/ThrustTorque',
@@ -375,8 +376,9 @@ def test_recorder_module_imports_without_rclpy():
                 if name == 'rclpy' or name.startswith('rclpy.'):
                     raise ImportError('rclpy blocked')
         sys.meta_path.insert(0, Block())
-        import quad_bringup.mcap_schema, quad_bringup.recorder, quad_bringup.rerun_convert
-        import quad_bringup.figures, quad_bringup.blueprint
+        import quad_bringup.mcap_schema, quad_bringup.rerun_convert, quad_bringup.figures, quad_bringup.blueprint
+        import quad_bringup.recorder.mcap_writer, quad_bringup.recorder.status, quad_bringup.recorder.node
+        import quad_bringup.recorder.sample
         assert 'rclpy' not in sys.modules
         print('ok')
     ''')

@@ -1,6 +1,6 @@
 """Replay: column-wise CDR decoding, RunData, the .rrd conversion, blueprints and figures.
 
-Recordings here are written without a graph (quad_bringup.recorder.write_sample_recording / McapRecording
+Recordings here are written without a graph (quad_bringup.recorder.sample.write_sample_recording / McapRecording
 with real CDR from rclpy's serializer); test_recorder.py covers recordings made over DDS.
 """
 from __future__ import annotations
@@ -16,7 +16,8 @@ import pytest
 
 from quad_bringup import blueprint as bp
 from quad_bringup.mcap_schema import QosOffer, message_definition
-from quad_bringup.recorder import McapRecording, write_sample_recording
+from quad_bringup.recorder.mcap_writer import McapRecording
+from quad_bringup.recorder.sample import write_sample_recording
 from quad_bringup.rerun_convert import (LayoutError, convert, decode_columns, import_with_rerun,
                                      parse_schema, read_run, rrd_entities)
 

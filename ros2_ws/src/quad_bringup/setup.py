@@ -27,7 +27,7 @@ setup(
     entry_points={
         'console_scripts': [
             'mission = quad_bringup.mission_cli:main',
-            'recorder = quad_bringup.recorder:main',
+            'recorder = quad_bringup.recorder.node:main',
             'replay = quad_bringup.replay_cli:main',
         ],
     },

@@ -127,7 +127,7 @@ class Probe:
         self.status = msg
 
     def _on_recorder(self, msg) -> None:
-        from quad_bringup.recorder import RecorderStatus
+        from quad_bringup.recorder.status import RecorderStatus
         self.recorder = RecorderStatus.from_message(msg)
 
     def spin(self, seconds: float = 0.05) -> None:
@@ -206,7 +206,7 @@ class Flight:
         from quad_msgs.srv import PlanPath
         from std_srvs.srv import Trigger
 
-        from quad_bringup.recorder import recorder_command
+        from quad_bringup.recorder.node import recorder_command
 
         s, probe = self.s, self.probe
         self.start('recorder', recorder_command(self.result.recording))

@@ -1,0 +1,392 @@
+"""`ros2 run quad_bringup recorder`: record every topic of the ROS 2 graph to an MCAP file that
+rosbag2, Foxglove and Rerun read.
+
+    ros2 run quad_bringup recorder -o run.mcap [--topics /odom /cmd ...]
+
+The file is written by quad_bringup.recorder.mcap_writer (format and durability are described
+there); the readiness status it publishes is quad_bringup.recorder.status.
+
+Loss: each topic is subscribed RELIABLE when every publisher offers RELIABLE and TRANSIENT_LOCAL
+when every publisher offers it (rosbag2's rule), so latched topics published before the recorder
+started are delivered on subscription. The DDS reader queue is deep (10,000 per topic: the C++
+receive threads keep accepting while Python is busy), and each callback takes everything queued
+on every subscription, which keeps the executor's per-wake-up cost out of the per-message
+budget (in lockstep all topics of a step arrive together). What cannot be helped: a publisher
+with KEEP_LAST depth d overwrites samples the recorder has not acknowledged once it is d behind,
+so a CPU-starved recorder can still lose data (bench/bench_recorder.py measures the margin).
+
+Topic selection, the QoS choice and the configuration are pure; the Recorder node (composition
+rather than a Node subclass) and main() import rclpy when they run, so this module imports
+without it.
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from quad_bringup.mcap_schema import QosOffer, canonical_type_name
+from quad_bringup.recorder.mcap_writer import COMPRESSIONS, McapRecording, RecordingSummary, format_summary
+from quad_bringup.recorder.status import RecorderStatus, TopicStatus, absolute_topic
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """Recorder settings. Times in seconds, sizes in bytes."""
+
+    output: str = 'run.mcap'
+    topics: tuple[str, ...] = ()         # record these (absolute names); empty: every topic
+    exclude: str = ''                    # regex; matching topics are not recorded
+    include_hidden: bool = False         # also topics with a '_'-prefixed name token
+    discovery_period: float = 0.2        # s between graph polls
+    depth: int = 10000                   # subscription KEEP_LAST depth: DDS keeps receiving (C++ threads)
+                                         # while Python stalls, up to this many messages per topic
+    drain_limit: int = 2000              # messages taken per callback before yielding
+    compression: str = 'zstd'            # zstd | lz4 | none (chunk compression)
+    chunk_size: int = 1024 * 1024        # B of uncompressed messages per chunk
+    max_chunk_age: float = 1.0           # s; bounds what SIGKILL can lose
+    status_period: float = 1.0           # s between periodic status messages
+    progress_period: float = 5.0         # s between progress log lines
+    final_drain_timeout: float = 1.0     # s spent taking queued messages at shutdown
+    overwrite: bool = False              # replace an existing output file
+
+    def __post_init__(self):
+        if self.compression not in COMPRESSIONS:
+            raise ValueError(f'unknown compression {self.compression!r}; valid: {", ".join(COMPRESSIONS)}')
+        for name in ('discovery_period', 'max_chunk_age', 'status_period', 'progress_period'):
+            if not getattr(self, name) > 0:
+                raise ValueError(f'{name} must be > 0 s, got {getattr(self, name)!r}')
+        if self.depth < 1 or self.drain_limit < 1 or self.chunk_size < 1:
+            raise ValueError('depth, drain_limit and chunk_size must be >= 1')
+        if self.exclude:
+            re.compile(self.exclude)
+
+
+# --- topic selection and QoS ------------------------------------------------------------------
+
+def is_hidden(topic: str) -> bool:
+    """ROS hidden names: any token starting with '_' (rcl's convention, `ros2 topic list -a`)."""
+    return any(token.startswith('_') for token in topic.split('/') if token)
+
+
+def select_topics(graph: Iterable[tuple[str, Sequence[str]]], config: RecorderConfig,
+                  own: Iterable[str] = ()) -> list[tuple[str, str]]:
+    """(topic, type) pairs to record from get_topic_names_and_types() output.
+
+    Explicit `config.topics` are taken as given (hidden or not); otherwise every visible topic.
+    `own` names (the recorder's status topic) are never recorded. A topic advertised with several
+    types is recorded with its first type.
+    """
+    wanted = {absolute_topic(t) for t in config.topics}
+    exclude = re.compile(config.exclude) if config.exclude else None
+    own = set(own)
+    chosen = []
+    for name, types in graph:
+        if not types or name in own:
+            continue
+        if wanted:
+            if name not in wanted:
+                continue
+        elif is_hidden(name) and not config.include_hidden:
+            continue
+        if exclude is not None and exclude.search(name):
+            continue
+        chosen.append((name, canonical_type_name(types[0])))
+    return chosen
+
+
+@dataclass(frozen=True)
+class RequestQos:
+    """What the recorder asks for on one topic (history is always KEEP_LAST `depth`)."""
+
+    reliability: str   # 'reliable' | 'best_effort'
+    durability: str    # 'transient_local' | 'volatile'
+    depth: int
+
+
+def request_qos(offers: Sequence[QosOffer], depth: int) -> RequestQos:
+    """rosbag2's adaptation: the strongest request every offer is compatible with.
+
+    RELIABLE only if all publishers are reliable (a reliable reader does not match a best-effort
+    writer); TRANSIENT_LOCAL only if all are, likewise.
+    """
+    reliable = bool(offers) and all(o.reliability == 'reliable' for o in offers)
+    latched = bool(offers) and all(o.durability == 'transient_local' for o in offers)
+    return RequestQos('reliable' if reliable else 'best_effort',
+                      'transient_local' if latched else 'volatile', depth)
+
+
+# --- the node ----------------------------------------------------------------------------------
+
+class Recorder:
+    """The rclpy side: polls the graph, subscribes raw, writes into a McapRecording.
+
+    Composition rather than a Node subclass keeps this module importable without rclpy.
+    """
+
+    def __init__(self, config: RecorderConfig, context=None, node_name: str = 'recorder'):
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from quad_util.qos import LATCHED_QOS
+
+        import rclpy
+
+        self.config = config
+        self.node = rclpy.create_node(node_name, context=context)
+        self.log = self.node.get_logger()
+        self.recording = McapRecording(config.output, config.compression, config.chunk_size,
+                                       config.overwrite)
+        self._subscriptions: dict[str, object] = {}      # topic -> rclpy Subscription
+        self._hot: list = []                             # the same subscriptions, for the executor
+        self._channels: dict[str, int] = {}
+        self._skipped: set[str] = set()                  # types we cannot import (warned once)
+        self._matched: dict[str, int] = {}
+        self._last_progress = (time.monotonic(), 0)
+        self._status_pub = self.node.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
+        self.status_topic = self._status_pub.topic_name
+        self._discovery_timer = self.node.create_timer(config.discovery_period, self.discover)
+        self._flush_timer = self.node.create_timer(min(config.max_chunk_age / 2, 0.25),
+                                                   self._flush_old_chunk)
+        self._status_timer = self.node.create_timer(config.status_period, self.publish_status)
+        self.log.info(f'recording to {config.output} '
+                      f'({"topics " + ", ".join(config.topics) if config.topics else "all topics"})')
+        self.discover()
+        self.publish_status()
+
+    # graph polling -------------------------------------------------------------------------
+    def discover(self) -> None:
+        graph = self.node.get_topic_names_and_types()
+        changed = False
+        for topic, type_name in select_topics(graph, self.config, own=[self.status_topic]):
+            if topic in self._subscriptions or topic in self._skipped:
+                continue
+            infos = self.node.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue   # QoS follows the publishers; a topic with none yet is revisited later
+            changed |= self._subscribe(topic, type_name, infos)
+        matched = {t: s.get_publisher_count() for t, s in self._subscriptions.items()}
+        if changed or matched != self._matched:
+            self._matched = matched
+            self.publish_status()
+        if changed:
+            self.log.info(f'recording {len(self._subscriptions)} topics: '
+                          f'{", ".join(sorted(self._subscriptions))}')
+
+    def _subscribe(self, topic: str, type_name: str, infos) -> bool:
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        msg_class = _import_message(type_name)
+        if msg_class is None:
+            self._skipped.add(topic)
+            self.log.warning(f'not recording {topic}: message type {type_name} is not importable')
+            return False
+        offers = [QosOffer.from_profile(i.qos_profile) for i in infos
+                  if canonical_type_name(i.topic_type) == type_name]
+        want = request_qos(offers, self.config.depth)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=want.depth,
+            reliability=(ReliabilityPolicy.RELIABLE if want.reliability == 'reliable'
+                         else ReliabilityPolicy.BEST_EFFORT),
+            durability=(DurabilityPolicy.TRANSIENT_LOCAL if want.durability == 'transient_local'
+                        else DurabilityPolicy.VOLATILE))
+        type_hash = next((str(i.topic_type_hash) for i in infos
+                          if canonical_type_name(i.topic_type) == type_name), '')
+        channel_id = self.recording.add_channel(topic, type_name, offers, type_hash)
+        self._channels[topic] = channel_id
+
+        def on_message(data, info, channel_id=channel_id):
+            self._write(channel_id, data, info)
+            # In lockstep every topic of a step arrives at once: take them all in this wake-up.
+            self.drain_all()
+
+        self._subscriptions[topic] = self.node.create_subscription(msg_class, topic, on_message,
+                                                                    qos, raw=True)
+        self._hot = list(self._subscriptions.values())
+        self.log.info(f'subscribed {topic} [{type_name}] {want.reliability}, {want.durability}, '
+                      f'{len(offers)} publisher(s)')
+        return True
+
+    def hot_subscriptions(self) -> list:
+        """Every recorded topic's subscription (what ``HotPathExecutor`` waits on)."""
+        return self._hot
+
+    # message path ----------------------------------------------------------------------------
+    def _write(self, channel_id: int, data: bytes, info: dict) -> None:
+        received = info.get('received_timestamp') or time.time_ns()
+        sent = info.get('source_timestamp') or received
+        self.recording.write(channel_id, data, received, sent)
+
+    def _drain(self, subscription, channel_id: int) -> None:
+        # The executor rebuilds its wait set for every message it hands out; taking what is
+        # already queued here costs a fraction of that and keeps bursts from overflowing.
+        for _ in range(self.config.drain_limit):
+            with subscription.handle:
+                taken = subscription.handle.take_message(subscription.msg_type, True)
+            if taken is None:
+                return
+            self._write(channel_id, taken[0], taken[1])
+
+    def drain_all(self) -> int:
+        """Take every queued message of every subscription; returns how many."""
+        before = self.recording.messages
+        for topic, subscription in self._subscriptions.items():
+            self._drain(subscription, self._channels[topic])
+        return self.recording.messages - before
+
+    def _flush_old_chunk(self) -> None:
+        self.recording.flush_if_older(self.config.max_chunk_age)
+        now = time.monotonic()
+        last_time, last_count = self._last_progress
+        if now - last_time >= self.config.progress_period and self.recording.messages != last_count:
+            rate = (self.recording.messages - last_count) / (now - last_time)
+            self.log.info(f'{self.recording.messages} messages written '
+                          f'({rate:.0f}/s, {len(self._subscriptions)} topics)')
+            self._last_progress = (now, self.recording.messages)
+
+    # status --------------------------------------------------------------------------------
+    def status(self, state: str = 'recording') -> RecorderStatus:
+        return RecorderStatus(state, str(self.config.output), self.recording.messages, {
+            topic: TopicStatus(self.recording.topics[topic].type_name,
+                               self._subscriptions[topic].get_publisher_count(),
+                               self.recording.topics[topic].messages)
+            for topic in self._subscriptions})
+
+    def publish_status(self, state: str = 'recording') -> None:
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+        status = self.status(state)
+        msg = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.node.get_fully_qualified_name(),
+                               message=f'{state} {len(status.topics)} topics',
+                               hardware_id=str(self.config.output))
+        msg.values = [KeyValue(key=k, value=v) for k, v in status.to_key_values()]
+        self._status_pub.publish(msg)
+
+    def finish(self) -> RecordingSummary:
+        """Take what is still queued, publish 'finished', close the file."""
+        deadline = time.monotonic() + self.config.final_drain_timeout
+        while time.monotonic() < deadline and self.drain_all():
+            pass
+        summary = self.recording.close()
+        try:
+            self.publish_status('finished')
+        except Exception:  # the context may already be shut down; the file is what matters
+            pass
+        return summary
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
+def _import_message(type_name: str):
+    import importlib
+
+    package, namespace, name = canonical_type_name(type_name).split('/')
+    try:
+        return getattr(importlib.import_module(f'{package}.{namespace}'), name)
+    except (ImportError, AttributeError):
+        return None
+
+
+# --- command line ----------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    defaults = RecorderConfig()
+    p = argparse.ArgumentParser(
+        prog='recorder', description='Record ROS 2 topics to an MCAP file (rosbag2-compatible '
+        '"ros2" profile). Stop with SIGINT/SIGTERM to finalise the file. Readiness: '
+        'diagnostic_msgs/DiagnosticStatus on /<node>/status ("recording N topics").')
+    p.add_argument('-o', '--output', required=True, help='MCAP file to write')
+    group = p.add_mutually_exclusive_group()
+    group.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
+                       help='record only these topics')
+    group.add_argument('-a', '--all', action='store_true',
+                       help='record every topic (default when --topics is not given)')
+    p.add_argument('--exclude', default='', metavar='REGEX', help='skip topics matching REGEX')
+    p.add_argument('--include-hidden', action='store_true', help='with --all, also hidden topics')
+    p.add_argument('--compression', choices=COMPRESSIONS, default=defaults.compression)
+    p.add_argument('--chunk-size', type=int, default=defaults.chunk_size, help='bytes per chunk')
+    p.add_argument('--max-chunk-age', type=float, default=defaults.max_chunk_age,
+                   help='s; a chunk is written at most this long after its first message')
+    p.add_argument('--depth', type=int, default=defaults.depth, help='subscription queue depth')
+    p.add_argument('--discovery-period', type=float, default=defaults.discovery_period,
+                   help='s between graph polls')
+    p.add_argument('--status-period', type=float, default=defaults.status_period)
+    p.add_argument('--node-name', default='recorder')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing output file')
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> RecorderConfig:
+    return RecorderConfig(
+        output=args.output, topics=tuple(absolute_topic(t) for t in args.topics),
+        exclude=args.exclude, include_hidden=args.include_hidden, compression=args.compression,
+        chunk_size=args.chunk_size, max_chunk_age=args.max_chunk_age, depth=args.depth,
+        discovery_period=args.discovery_period, status_period=args.status_period,
+        overwrite=args.overwrite)
+
+
+def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str) -> list[str]:
+    """argv that starts the recorder as its own process (for NodeProcess / subprocess):
+    ``ros2 run quad_bringup recorder -o OUTPUT [--topics ...] [extra ...]``."""
+    cmd = ['ros2', 'run', 'quad_bringup', 'recorder', '-o', str(output)]
+    if topics:
+        cmd += ['--topics', *topics]
+    return cmd + list(extra)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    import rclpy
+    from quad_util.executor import HotPathExecutor
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args')
+        argv, ros_args = argv[:i], argv[i:]
+    args = build_parser().parse_args(argv)
+    config = config_from_args(args)
+    if Path(config.output).exists() and not config.overwrite:
+        print(f'recorder: {config.output} exists (use --overwrite)', file=sys.stderr)
+        return 2
+
+    # Own handlers: the first SIGINT/SIGTERM only ends the spin loop, so queued messages are
+    # taken and the summary written while the context is still valid; a second one aborts.
+    stop = []
+
+    def request_stop(signum, frame):
+        if stop:
+            raise KeyboardInterrupt
+        stop.append(signum)
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    recorder = None
+    summary = None
+    try:
+        recorder = Recorder(config, node_name=args.node_name)
+        # rclpy's executor would spend most of the recorder's CPU rebuilding its wait set (on
+        # a 2-core machine, CPU the lockstep loop needs): wait on the subscriptions alone.
+        executor = HotPathExecutor(recorder.hot_subscriptions)
+        executor.add_node(recorder.node)
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        summary = recorder.finish()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if recorder is not None:
+            if summary is None:
+                summary = recorder.recording.close('interrupted')
+            recorder.destroy()
+        rclpy.try_shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if summary is not None:
+        print(format_summary(summary), flush=True)
+    return 0
