@@ -8,7 +8,7 @@ until messages are lost or the publisher cannot keep up; the last loss-free rate
 recorder's sustained rate. Goal: the graph's load, 250 Hz x 7 streamed topics = 1750 msg/s.
 
 Part 2: a 60,000-message recording of the graph's topics (quad_bringup.recorder.sample.write_sample_recording)
-is decoded with quad_bringup.rerun_convert (column-wise CDR) and with mcap_ros2 per message, and
+is decoded with quad_bringup.rerun.decoder (column-wise CDR) and with mcap_ros2 per message, and
 converted to .rrd. Goal: the whole conversion within 5 s.
 
 Run:  source scripts/env.sh && python bench/bench_recorder.py [--rates 1000 2000 ...]
@@ -171,7 +171,8 @@ def bench_conversion(messages: int, workdir: Path, seed: int) -> dict:
     from mcap_ros2.decoder import DecoderFactory
 
     from quad_bringup.recorder.sample import write_sample_recording
-    from quad_bringup.rerun_convert import convert, read_topics
+    from quad_bringup.rerun.convert import convert
+    from quad_bringup.rerun.decoder import read_topics
 
     path = workdir / 'sample.mcap'
     per_second = 6 * 250 + 50 + 5          # topics of the sample at their rates
@@ -233,7 +234,7 @@ def main(argv=None) -> int:
     row = bench_conversion(args.convert_messages, workdir, args.seed)
     print(f'\nConversion of a {row["messages"]}-message recording')
     print(f'{"step":<40} {"s":>7} {"msg/s":>10} {"vs goal":>8}')
-    print(f'{"decode, column-wise (rerun_convert)":<40} {row["columnar_s"]:>7.2f} '
+    print(f'{"decode, column-wise (rerun.decoder)":<40} {row["columnar_s"]:>7.2f} '
           f'{row["messages"] / row["columnar_s"]:>10.0f}')
     print(f'{"decode, per message (mcap_ros2)":<40} {row["mcap_ros2_s"]:>7.2f} '
           f'{row["per_message_check"] / row["mcap_ros2_s"]:>10.0f}')

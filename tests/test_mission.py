@@ -73,7 +73,7 @@ def test_smoke_scenario_end_to_end(ros_env, ros_domain, tmp_path):
     assert schemas[channels['/cmd'].schema_id].name == 'quad_msgs/msg/ThrustTorque'
     assert b'MSG: geometry_msgs/Vector3' in schemas[channels['/cmd'].schema_id].data
 
-    from quad_bringup.rerun_convert import rrd_entities
+    from quad_bringup.rerun.convert import rrd_entities
     entities = rrd_entities(out / 'run.rrd')
     assert entities, 'the Rerun recording has no entities'
     for figure in ('tracking.png', 'errors.png', 'path_3d.png'):

@@ -306,7 +306,7 @@ def _read_prefix(path):
 
 
 def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
-    from quad_bringup.rerun_convert import read_run
+    from quad_bringup.rerun.run_data import read_run
 
     first, second = 400, 3000
     publisher, go = _publisher(tmp_path, processes, first, rate=1000.0, second=second)
@@ -376,7 +376,9 @@ def test_recorder_module_imports_without_rclpy():
                 if name == 'rclpy' or name.startswith('rclpy.'):
                     raise ImportError('rclpy blocked')
         sys.meta_path.insert(0, Block())
-        import quad_bringup.mcap_schema, quad_bringup.rerun_convert, quad_bringup.figures, quad_bringup.blueprint
+        import quad_bringup.mcap_schema, quad_bringup.figures
+        import quad_bringup.rerun.decoder, quad_bringup.rerun.run_data, quad_bringup.rerun.convert
+        import quad_bringup.rerun.importer, quad_bringup.rerun.blueprint
         import quad_bringup.recorder.mcap_writer, quad_bringup.recorder.status, quad_bringup.recorder.node
         import quad_bringup.recorder.sample
         assert 'rclpy' not in sys.modules

@@ -14,12 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quad_bringup import blueprint as bp
+from quad_bringup.rerun import blueprint as bp
 from quad_bringup.mcap_schema import QosOffer, message_definition
 from quad_bringup.recorder.mcap_writer import McapRecording
 from quad_bringup.recorder.sample import write_sample_recording
-from quad_bringup.rerun_convert import (LayoutError, convert, decode_columns, import_with_rerun,
-                                     parse_schema, read_run, rrd_entities)
+from quad_bringup.rerun.convert import convert, rrd_entities
+from quad_bringup.rerun.decoder import LayoutError, decode_columns, parse_schema
+from quad_bringup.rerun.importer import import_with_rerun
+from quad_bringup.rerun.run_data import read_run
 
 REPLAY = ['ros2', 'run', 'quad_bringup', 'replay']
 SAMPLE_SECONDS = 4.0
@@ -285,7 +287,7 @@ def test_replay_cli(sample, tmp_path):
 @pytest.mark.skipif(not Path('/usr/share/vulkan/icd.d').is_dir() or shutil.which('rerun') is None,
                     reason='no Vulkan driver (apt-get install mesa-vulkan-drivers)')
 def test_headless_screenshot_of_the_replay(sample, tmp_path):
-    from quad_bringup.rerun_convert import screenshot
+    from quad_bringup.rerun.importer import screenshot
 
     rrd = tmp_path / 'shot.rrd'
     convert(sample, rrd)

@@ -19,7 +19,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from quad_bringup.rerun_convert import RunData, Shape, read_run
+from quad_bringup.rerun.run_data import RunData, Shape, read_run
 
 FIGURES = ('path_3d', 'top_view', 'altitude', 'tracking', 'errors', 'convergence')
 AXES = 'xyz'

@@ -330,7 +330,8 @@ class Flight:
 
     def _analyse(self) -> None:
         from quad_bringup.figures import make_figures, tracking_metrics
-        from quad_bringup.rerun_convert import convert, read_run
+        from quad_bringup.rerun.convert import convert
+        from quad_bringup.rerun.run_data import read_run
 
         if not self.result.recording.exists():
             self.result.notes.append('no recording was written')

@@ -29,16 +29,19 @@ def main(argv=None) -> int:
                    help='simulated time shown in the screenshot (default: 70%% of the run)')
     args = p.parse_args(argv)
 
-    from quad_bringup import rerun_convert
+    from quad_bringup.rerun.constants import IMPORTER_TIMELINE, SIM_TIME
+    from quad_bringup.rerun.convert import convert
+    from quad_bringup.rerun.importer import import_with_rerun, screenshot
+    from quad_bringup.rerun.run_data import read_run
 
     if not Path(args.mcap).is_file():
         p.error(f'{args.mcap}: no such file')
     if args.screenshot and not args.save:
         p.error('--screenshot needs --save')
     if args.importer:
-        result = rerun_convert.import_with_rerun(args.mcap, args.save, spawn=args.save is None)
+        result = import_with_rerun(args.mcap, args.save, spawn=args.save is None)
     else:
-        result = rerun_convert.convert(args.mcap, args.save, spawn=args.save is None)
+        result = convert(args.mcap, args.save, spawn=args.save is None)
     target = result.rrd or 'viewer'
     print(f'{args.mcap} -> {target}: {len(result.entities)} entities, {result.samples} samples, '
           f'read {result.read_seconds:.2f} s, log {result.log_seconds:.2f} s; {result.message}')
@@ -53,10 +56,9 @@ def main(argv=None) -> int:
     if args.screenshot:
         when = args.screenshot_time
         if when is None:
-            when = 0.7 * rerun_convert.read_run(args.mcap).duration
-        problems = rerun_convert.screenshot(
-            args.save, args.screenshot, sim_time=when,
-            timeline='ros2_timestamp' if args.importer else rerun_convert.SIM_TIME)
+            when = 0.7 * read_run(args.mcap).duration
+        problems = screenshot(args.save, args.screenshot, sim_time=when,
+                              timeline=IMPORTER_TIMELINE if args.importer else SIM_TIME)
         print(f'  screenshot: {args.screenshot}' + (f' (view problems: {problems})' if problems else ''))
     return 0 if result.success else 1
 

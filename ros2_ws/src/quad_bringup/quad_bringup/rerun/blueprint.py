@@ -13,10 +13,10 @@ Two layouts, because the two ways of opening a recording produce different entit
       rerun mcap convert run.mcap --application-id quadstack -o run_mcap.rrd
       rerun run_mcap.rrd $(ros2 pkg prefix quad_bringup)/share/quad_bringup/rerun/quadstack.rbl
   or `ros2 run quad_bringup replay run.mcap --importer --save run_mcap.rrd` (layout embedded).
-- replay_blueprint(): for the recordings quad_bringup.rerun_convert writes (embedded in them).
+- replay_blueprint(): for the recordings quad_bringup.rerun.convert writes (embedded in them).
 
 The shipped file is share/quad_bringup/rerun/quadstack.rbl (quad_bringup.paths.rerun_layout());
-regenerate it in the source tree:  python -m quad_bringup.blueprint  (see --help).
+regenerate it in the source tree:  python -m quad_bringup.rerun.blueprint  (see --help).
 """
 from __future__ import annotations
 
@@ -25,9 +25,9 @@ import sys
 from pathlib import Path
 
 from quad_bringup.paths import rerun_layout, source_directory
+from quad_bringup.rerun.constants import APPLICATION_ID, IMPORTER_TIMELINE, MCAP_APPLICATION_ID, SIM_TIME
 
 SHIPPED_NAME = 'quadstack.rbl'
-MCAP_APPLICATION_ID = 'quadstack'
 LAYOUTS = ('mcap', 'replay')
 
 AXIS_COLORS = {'x': (220, 60, 60), 'y': (60, 180, 75), 'z': (60, 100, 230)}
@@ -37,8 +37,6 @@ ACTUAL, PATH = (230, 120, 30), (40, 200, 120)
 def replay_blueprint():
     """3D scene beside position/error/command/disturbance plots, on the sim_time timeline."""
     import rerun.blueprint as rrb
-
-    from quad_bringup.rerun_convert import SIM_TIME
 
     scene = rrb.Spatial3DView(name='scene (world ENU)', origin='/world',
                               contents=['+ /world/**'])
@@ -109,7 +107,7 @@ def mcap_blueprint(namespace: str = ''):
 
     ns = namespace.rstrip('/')
     # Everything from the start to the time cursor: the flown trail grows as time advances.
-    trail = rrb.VisibleTimeRange('ros2_timestamp', start=rrb.TimeRangeBoundary.infinite(),
+    trail = rrb.VisibleTimeRange(IMPORTER_TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                  end=rrb.TimeRangeBoundary.cursor_relative())
     scene = rrb.Spatial3DView(
         name='flown (odom) and planned path (m, world ENU)', origin='/',
@@ -124,7 +122,7 @@ def mcap_blueprint(namespace: str = ''):
     series = [rrb.TimeSeriesView(name=title, origin='/', contents=list(overrides), overrides=overrides)
               for title, overrides in views.items()]
     return rrb.Blueprint(rrb.Horizontal(scene, rrb.Vertical(*series), column_shares=[1, 1]),
-                         rrb.TimePanel(timeline='ros2_timestamp'), collapse_panels=False)
+                         rrb.TimePanel(timeline=IMPORTER_TIMELINE), collapse_panels=False)
 
 
 def shipped_blueprint() -> Path:
@@ -140,7 +138,6 @@ def write_blueprint(path: str | Path, layout: str = 'mcap',
     if layout == 'mcap':
         blueprint, default_id = mcap_blueprint(namespace), MCAP_APPLICATION_ID
     else:
-        from quad_bringup.rerun_convert import APPLICATION_ID
         blueprint, default_id = replay_blueprint(), APPLICATION_ID
     path = Path(path)
     blueprint.save(application_id or default_id, path)
@@ -150,7 +147,7 @@ def write_blueprint(path: str | Path, layout: str = 'mcap',
 def main(argv=None) -> int:
     source = source_directory()
     default = None if source is None else source / 'rerun' / SHIPPED_NAME
-    p = argparse.ArgumentParser(prog='python -m quad_bringup.blueprint', description=__doc__.split('\n\n')[0])
+    p = argparse.ArgumentParser(prog='python -m quad_bringup.rerun.blueprint', description=__doc__.split('\n\n')[0])
     p.add_argument('-o', '--output', default=default, required=default is None,
                    help=f'.rbl to write (default: the source tree\'s shipped file, {default})')
     p.add_argument('--layout', choices=LAYOUTS, default='mcap',

@@ -1,0 +1,246 @@
+"""Log a run to Rerun: the 3D scene and the time series of a RunData, with the replay layout.
+
+log_run sends every series with ``rr.send_columns`` (one call per entity) on the simulated-time
+and log-time timelines, the map and the planned path as static data; convert writes an .rrd
+(or feeds a viewer) with quad_bringup.rerun.blueprint's replay layout embedded.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quad_bringup.rerun.blueprint import replay_blueprint
+from quad_bringup.rerun.constants import APPLICATION_ID, LOG_TIME, SIM_TIME
+from quad_bringup.rerun.run_data import RunData, Series, Shape, TopicNames, read_run
+
+
+@dataclass(frozen=True)
+class ReplayConfig:
+    """How a run looks in Rerun (lengths in m, forces in N)."""
+
+    arrow_scale: float = 0.3          # m of arrow per N of disturbance force
+    torque_arrow_scale: float = 2.0   # m of arrow per N·m of disturbance torque
+    arrow_threshold: float = 1e-6     # N or N·m; smaller disturbances draw no arrow
+    axis_length: float = 1.2          # m, body axes (drawn larger than the 0.5 m airframe to be seen in a 20 m scene)
+    body_half_size: tuple[float, float, float] = (0.35, 0.35, 0.06)   # m, vehicle box
+    point_radius: float = 0.08        # m, reference marker
+    line_radius: float = 0.03         # m, path and trajectory lines
+
+
+@dataclass(frozen=True)
+class ConvertResult:
+    """What convert() wrote."""
+
+    rrd: str
+    entities: tuple[str, ...]
+    samples: int              # rows sent on the sim_time timeline
+    read_seconds: float       # s reading + decoding the MCAP
+    log_seconds: float        # s building and writing the Rerun recording
+    success: bool
+    message: str
+
+
+COLORS = {'actual': (230, 120, 30), 'reference': (60, 130, 230), 'x': (220, 60, 60),
+          'y': (60, 180, 75), 'z': (60, 100, 230), 'path': (40, 200, 120),
+          'trajectory': (255, 150, 40), 'arrow': (255, 40, 200), 'torque_arrow': (40, 230, 230),
+          'thrust': (200, 200, 200)}
+
+
+def _columns(rr, t: np.ndarray, log_ns: np.ndarray):
+    return [rr.TimeColumn(SIM_TIME, duration=t), rr.TimeColumn(LOG_TIME, timestamp=log_ns * 1e-9)]
+
+
+def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> list[str]:
+    """Send `run` to a Rerun RecordingStream with send_columns; returns the entity paths."""
+    import rerun as rr
+
+    entities: list[str] = []
+
+    def static(entity: str, *archetypes) -> None:
+        for archetype in archetypes:
+            recording.log(entity, archetype, static=True)
+        entities.append(entity)
+
+    def scalars(entity: str, series: Series, values: np.ndarray, name: str, color) -> None:
+        static(entity, rr.SeriesLines(names=name, colors=[color], widths=1.5))
+        rr.send_columns(entity, indexes=_columns(rr, series.t, series.log_time),
+                        columns=rr.Scalars.columns(scalars=values.astype(np.float64)),
+                        recording=recording)
+
+    static('/world', rr.ViewCoordinates.RIGHT_HAND_Z_UP)
+    by_kind: dict[str, list[Shape]] = {}
+    for shape in run.obstacles:
+        by_kind.setdefault(shape.kind, []).append(shape)
+    for kind, shapes in by_kind.items():
+        centers = np.array([s.center for s in shapes])
+        quats = np.array([s.quaternion for s in shapes])
+        sizes = np.array([s.size for s in shapes])
+        colors = (np.array([s.color for s in shapes]) * 255).astype(np.uint8)
+        labels = [s.name for s in shapes]
+        if kind == 'cylinder':
+            archetype = rr.Cylinders3D(lengths=sizes[:, 2], radii=sizes[:, :2].mean(axis=1) / 2,
+                                       centers=centers, quaternions=quats, colors=colors,
+                                       fill_mode='solid')
+        elif kind == 'sphere':
+            archetype = rr.Ellipsoids3D(half_sizes=sizes / 2, centers=centers, quaternions=quats,
+                                        colors=colors, fill_mode='solid')
+        else:
+            archetype = rr.Boxes3D(half_sizes=sizes / 2, centers=centers, quaternions=quats,
+                                   colors=colors, fill_mode='solid')
+        static(f'/world/obstacles/{kind}s', archetype)
+        recording.log(f'/world/obstacles/{kind}s', rr.AnyValues(marker=labels), static=True)
+    if run.path is not None and len(run.path) > 1:
+        static('/world/path', rr.LineStrips3D([run.path], colors=[COLORS['path']],
+                                              radii=config.line_radius))
+    if run.reference is not None and len(run.reference):
+        ref = run.reference
+        static('/world/reference/line', rr.LineStrips3D([ref.values['position']],
+                                                        colors=[COLORS['reference']],
+                                                        radii=config.line_radius / 2))
+        static('/world/reference', rr.Points3D.from_fields(colors=[COLORS['reference']],
+                                                            radii=config.point_radius))
+        rr.send_columns('/world/reference', indexes=_columns(rr, ref.t, ref.log_time),
+                        columns=rr.Points3D.columns(positions=ref.values['position']),
+                        recording=recording)
+        for i, axis in enumerate('xyz'):
+            scalars(f'/plots/position/{axis}/reference', ref, ref.values['position'][:, i],
+                    f'{axis} reference', COLORS['reference'])
+    if run.odom is not None and len(run.odom):
+        od = run.odom
+        static('/world/trajectory', rr.LineStrips3D([od.values['position']],
+                                                    colors=[COLORS['trajectory']],
+                                                    radii=config.line_radius))
+        static('/world/vehicle', rr.TransformAxes3D(axis_length=config.axis_length))
+        rr.send_columns('/world/vehicle', indexes=_columns(rr, od.t, od.log_time),
+                        columns=rr.Transform3D.columns(translation=od.values['position'],
+                                                       quaternion=od.values['quaternion']),
+                        recording=recording)
+        static('/world/vehicle/body', rr.Boxes3D(half_sizes=[config.body_half_size],
+                                                 colors=[(90, 90, 100)], fill_mode='solid'))
+        for i, axis in enumerate('xyz'):
+            scalars(f'/plots/position/{axis}/actual', od, od.values['position'][:, i],
+                    f'{axis} flown', COLORS['actual'])
+    if run.tracking_error is not None and len(run.tracking_error):
+        te = run.tracking_error
+        for i, axis in enumerate('xyz'):
+            scalars(f'/plots/tracking_error/{axis}', te, te.values['error'][:, i], f'e{axis}', COLORS[axis])
+        scalars('/plots/tracking_error/norm', te, np.linalg.norm(te.values['error'], axis=1),
+                '|e|', (200, 200, 200))
+    if run.cmd is not None and len(run.cmd):
+        cm = run.cmd
+        scalars('/plots/command/thrust', cm, cm.values['thrust'], 'thrust N', COLORS['thrust'])
+        for i, axis in enumerate('xyz'):
+            scalars(f'/plots/command/torque/{axis}', cm, cm.values['torque'][:, i],
+                    f'torque {axis} N·m', COLORS[axis])
+    if run.disturbance is not None and len(run.disturbance):
+        di = run.disturbance
+        for i, axis in enumerate('xyz'):
+            scalars(f'/plots/disturbance/force/{axis}', di, di.values['force'][:, i],
+                    f'force {axis} N ({run.disturbance_frame})', COLORS[axis])
+            scalars(f'/plots/disturbance/torque/{axis}', di, di.values['torque'][:, i],
+                    f'torque {axis} N·m', COLORS[axis])
+        entities += _log_disturbance_arrows(rr, run, recording, config)
+    if run.status is not None and len(run.status):
+        scalars('/plots/status/real_time_factor', run.status,
+                run.status.values['real_time_factor'].astype(np.float64), 'real-time factor',
+                (180, 180, 180))
+    if run.logs:
+        levels = {10: 'DEBUG', 20: 'INFO', 30: 'WARN', 40: 'ERROR', 50: 'FATAL'}
+        log_ns = np.array([entry[0] for entry in run.logs], dtype=np.int64)
+        rr.send_columns('/logs', indexes=[rr.TimeColumn(LOG_TIME, timestamp=log_ns * 1e-9)],
+                        columns=rr.TextLog.columns(
+                            text=[f'[{e[2]}] {e[3]}' for e in run.logs],
+                            level=[levels.get(e[1], 'INFO') for e in run.logs]),
+                        recording=recording)
+        entities.append('/logs')
+    return sorted(set(entities))
+
+
+def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig) -> list[str]:
+    """Force and torque arrows while a pulse acts; an empty row ends each pulse so it vanishes.
+
+    Wrenches in base_link are drawn under the vehicle's transform (so in the body frame, from its
+    centre); in any other frame they are taken as world vectors anchored at the vehicle position.
+    """
+    di = run.disturbance
+    body_frame = run.disturbance_frame in ('base_link', 'body', '')
+    entities = []
+    for part, scale, color in (('force', config.arrow_scale, COLORS['arrow']),
+                               ('torque', config.torque_arrow_scale, COLORS['torque_arrow'])):
+        vectors = di.values[part]
+        active = np.linalg.norm(vectors, axis=1) > config.arrow_threshold
+        if not active.any():
+            continue
+        # Rows sent: every active sample, the first sample and the first one after each pulse.
+        edges = np.flatnonzero(np.diff(active.astype(np.int8)) != 0) + 1
+        rows = np.union1d(np.flatnonzero(active), np.concatenate([[0], edges]))
+        on = active[rows]
+        shown = vectors[rows][on] * scale
+        if body_frame:
+            entity, origins = f'/world/vehicle/disturbance/{part}', np.zeros_like(shown)
+        else:
+            entity = f'/world/disturbance/{part}'
+            origins = np.zeros_like(shown)
+            if run.odom is not None and len(run.odom):
+                idx = np.clip(np.searchsorted(run.odom.t, di.t[rows][on]), 0, len(run.odom) - 1)
+                origins = run.odom.values['position'][idx]
+        recording.log(entity, rr.Arrows3D.from_fields(colors=[color], radii=0.03), static=True)
+        columns = rr.Arrows3D.columns(vectors=shown, origins=origins)
+        rr.send_columns(entity, indexes=_columns(rr, di.t[rows], di.log_time[rows]),
+                        columns=columns.partition(on.astype(np.int64)), recording=recording)
+        entities.append(entity)
+    return entities
+
+
+def _open_recording(application_id: str, mcap_path, rrd_path, spawn: bool, caller: str):
+    """A recording stream named after the MCAP, saving to `rrd_path` or spawning a viewer."""
+    import rerun as rr
+
+    recording = rr.RecordingStream(application_id, recording_id=Path(mcap_path).stem)
+    if rrd_path is not None:
+        recording.save(str(rrd_path))
+    elif spawn:
+        recording.spawn()
+    else:
+        raise ValueError(f'{caller} needs rrd_path or spawn=True')
+    return recording
+
+
+def convert(mcap_path: str | Path, rrd_path: str | Path | None = None,
+            config: ReplayConfig = ReplayConfig(), names: TopicNames = TopicNames(),
+            spawn: bool = False, application_id: str = APPLICATION_ID,
+            run: RunData | None = None) -> ConvertResult:
+    """Convert a recording: to an .rrd file (with the replay blueprint embedded) or a viewer.
+
+    Pass `run` (read_run of the same file) to skip reading the MCAP again.
+    """
+    started = time.perf_counter()
+    if run is None:
+        run = read_run(mcap_path, names)
+    read_seconds = time.perf_counter() - started
+    started = time.perf_counter()
+    recording = _open_recording(application_id, mcap_path, rrd_path, spawn, 'convert')
+    recording.send_blueprint(replay_blueprint(), make_active=True, make_default=True)
+    entities = log_run(run, recording, config)
+    recording.flush()
+    samples = sum(len(s) for s in (run.odom, run.reference, run.tracking_error, run.cmd,
+                                   run.disturbance, run.status) if s is not None)
+    recording.disconnect()
+    log_seconds = time.perf_counter() - started
+    missing = [n for n, s in (('odometry', run.odom), ('reference', run.reference)) if s is None]
+    message = '; '.join(run.notes + ([f'missing: {", ".join(missing)}'] if missing else [])) or 'ok'
+    return ConvertResult(str(rrd_path) if rrd_path else '', tuple(entities), samples, read_seconds,
+                         log_seconds, success=not missing, message=message)
+
+
+def rrd_entities(rrd_path: str | Path) -> dict[str, int]:
+    """{entity path: rows} of the first recording in an .rrd (read back with rerun.chunk)."""
+    from rerun.chunk import RrdReader
+
+    rows: dict[str, int] = {}
+    for chunk in RrdReader(rrd_path).stream():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows
