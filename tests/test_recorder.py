@@ -1,7 +1,8 @@
-"""The MCAP recorder: file format (pure) and, over DDS, nothing lost, latched topics, signals.
+"""The MCAP recorder over DDS: nothing lost, latched topics, signals, the command line.
 
-Graph tests start the recorder (ros2 run quad_bringup recorder) and a publisher helper as separate processes
-on the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
+The recorder (ros2 run quad_bringup recorder) and a publisher helper run as separate processes on
+the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
+The file format and the status protocol are tested without a graph in quad_bringup/test.
 """
 from __future__ import annotations
 
@@ -12,15 +13,9 @@ import sys
 import textwrap
 import time
 
-import pytest
-
-from quad_bringup.mcap_schema import (DELIMITER, QosOffer, ament_share_directory,
-                                   build_message_definition, message_definition,
-                                   offered_qos_yaml, parse_message_definition,
-                                   parse_offered_qos_yaml)
-from quad_bringup.recorder.mcap_writer import McapRecording
-from quad_bringup.recorder.node import RecorderConfig, recorder_command, request_qos, select_topics
-from quad_bringup.recorder.status import RecorderStatus, TopicStatus
+from quad_bringup.mcap_schema import message_definition, parse_offered_qos_yaml
+from quad_bringup.recorder.node import recorder_command
+from quad_bringup.recorder.status import RecorderStatus
 from quad_bringup.waiting import spin_until, wait_for
 
 STREAMS = {'/odom': 'nav_msgs/msg/Odometry', '/cmd': 'quad_msgs/msg/ThrustTorque',
@@ -89,116 +84,6 @@ PUBLISHER = textwrap.dedent('''
     except BaseException:
         pass
 ''')
-
-
-# --- pure: schema, QoS, selection ------------------------------------------------------------
-
-def test_message_definition_has_rosbag2_layout():
-    text = message_definition('geometry_msgs/msg/PoseStamped').text
-    share = {pkg: ament_share_directory(pkg) for pkg in ('geometry_msgs', 'std_msgs', 'builtin_interfaces')}
-    read = lambda pkg, name: (share[pkg] / 'msg' / f'{name}.msg').read_text()  # noqa: E731
-    # Depth-first, each level's dependencies sorted, every type once, names as written.
-    expected = read('geometry_msgs', 'PoseStamped')
-    for dep in ('geometry_msgs/Pose', 'geometry_msgs/Point', 'geometry_msgs/Quaternion',
-                'std_msgs/Header', 'builtin_interfaces/Time'):
-        pkg, name = dep.split('/')
-        expected += '\n' + '=' * 80 + '\n' + f'MSG: {dep}\n' + read(pkg, name)
-    assert text == expected
-    sections = parse_message_definition(message_definition('quad_msgs/ThrustTorque').text)
-    assert set(sections) == {'', 'std_msgs/Header', 'builtin_interfaces/Time', 'geometry_msgs/Vector3'}
-
-
-def test_message_definition_reports_missing_files():
-    with pytest.raises(LookupError, match='no_such_pkg'):
-        build_message_definition('no_such_pkg/msg/Thing')
-    with pytest.raises(ValueError, match='pkg/msg/Type'):
-        message_definition('not a type')
-    # A package-relative field type resolves in the referring package.
-    texts = {('p', 'msg', 'A'): 'B b\nuint8 K = 1\n# C comment\nstring s\n', ('p', 'msg', 'B'): 'float64 x\n'}
-    text = build_message_definition('p/A', read=lambda *key: texts[key]).text
-    assert text == texts['p', 'msg', 'A'] + '\n' + DELIMITER + 'MSG: p/B\n' + 'float64 x\n'
-
-
-def test_offered_qos_yaml_layout_and_round_trip():
-    offers = [QosOffer(), QosOffer(durability='transient_local', reliability='best_effort', depth=1,
-                                   history='keep_last', deadline_ns=1_500_000_000)]
-    text = offered_qos_yaml(offers)
-    assert text.splitlines()[:6] == ['- history: unknown', '  depth: 0', '  reliability: reliable',
-                                    '  durability: volatile', '  deadline:', '    sec: 9223372036']
-    assert '  deadline:\n    sec: 1\n    nsec: 500000000' in text
-    assert parse_offered_qos_yaml(text) == offers
-    # rosbag2 before Jazzy wrote the policies as integers.
-    old = text.replace('history: unknown', 'history: 3').replace('reliability: reliable', 'reliability: 1') \
-        .replace('durability: volatile', 'durability: 2').replace('liveliness: automatic', 'liveliness: 1')
-    assert parse_offered_qos_yaml(old)[0] == offers[0]
-    assert offered_qos_yaml([]) == '[]'
-    with pytest.raises(ValueError, match='transient_local'):
-        QosOffer(durability='latched')
-
-
-def test_request_qos_follows_every_publisher():
-    reliable, latched, best = QosOffer(), QosOffer(durability='transient_local'), QosOffer(reliability='best_effort')
-    def policies(q):
-        return q.reliability, q.durability, q.depth
-
-    assert policies(request_qos([latched, latched], 50)) == ('reliable', 'transient_local', 50)
-    assert policies(request_qos([latched, reliable], 50)) == ('reliable', 'volatile', 50)
-    assert policies(request_qos([reliable, best], 5)) == ('best_effort', 'volatile', 5)
-    assert policies(request_qos([], 5))[:2] == ('best_effort', 'volatile')
-
-
-def test_select_topics_honours_hidden_exclude_explicit_and_own():
-    graph = [('/odom', ['nav_msgs/msg/Odometry']), ('/_hidden/x', ['std_msgs/msg/String']),
-             ('/recorder/status', ['diagnostic_msgs/msg/DiagnosticStatus']),
-             ('/rosout', ['rcl_interfaces/msg/Log']), ('/pose', ['geometry_msgs/PoseStamped'])]
-    own = ['/recorder/status']
-    assert select_topics(graph, RecorderConfig(), own) == [
-        ('/odom', 'nav_msgs/msg/Odometry'), ('/rosout', 'rcl_interfaces/msg/Log'),
-        ('/pose', 'geometry_msgs/msg/PoseStamped')]
-    assert [t for t, _ in select_topics(graph, RecorderConfig(exclude='^/rosout$'), own)] == ['/odom', '/pose']
-    assert [t for t, _ in select_topics(graph, RecorderConfig(topics=('odom', '/_hidden/x')), own)] == \
-        ['/odom', '/_hidden/x']
-    with pytest.raises(ValueError, match='zstd, lz4, none'):
-        RecorderConfig(compression='gzip')
-
-
-def test_recorder_status_round_trip_and_coverage():
-    status = RecorderStatus('recording', 'run.mcap', 12, {
-        '/odom': TopicStatus('nav_msgs/msg/Odometry', 1, 10), '/path': TopicStatus('nav_msgs/msg/Path', 0, 2)})
-    assert RecorderStatus.from_key_values(status.to_key_values()) == status
-    assert status.covers(['odom'])
-    assert not status.covers(['/odom', '/path'])           # /path has no matched publisher
-    assert not status.covers(['/odom'], {'/odom': 2})
-    assert not RecorderStatus('finished', '', 0, status.topics).covers(['/odom'])
-
-
-def test_recording_writes_profile_schemas_and_channels(tmp_path):
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-    from rclpy.serialization import serialize_message
-    from std_msgs.msg import String
-
-    path = tmp_path / 'small.mcap'
-    rec = McapRecording(path, compression='lz4')
-    channel = rec.add_channel('/chatter', 'std_msgs/String', [QosOffer()], 'RIHS01_00')
-    for i in range(3):
-        rec.write(channel, serialize_message(String(data=f'hello {i}')), 1000 + i, 500 + i)
-    with pytest.raises(ValueError, match='already'):
-        rec.add_channel('/chatter', 'std_msgs/msg/String')
-    summary = rec.close()
-    assert summary.messages == 3 and summary.topics[0].messages == 3
-    with pytest.raises(FileExistsError):
-        McapRecording(path)
-    with open(path, 'rb') as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        assert reader.get_header().profile == 'ros2'
-        (schema,) = reader.get_summary().schemas.values()
-        assert (schema.name, schema.encoding) == ('std_msgs/msg/String', 'ros2msg')
-        (ch,) = reader.get_summary().channels.values()
-        assert ch.message_encoding == 'cdr' and ch.metadata['topic_type_hash'] == 'RIHS01_00'
-        assert reader.get_summary().chunk_indexes[0].compression == 'lz4'
-        got = [(m.log_time, m.publish_time, m.sequence, d.data) for _, _, m, d in reader.iter_decoded_messages()]
-    assert got == [(1000 + i, 500 + i, i + 1, f'hello {i}') for i in range(3)]
 
 
 # --- graph tests ---------------------------------------------------------------------------
@@ -364,26 +249,3 @@ def test_record_cli_help_and_refuses_to_overwrite(tmp_path, ros_env):
     out = subprocess.run(recorder_command(existing), capture_output=True, text=True, env=ros_env, timeout=60)
     assert out.returncode == 2 and '--overwrite' in out.stderr
     assert existing.read_bytes() == b''
-
-
-def test_recorder_module_imports_without_rclpy():
-    import subprocess
-
-    code = textwrap.dedent('''
-        import sys
-        class Block:
-            def find_spec(self, name, path=None, target=None):
-                if name == 'rclpy' or name.startswith('rclpy.'):
-                    raise ImportError('rclpy blocked')
-        sys.meta_path.insert(0, Block())
-        import quad_bringup.mcap_schema, quad_bringup.figures
-        import quad_bringup.rerun.decoder, quad_bringup.rerun.run_data, quad_bringup.rerun.convert
-        import quad_bringup.rerun.importer, quad_bringup.rerun.blueprint
-        import quad_bringup.recorder.mcap_writer, quad_bringup.recorder.status, quad_bringup.recorder.node
-        import quad_bringup.recorder.sample
-        assert 'rclpy' not in sys.modules
-        print('ok')
-    ''')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True,
-                         text=True, timeout=60)
-    assert out.stdout.strip() == 'ok', out.stderr
