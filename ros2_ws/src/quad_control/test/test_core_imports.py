@@ -1,5 +1,5 @@
-"""Every core module imports with rclpy unavailable (pure core, thin node)."""
-import os
+"""Every core module imports with rclpy unavailable (pure core, thin node); the packages come
+from the workspace overlay."""
 import subprocess
 import sys
 
@@ -9,14 +9,12 @@ CORE_MODULES = ["quad_control", "quad_control.base", "quad_control.pid", "quad_c
                 "quad_control.closed_loop", "quad_control.scenario"]
 
 
-def test_core_modules_import_without_rclpy(package_roots):
-    sim_root, pkg_root = package_roots
+def test_core_modules_import_without_rclpy():
     code = (
         "import sys\n"
         "for name in ('rclpy', 'rclpy.node', 'rcl_interfaces', 'std_msgs', 'geometry_msgs',"
         " 'nav_msgs', 'quad_msgs'):\n"
         "    sys.modules[name] = None  # makes 'import name' raise ImportError\n"
-        f"sys.path[:0] = [{sim_root!r}, {pkg_root!r}]\n"
         "import importlib\n"
         f"for m in {CORE_MODULES!r}:\n"
         "    importlib.import_module(m)\n"
@@ -24,9 +22,6 @@ def test_core_modules_import_without_rclpy(package_roots):
         " and sys.modules[m] is not None]\n"
         "assert not loaded, loaded\n"
         "print('ok')\n")
-    env = dict(os.environ)
-    env.pop("PYTHONPATH", None)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
-                         timeout=60)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("ok")

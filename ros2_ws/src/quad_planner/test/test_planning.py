@@ -5,7 +5,6 @@ import dataclasses
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -214,11 +213,10 @@ def test_required_clearance_option(small, small_result):
 def test_core_imports_without_rclpy():
     # A fresh interpreter, so no test module's imports leak in; mapping
     # 'rclpy' to None makes any 'import rclpy' raise ImportError.
-    root = Path(__file__).resolve().parents[1]
-    code = ("import sys, importlib; sys.modules['rclpy'] = None; sys.path.insert(0, sys.argv[1]); "
-            "[importlib.import_module(m) for m in sys.argv[2:]]; "
+    code = ("import sys, importlib; sys.modules['rclpy'] = None; "
+            "[importlib.import_module(m) for m in sys.argv[1:]]; "
             "from quad_planner.optimizers import OPTIMIZERS; print(sorted(OPTIMIZERS))")
-    out = subprocess.run([sys.executable, "-c", code, str(root), *CORE_MODULES], capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-c", code, *CORE_MODULES], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr
     for name in ("pso", "ga", "aco"):

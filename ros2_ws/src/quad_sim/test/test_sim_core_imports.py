@@ -1,8 +1,7 @@
-import os
+"""quad_sim's core imports and runs with no ROS module (quad_sim comes from the workspace overlay)."""
 import subprocess
 import sys
 
-PKG_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BLOCKED = ["rclpy", "rclpy.node", "rcl_interfaces", "ament_index_python", "quad_msgs",
            "geometry_msgs", "nav_msgs", "std_msgs", "rosgraph_msgs"]
 
@@ -12,7 +11,6 @@ def test_core_modules_import_without_ros():
     assert {"state", "vehicle", "dynamics", "disturbance"} <= set(quad_sim.CORE_MODULES)
     code = (
         "import sys\n"
-        f"sys.path.insert(0, {PKG_ROOT!r})\n"
         + "".join(f"sys.modules[{name!r}] = None\n" for name in BLOCKED)
         + "import importlib, quad_sim\n"
         + "for name in quad_sim.CORE_MODULES:\n"
