@@ -128,5 +128,14 @@ build_args=(build --symlink-install --event-handlers console_cohesion- console_s
             --cmake-args -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release)
 run_logged "$LOGS/colcon.log" "$VENV/bin/colcon" "${build_args[@]}" \
   || fail "colcon build failed (log: $LOGS/colcon.log; per-package logs under $WS/log/latest_build)"
-done_step "built $(ls "$WS/install" | grep -c '^quad_') packages"
+# Every package of the workspace must be in the install space (a stale install folder of a
+# package that no longer exists does not count).
+packages=()
+for xml in "$WS"/src/*/package.xml; do packages+=("$(basename "$(dirname "$xml")")"); done
+not_built=()
+for pkg in "${packages[@]}"; do
+  [ -f "$WS/install/$pkg/share/ament_index/resource_index/packages/$pkg" ] || not_built+=("$pkg")
+done
+[ ${#not_built[@]} -eq 0 ] || fail "colcon build left out ${not_built[*]} (log: $LOGS/colcon.log)"
+done_step "built ${#packages[@]} packages: ${packages[*]}"
 echo "[setup] ready: source scripts/env.sh for a shell with ros2, rclpy and quad_msgs"

@@ -34,3 +34,33 @@ def test_ros_helpers_come_from_quad_util():
         assert 'quad_util' in exec_depends(package), package
     # The planner needs nothing of the simulator; the controller only its core (vehicle, state).
     assert 'quad_sim' not in exec_depends('quad_planner')
+
+
+def test_no_sys_path_insertions():
+    """After `source scripts/env.sh` everything imports from the overlay; no file edits the import path."""
+    pattern = 'sys.' + 'path'      # spelled apart so this file does not match itself
+    offenders = []
+    for folder in ('scripts', 'bench', 'tests', 'ros2_ws/src'):
+        for path in sorted((ROOT / folder).rglob('*')):
+            if path.is_file() and (path.suffix == '.py' or path.parent.name == 'ros2cli'):
+                text = path.read_text(errors='replace')
+                offenders += [f'{path.relative_to(ROOT)}:{i}' for i, line in enumerate(text.splitlines(), 1)
+                              if pattern in line]
+    assert offenders == []
+
+
+def test_scripts_keeps_only_entry_points_and_environment():
+    assert sorted(p.name for p in (ROOT / 'scripts').iterdir() if p.name != '__pycache__') == [
+        'env.sh', 'env_common.sh', 'fix_wheel_cmake.py', 'lock_requirements.sh', 'ros2cli',
+        'run_mission.sh', 'setup.sh', 'test.sh']
+
+
+def test_bringup_installs_its_executables_and_share_files():
+    from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+    lib = Path(get_package_prefix('quad_bringup')) / 'lib' / 'quad_bringup'
+    assert sorted(p.name for p in lib.iterdir()) == ['mission', 'recorder', 'replay']
+    share = Path(get_package_share_directory('quad_bringup'))
+    for name in ('scenarios/smoke.yaml', 'scenarios/planned_mission.yaml', 'scenarios/paper_spiral.yaml',
+                 'scenarios/tracking/paper_spiral.yaml', 'rerun/quadstack.rbl'):
+        assert (share / name).is_file(), name
