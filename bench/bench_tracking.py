@@ -58,10 +58,11 @@ import math
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from quad_bringup.paths import tracking_scenario
+from quad_bringup.paths import share_directory, tracking_scenario
 from quad_control.closed_loop import SensorNoise, fly, tracking_metrics
 from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO
 from quad_control.references import Hover
@@ -379,10 +380,20 @@ def goals(results, condition):
     return ok_all
 
 
+def scenario_label(source: str) -> str:
+    """The scenario file as a reader finds it: share/quad_bringup/... for a shipped one."""
+    if not source:
+        return ''
+    share = share_directory()
+    if Path(source).is_relative_to(share):
+        return f"share/quad_bringup/{Path(source).relative_to(share)}"
+    return os.path.relpath(source, ROOT)
+
+
 def report(scenario, results, noise):
     sp = scenario.spiral
     v = scenario.vehicle
-    print(f"Scenario {os.path.relpath(scenario.source, ROOT) if scenario.source else ''}: spiral "
+    print(f"Scenario {scenario_label(scenario.source)}: spiral "
           f"{sp.turns:g} turns, R {sp.radius:g} m, z {sp.z_start:g}->{sp.z_end:g} m, {sp.duration:g} s; "
           f"{len(scenario.pulses)} torque pulses; true mass x{v.mass_scale:g}, inertia "
           f"x{v.inertia_scale:g} (unknown to the controllers); control {scenario.control_rate_hz:g} Hz; "

@@ -1,6 +1,7 @@
 """Tracking scenarios (vehicle + spiral + control rate + pulses) from one YAML file.
 
-Format (documented at the top of ``bench/scenarios/paper_spiral.yaml``)::
+Format (documented at the top of quad_bringup's ``scenarios/tracking/paper_spiral.yaml``, found
+with ``quad_bringup.paths.tracking_scenario('paper_spiral')``)::
 
     vehicle: {file: optional vehicle YAML, <VehicleParams field>: value, ...}
     spiral: {<SpiralConfig field>: value, ...}
