@@ -86,7 +86,10 @@ def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
     commands = []
     rclpy_node.create_subscription(ThrustTorque, 'cmd', commands.append, qos)
     odom_pub = rclpy_node.create_publisher(Odometry, 'odom', qos)
-    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover')
+    # A long odom_timeout: on a loaded machine this process can pause longer than the default
+    # 0.5 s between two odometry messages, and the watchdog's failsafe would add a command.
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover',
+                        '-p', 'odom_timeout:=30.0')
     wait_for(lambda: odom_pub.get_subscription_count() > 0, 30.0, what='the controller subscribing odom')
     for k, value in enumerate([float('nan'), 1.0, float('inf')]):
         msg = Odometry()
