@@ -25,11 +25,7 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
 
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, _HERE)
-sys.path.insert(0, os.path.join(os.path.dirname(_HERE), "ros2_ws", "src", "quad_planner"))
-
-import bench_planner  # noqa: E402  (its worker functions run the plans)
+import bench_planner  # noqa: E402  (its worker functions run the plans; this file's folder is on sys.path)
 from quad_planner import free_space  # noqa: E402
 from quad_planner.maps import MAP_SPEC_HELP  # noqa: E402
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402

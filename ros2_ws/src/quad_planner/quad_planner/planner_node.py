@@ -21,20 +21,18 @@ import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from quad_msgs.srv import PlanPath
-from quad_sim.ros_support import Param, ParameterError, declare, run_node
+from quad_util.node import run_node
+from quad_util.params import Param, ParameterError, declare
+from quad_util.qos import LATCHED_QOS
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .optimizers import OPTIMIZERS
 from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan
 from .maps import MAP_SPEC_HELP, resolve_map
 from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps
-
-LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 PARAMETERS = [
     Param('map', 'default', f'map spec: {MAP_SPEC_HELP}; bundled maps: {", ".join(available_maps())}'),
