@@ -25,7 +25,7 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
 
-import bench_planner  # noqa: E402  (its worker functions run the plans; this file's folder is on sys.path)
+import bench_planner  # noqa: E402  (its worker functions run the plans; python puts this folder first on the import path)
 from quad_planner import free_space  # noqa: E402
 from quad_planner.maps import MAP_SPEC_HELP  # noqa: E402
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402
