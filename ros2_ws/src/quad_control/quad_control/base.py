@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 
 from quad_sim.state import QuadState, WrenchCommand, attitude_of
+from quad_util.config import check_settings, setting
 
 DEFAULT_RATE_HZ = 250.0
 
@@ -109,54 +110,37 @@ class Controller(Protocol):
         """Command for time ``t`` (s) from the measured ``state`` and the ``reference``."""
 
 
-def _f(default, unit: str, doc: str):
-    """Dataclass field carrying its unit and description (used for the ROS parameter table)."""
-    return field(default=default, metadata={"unit": unit, "description": doc})
+def _f(default, unit: str, doc: str, **bounds):
+    """A config field carrying its unit, description and allowed values (``quad_util.config``):
+    the core checks them in ``__post_init__`` and the controller node declares its ROS
+    parameters, ranges included, from the same metadata. Every gain is live."""
+    return setting(default, doc, unit, **bounds)
 
 
 @dataclass(frozen=True)
 class CascadeConfig:
     """Limits of the shared cascade, identical in meaning for every controller."""
 
-    max_tilt: float = _f(0.6, "rad", "largest angle between the thrust vector and world +z")
-    max_acceleration_xy: float = _f(6.0, "m/s^2", "horizontal desired-acceleration limit")
-    max_acceleration_z: float = _f(6.0, "m/s^2", "vertical desired-acceleration limit (both signs)")
-    min_thrust_fraction: float = _f(0.05, "1", "lowest collective thrust, fraction of max_thrust")
-    max_thrust_fraction: float = _f(0.95, "1", "highest collective thrust, fraction of max_thrust")
+    max_tilt: float = _f(0.6, "rad", "largest angle between the thrust vector and world +z",
+                         gt=0.0, lt=math.pi / 2)
+    max_acceleration_xy: float = _f(6.0, "m/s^2", "horizontal desired-acceleration limit", gt=0.0)
+    max_acceleration_z: float = _f(6.0, "m/s^2", "vertical desired-acceleration limit (both signs)",
+                                   gt=0.0)
+    min_thrust_fraction: float = _f(0.05, "1", "lowest collective thrust, fraction of max_thrust",
+                                    ge=0.0, lt=1.0)
+    max_thrust_fraction: float = _f(0.95, "1", "highest collective thrust, fraction of max_thrust",
+                                    gt=0.0, le=1.0)
     max_angular_acceleration_rp: float = _f(80.0, "rad/s^2",
-                                            "roll/pitch angular-acceleration limit")
-    max_angular_acceleration_yaw: float = _f(4.0, "rad/s^2", "yaw angular-acceleration limit")
+                                            "roll/pitch angular-acceleration limit", gt=0.0)
+    max_angular_acceleration_yaw: float = _f(4.0, "rad/s^2", "yaw angular-acceleration limit", gt=0.0)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (bool, str)):
-                continue
-            if not math.isfinite(float(value)):
-                raise ValueError(f"{f.name}: must be finite, got {value!r}")
-        if not 0.0 < self.max_tilt < math.pi / 2:
-            raise ValueError(f"max_tilt: must be in (0, pi/2) rad, got {self.max_tilt!r}")
-        if not 0.0 <= self.min_thrust_fraction < self.max_thrust_fraction <= 1.0:
-            raise ValueError("thrust fractions: need 0 <= min_thrust_fraction < "
-                             f"max_thrust_fraction <= 1, got {self.min_thrust_fraction!r}, "
-                             f"{self.max_thrust_fraction!r}")
-        for name in ("max_acceleration_xy", "max_acceleration_z", "max_angular_acceleration_rp",
-                     "max_angular_acceleration_yaw"):
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
-
-
-def check_positive(config, names) -> None:
-    """Raise ValueError unless every named field of ``config`` is > 0."""
-    for name in names:
-        if getattr(config, name) <= 0.0:
-            raise ValueError(f"{name}: must be > 0, got {getattr(config, name)!r}")
-
-
-def check_nonnegative(config, names) -> None:
-    for name in names:
-        if getattr(config, name) < 0.0:
-            raise ValueError(f"{name}: must be >= 0, got {getattr(config, name)!r}")
+        # Every field against its own metadata (finite, range, choices): the same check and
+        # message the controller node applies to a parameter set.
+        check_settings(self)
+        if not self.min_thrust_fraction < self.max_thrust_fraction:
+            raise ValueError("thrust fractions: need min_thrust_fraction < max_thrust_fraction, got "
+                             f"{self.min_thrust_fraction!r} and {self.max_thrust_fraction!r}")
 
 
 @dataclass(frozen=True)
@@ -381,6 +365,46 @@ class CascadeController:
             return self.safe_command()
         return command
 
+    def initialize(self, t: float, state: QuadState, reference: Reference,
+                   command: WrenchCommand) -> None:
+        """Take over a flight from another controller without a jump (bumpless transfer).
+
+        Resets, then sets the laws' integrators, filters and observers from the measured
+        ``state`` and the ``command`` applied until now, so that ``update(t, state, reference)``
+        at this same sample returns that command again (exactly, unless a limit of the cascade
+        or of an integrator clips it) and the law takes over from there. The command stands for
+        a world acceleration (its thrust along the current body z axis, ``thrust_acceleration``)
+        and a body angular acceleration (J^-1 (tau - omega x J omega)); each family absorbs the
+        difference between those and what its feedback alone would command in its own states
+        (PID and LQR integrators, LADRC's total-disturbance estimates). Non-finite inputs leave
+        a plain reset.
+        """
+        self.reset()
+        position = np.asarray(state.position, dtype=float)
+        velocity = np.asarray(state.velocity, dtype=float)
+        rates = np.asarray(state.angular_velocity, dtype=float)
+        qx, qy, qz, qw = np.asarray(state.quaternion, dtype=float).tolist()
+        values = np.concatenate([position, velocity, rates, [qx, qy, qz, qw, command.thrust],
+                                 command.torque, [t]])
+        if not (np.all(np.isfinite(values)) and reference.is_finite()
+                and qx * qx + qy * qy + qz * qz + qw * qw > 0.0):
+            return
+        (roll, pitch, yaw), body_z = attitude_of(qx, qy, qz, qw)
+        attitude = np.array([roll, pitch, yaw])   # update() starts its yaw unwrapping here too
+        yaw_ref = yaw + wrap_angle(reference.yaw - yaw)
+        cas = self.cascade
+        acceleration = command.thrust / cas.mass * np.asarray(body_z) - np.array([0.0, 0.0, cas.gravity])
+        omega = rates
+        gyroscopic = np.cross(omega, cas.inertia * omega)
+        alpha = (np.asarray(command.torque, dtype=float) - gyroscopic) / cas.inertia
+        self._initialize_laws(reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref,
+                              command, acceleration, alpha)
+
+    def _attitude_reference(self, acceleration, yaw: float, body_z, yaw_ref: float) -> np.ndarray:
+        """[roll, pitch, yaw] set-point the cascade derives from a desired acceleration."""
+        sp = self.cascade._setpoint(*(float(v) for v in acceleration), yaw, *body_z)
+        return np.array([float(sp.attitude[0]), float(sp.attitude[1]), yaw_ref])
+
     def _step(self, reference: Reference, position, velocity, rates, attitude, yaw: float,
               body_z, yaw_ref: float) -> WrenchCommand:
         """The cascade on validated inputs: ``attitude`` is [roll, pitch, unwrapped yaw],
@@ -420,6 +444,12 @@ class CascadeController:
         raise NotImplementedError
 
     def _attitude_commit(self, realised: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _initialize_laws(self, reference: Reference, position, velocity, rates, attitude, yaw: float,
+                         body_z, yaw_ref: float, command: WrenchCommand, acceleration, alpha) -> None:
+        """Set the laws' states (see :meth:`initialize`): ``acceleration`` (world, m/s^2) and
+        ``alpha`` (body, rad/s^2) are what the position and attitude laws must output."""
         raise NotImplementedError
 
 

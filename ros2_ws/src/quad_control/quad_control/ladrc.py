@@ -86,7 +86,7 @@ from numba import njit
 from quad_sim.state import WrenchCommand
 
 from .base import (CascadeConfig, CascadeController, _body_torque, _f,
-                   _thrust_setpoint, check_positive)
+                   _thrust_setpoint)
 
 ESO_DISCRETISATIONS = ("zoh_current", "zoh", "euler")
 ESO_ORDERS = ("full", "reduced")
@@ -100,51 +100,42 @@ class LADRCConfig(CascadeConfig):
     # Defaults: bench/bench_tracking.py --tune --controllers ladrc (the same two-stage search
     # and budget as PID and LQR) for the default options; FULL_ORDER_ESO below holds the gains
     # tuned the same way for the paper's third-order LESO.
-    omega_c_xy: float = _f(4.499, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)")
-    omega_c_z: float = _f(8.638, "rad/s", "altitude controller bandwidth")
-    omega_c_rp: float = _f(15.75, "rad/s", "roll/pitch controller bandwidth")
-    omega_c_yaw: float = _f(12.14, "rad/s", "yaw controller bandwidth")
-    omega_o_xy: float = _f(19.08, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)")
-    omega_o_z: float = _f(30.72, "rad/s", "altitude observer bandwidth")
-    omega_o_rp: float = _f(129.5, "rad/s", "roll/pitch observer bandwidth")
-    omega_o_yaw: float = _f(40.48, "rad/s", "yaw observer bandwidth")
-    b0_scale: float = _f(0.625, "1", "input gain b0 relative to the nominal model (1 = nominal)")
+    omega_c_xy: float = _f(4.499, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)",
+                           gt=0.0)
+    omega_c_z: float = _f(8.638, "rad/s", "altitude controller bandwidth", gt=0.0)
+    omega_c_rp: float = _f(15.75, "rad/s", "roll/pitch controller bandwidth", gt=0.0)
+    omega_c_yaw: float = _f(12.14, "rad/s", "yaw controller bandwidth", gt=0.0)
+    omega_o_xy: float = _f(19.08, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)",
+                           gt=0.0)
+    omega_o_z: float = _f(30.72, "rad/s", "altitude observer bandwidth", gt=0.0)
+    omega_o_rp: float = _f(129.5, "rad/s", "roll/pitch observer bandwidth", gt=0.0)
+    omega_o_yaw: float = _f(40.48, "rad/s", "yaw observer bandwidth", gt=0.0)
+    b0_scale: float = _f(0.625, "1", "input gain b0 relative to the nominal model (1 = nominal)",
+                         gt=0.0)
     eso_actuator_lag: bool = _f(True, "-", "pass the observer input through the nominal motor lag")
     eso_position_input: str = _f("thrust", "-", "position observers' input: "
-                                 + ", ".join(ESO_POSITION_INPUTS))
-    eso_discretisation: str = _f("zoh_current", "-", "one of " + ", ".join(ESO_DISCRETISATIONS))
+                                 + ", ".join(ESO_POSITION_INPUTS), choices=ESO_POSITION_INPUTS)
+    eso_discretisation: str = _f("zoh_current", "-", "one of " + ", ".join(ESO_DISCRETISATIONS),
+                                 choices=ESO_DISCRETISATIONS)
     eso_order: str = _f("reduced", "-", "reduced: a second-order observer of (y', f) from the measured "
-                        "rate (eqs. 36-37); full: the third-order LESO on the output (eqs. 34-35)")
+                        "rate (eqs. 36-37); full: the third-order LESO on the output (eqs. 34-35)",
+                        choices=ESO_ORDERS)
     td_enabled: bool = _f(False, "-",
                           "shape references with the tracking differentiator (eqs. 32-33)")
-    td_r_pos: float = _f(20.0, "m/s^2", "TD speed factor r0 of the position channels")
-    td_r_att: float = _f(400.0, "rad/s^2", "TD speed factor r0 of the attitude channels")
-    td_h0_steps: float = _f(2.0, "1", "TD filter factor h0 in control periods")
+    td_r_pos: float = _f(20.0, "m/s^2", "TD speed factor r0 of the position channels", gt=0.0)
+    td_r_att: float = _f(400.0, "rad/s^2", "TD speed factor r0 of the attitude channels", gt=0.0)
+    td_h0_steps: float = _f(2.0, "1", "TD filter factor h0 in control periods", gt=0.0)
     nlsef_enabled: bool = _f(False, "-", "fal-based nonlinear error feedback (eqs. 29-30)")
-    nlsef_alpha: float = _f(0.5, "1", "fal exponent a (paper: 0.5)")
-    nlsef_delta_pos: float = _f(0.2, "m", "fal linear-zone half width, position channels")
-    nlsef_delta_att: float = _f(0.1, "rad", "fal linear-zone half width, attitude channels")
+    nlsef_alpha: float = _f(0.5, "1", "fal exponent a (paper: 0.5)", gt=0.0, le=1.0)
+    nlsef_delta_pos: float = _f(0.2, "m", "fal linear-zone half width, position channels", gt=0.0)
+    nlsef_delta_att: float = _f(0.1, "rad", "fal linear-zone half width, attitude channels", gt=0.0)
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_positive(self, ("omega_c_xy", "omega_c_z", "omega_c_rp", "omega_c_yaw",
-                              "omega_o_xy", "omega_o_z", "omega_o_rp", "omega_o_yaw", "b0_scale",
-                              "td_r_pos", "td_r_att", "td_h0_steps", "nlsef_delta_pos",
-                              "nlsef_delta_att"))
-        if self.eso_discretisation not in ESO_DISCRETISATIONS:
-            raise ValueError(f"eso_discretisation: unknown {self.eso_discretisation!r}; "
-                             f"valid: {list(ESO_DISCRETISATIONS)}")
-        if self.eso_order not in ESO_ORDERS:
-            raise ValueError(f"eso_order: unknown {self.eso_order!r}; valid: {list(ESO_ORDERS)}")
         if self.eso_order == "reduced" and self.eso_discretisation != "zoh_current":
             raise ValueError("eso_order 'reduced' needs eso_discretisation 'zoh_current', "
                              f"got {self.eso_discretisation!r} (the other discretisations are "
                              "for eso_order 'full')")
-        if self.eso_position_input not in ESO_POSITION_INPUTS:
-            raise ValueError(f"eso_position_input: unknown {self.eso_position_input!r}; "
-                             f"valid: {list(ESO_POSITION_INPUTS)}")
-        if not 0.0 < self.nlsef_alpha <= 1.0:
-            raise ValueError(f"nlsef_alpha: must be in (0, 1], got {self.nlsef_alpha!r}")
 
 
 #: The paper's third-order LESO (eqs. 34-35) with its own gains from the same tuning search as
@@ -423,6 +414,24 @@ class ExtendedStateObserver:
         self._y_held = y.copy()
         return self.z
 
+    def initialize(self, estimate, u, y) -> None:
+        """Set the state one sample back so that :meth:`observe` of ``y`` (and, reduced, the
+        rate ``estimate[:, 1]``) with the held input ``u`` lands exactly on ``estimate`` (n, 3):
+        the prediction then equals the measurement, so the correction adds nothing."""
+        estimate = np.asarray(estimate, dtype=float)
+        u = np.asarray(u, dtype=float)
+        y = np.asarray(y, dtype=float)
+        previous = np.zeros_like(estimate)
+        for i in range(estimate.shape[0]):
+            rows = slice(1, 3) if self.order == "reduced" else slice(0, 3)
+            phi = self.transition[i, rows, rows]
+            target = estimate[i, rows] - self.input_gain[i, rows] * u[i] - self.output_gain[i, rows] * y[i]
+            previous[i, rows] = np.linalg.solve(phi, target)
+        self.z = previous
+        self._u = u.copy()
+        self._y_held = y.copy()
+        self._primed = True
+
     def commit(self, u) -> None:
         """Input (n,) applied from this sample to the next (after every limit)."""
         self._u = np.asarray(u, dtype=float).copy()
@@ -535,6 +544,27 @@ class _LADRCLoop:
                                      self.output_limit, self.nlsef is not None, self._nl_alpha,
                                      self._nl_delta)
 
+    def initialize(self, y, y_rate, r, r_rate, r_acc, output) -> None:
+        """Prime the loop so that :meth:`output` at this sample returns ``output`` (n,): z1 and
+        z2 from the measurement, z3 (the total disturbance) whatever makes the feedback give
+        ``output``, the actuator model at rest on it. With the tracking differentiator the
+        match is to first order (its first step moves the shaped reference by h r')."""
+        self.reset()
+        y, y_rate, output = (np.asarray(v, dtype=float) for v in (y, y_rate, output))
+        r, r_rate, r_acc = (np.asarray(v, dtype=float) for v in (r, r_rate, r_acc))
+        if self.td is not None:
+            self.td.update(r, r_rate)
+            self.td.v1, self.td.v2 = r.copy(), r_rate.copy()
+        estimate = np.column_stack([y, y_rate, np.zeros_like(y)])
+        unlimited = np.full(len(y), np.inf)
+        feedback = _state_error_feedback(estimate, r, r_rate, r_acc, self.kp, self.kd, self.b0,
+                                         unlimited, self.nlsef is not None, self._nl_alpha,
+                                         self._nl_delta)
+        # u = (u0 - z3) / b0  =>  z3 = b0 (u0 / b0 - u)
+        estimate[:, 2] = self.b0 * (feedback - output)
+        self._actuator = output.copy()
+        self.eso.initialize(estimate, output, y)
+
     def commit(self, applied) -> None:
         applied = np.asarray(applied, dtype=float)
         if self._actuator is None:
@@ -632,6 +662,17 @@ class LADRCController(CascadeController):
 
     def _attitude_commit(self, realised):
         self.attitude_loop.commit(realised)
+
+    def _initialize_laws(self, reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref,
+                         command, acceleration, alpha):
+        # Both observer inputs at rest on the command: the thrust-produced acceleration (or the
+        # set-point, equal to it when the attitude has reached its set-point) and the realised
+        # angular acceleration.
+        self.position_loop.initialize(position, velocity, reference.position, reference.velocity,
+                                      reference.acceleration, acceleration)
+        attitude_ref = self._attitude_reference(acceleration, yaw, body_z, yaw_ref)
+        self.attitude_loop.initialize(attitude, rates, attitude_ref, [0.0, 0.0, reference.yaw_rate],
+                                      np.zeros(3), alpha)
 
     def disturbance_torque_estimate(self) -> np.ndarray:
         """(3,) N*m body torque equivalent of the attitude observers' z3 (J0 z3 / b0_scale)."""

@@ -34,13 +34,13 @@ derivative path has, so that both can be tuned against the same odometry noise.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
-from .base import (CascadeConfig, CascadeController, _f, check_nonnegative,
-                   check_positive, exact_discrete_lowpass)
+from .base import CascadeConfig, CascadeController, _f, exact_discrete_lowpass
 
 #: State names of the linearisation, in order (the integral states follow when enabled).
 STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r")
@@ -55,35 +55,34 @@ class LQRConfig(CascadeConfig):
     Units of each weight are 1/(unit of its quantity)^2 (e.g. q_pos_xy in 1/m^2).
     """
 
-    q_pos_xy: float = _f(81.92, "1/m^2", "weight of horizontal position error")
-    q_pos_z: float = _f(419.4, "1/m^2", "weight of altitude error")
-    q_vel_xy: float = _f(0.2384, "s^2/m^2", "weight of horizontal velocity error")
-    q_vel_z: float = _f(6.4, "s^2/m^2", "weight of vertical velocity error")
-    q_att_rp: float = _f(0.6104, "1/rad^2", "weight of roll/pitch angle")
-    q_att_yaw: float = _f(4.0, "1/rad^2", "weight of yaw error")
-    q_rate_rp: float = _f(0.5243, "s^2/rad^2", "weight of roll/pitch rates")
-    q_rate_yaw: float = _f(0.05, "s^2/rad^2", "weight of yaw rate")
-    r_thrust: float = _f(0.05, "1/N^2", "weight of collective thrust deviation")
-    r_torque_rp: float = _f(1.164, "1/(N*m)^2", "weight of roll/pitch torque")
-    r_torque_yaw: float = _f(50.0, "1/(N*m)^2", "weight of yaw torque")
+    q_pos_xy: float = _f(81.92, "1/m^2", "weight of horizontal position error", gt=0.0)
+    q_pos_z: float = _f(419.4, "1/m^2", "weight of altitude error", gt=0.0)
+    q_vel_xy: float = _f(0.2384, "s^2/m^2", "weight of horizontal velocity error", ge=0.0)
+    q_vel_z: float = _f(6.4, "s^2/m^2", "weight of vertical velocity error", ge=0.0)
+    q_att_rp: float = _f(0.6104, "1/rad^2", "weight of roll/pitch angle", gt=0.0)
+    q_att_yaw: float = _f(4.0, "1/rad^2", "weight of yaw error", gt=0.0)
+    q_rate_rp: float = _f(0.5243, "s^2/rad^2", "weight of roll/pitch rates", ge=0.0)
+    q_rate_yaw: float = _f(0.05, "s^2/rad^2", "weight of yaw rate", ge=0.0)
+    r_thrust: float = _f(0.05, "1/N^2", "weight of collective thrust deviation", gt=0.0)
+    r_torque_rp: float = _f(1.164, "1/(N*m)^2", "weight of roll/pitch torque", gt=0.0)
+    r_torque_yaw: float = _f(50.0, "1/(N*m)^2", "weight of yaw torque", gt=0.0)
     integral: bool = _f(True, "-", "append integrators of the x, y, z and yaw errors")
-    q_int_xy: float = _f(113.9, "1/(m*s)^2", "weight of the horizontal error integral")
-    q_int_z: float = _f(167.8, "1/(m*s)^2", "weight of the altitude error integral")
-    q_int_yaw: float = _f(1.0, "1/(rad*s)^2", "weight of the yaw error integral")
-    i_limit_xy: float = _f(3.0, "m/s^2", "bound of the horizontal integral contribution")
-    i_limit_z: float = _f(4.0, "m/s^2", "bound of the vertical integral contribution")
-    i_limit_yaw: float = _f(3.0, "rad/s^2", "bound of the yaw integral contribution")
+    q_int_xy: float = _f(113.9, "1/(m*s)^2", "weight of the horizontal error integral", ge=0.0)
+    q_int_z: float = _f(167.8, "1/(m*s)^2", "weight of the altitude error integral", ge=0.0)
+    q_int_yaw: float = _f(1.0, "1/(rad*s)^2", "weight of the yaw error integral", ge=0.0)
+    i_limit_xy: float = _f(3.0, "m/s^2", "bound of the horizontal integral contribution", ge=0.0)
+    i_limit_z: float = _f(4.0, "m/s^2", "bound of the vertical integral contribution", ge=0.0)
+    i_limit_yaw: float = _f(3.0, "rad/s^2", "bound of the yaw integral contribution", ge=0.0)
     rate_cutoff_pos_hz: float = _f(122.9, "Hz", "measured-velocity low-pass cutoff (<= 0: off)")
     rate_cutoff_att_hz: float = _f(60.0, "Hz", "measured body-rate low-pass cutoff (<= 0: off)")
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_positive(self, ("q_pos_xy", "q_pos_z", "q_att_rp", "q_att_yaw", "r_thrust",
-                              "r_torque_rp", "r_torque_yaw"))
-        check_nonnegative(self, ("q_vel_xy", "q_vel_z", "q_rate_rp", "q_rate_yaw", "q_int_xy",
-                                 "q_int_z", "q_int_yaw", "i_limit_xy", "i_limit_z", "i_limit_yaw"))
         if self.integral:
-            check_positive(self, ("q_int_xy", "q_int_z", "q_int_yaw"))
+            for name in ("q_int_xy", "q_int_z", "q_int_yaw"):
+                if not getattr(self, name) > 0.0:
+                    raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0 while integral "
+                                     "is true (the integral states need a weight)")
 
 
 def hover_linearisation(vehicle, integral: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -246,3 +245,37 @@ class LQRController(CascadeController):
         if ki > 0.0:
             bound = self._yaw_integral_bound / ki
             self.yaw_integral = min(max(self.yaw_integral, -bound), bound)
+
+    def _initialize_laws(self, reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref,
+                         command, acceleration, alpha):
+        self._velocity_f = np.array(velocity, dtype=float)
+        self._rates_f = np.array(rates, dtype=float)
+        ka, kr, ki = self.attitude_gains.T
+        rate_error = self._rates_f - np.array([0.0, 0.0, reference.yaw_rate])
+        # Roll and pitch have no integrator: the commanded angular acceleration is realised by
+        # the tilt set-point, alpha = -ka (angle - set-point) - kr rate, instead ...
+        roll_d, pitch_d = attitude[:2] + (alpha[:2] + kr[:2] * rate_error[:2]) / ka[:2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        nx, ny = math.cos(roll_d) * math.sin(pitch_d), -math.sin(roll_d)
+        direction = np.array([c * nx - s * ny, s * nx + c * ny, math.cos(roll_d) * math.cos(pitch_d)])
+        along_body_z = float(direction @ np.asarray(body_z))
+        if along_body_z > 1e-3:
+            # ... by a thrust vector of that direction whose body-z projection is the
+            # command's thrust, which the position integrators then have to produce.
+            acceleration = (command.thrust / along_body_z * direction / self.cascade.mass
+                            - np.array([0.0, 0.0, self.cascade.gravity]))
+        if not self.config.integral:
+            return
+        kp, kv, kip = self.position_gains.T
+        error = position - reference.position
+        velocity_error = self._velocity_f - reference.velocity
+        with np.errstate(divide="ignore", invalid="ignore"):
+            integral = np.where(kip > 0.0, (reference.acceleration - kp * error - kv * velocity_error
+                                            - acceleration) / kip, 0.0)
+            bound = np.where(kip > 0.0, self._integral_bound / kip, 0.0)
+        self.position_integral = np.clip(integral, -bound, bound)
+        if ki[2] > 0.0:
+            yaw_error = float(attitude[2] - yaw_ref)
+            integral = (-ka[2] * yaw_error - kr[2] * rate_error[2] - alpha[2]) / ki[2]
+            bound = self._yaw_integral_bound / ki[2]
+            self.yaw_integral = min(max(integral, -bound), bound)

@@ -30,38 +30,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import (CascadeConfig, CascadeController, _f, check_nonnegative,
-                   check_positive, exact_discrete_lowpass)
+from .base import CascadeConfig, CascadeController, _f, exact_discrete_lowpass
 
 
 @dataclass(frozen=True)
 class PIDConfig(CascadeConfig):
     """PID gains (SI). Position gains act on metres, attitude gains on radians."""
 
-    kp_xy: float = _f(53.05, "1/s^2", "horizontal position proportional gain")
-    ki_xy: float = _f(0.3906, "1/s^3", "horizontal position integral gain")
-    kd_xy: float = _f(14.75, "1/s", "horizontal velocity (derivative) gain")
-    kp_z: float = _f(127.3, "1/s^2", "altitude proportional gain")
-    ki_z: float = _f(80.53, "1/s^3", "altitude integral gain")
-    kd_z: float = _f(18.43, "1/s", "vertical velocity (derivative) gain")
-    kp_rp: float = _f(512.0, "1/s^2", "roll/pitch angle proportional gain")
-    ki_rp: float = _f(19.53, "1/s^3", "roll/pitch angle integral gain")
-    kd_rp: float = _f(61.44, "1/s", "roll/pitch rate (derivative) gain")
-    kp_yaw: float = _f(40.0, "1/s^2", "yaw angle proportional gain")
-    ki_yaw: float = _f(5.0, "1/s^3", "yaw angle integral gain")
-    kd_yaw: float = _f(10.0, "1/s", "yaw rate (derivative) gain")
-    i_limit_xy: float = _f(3.0, "m/s^2", "bound of the horizontal integral contribution")
-    i_limit_z: float = _f(4.0, "m/s^2", "bound of the vertical integral contribution")
-    i_limit_rp: float = _f(40.0, "rad/s^2", "bound of the roll/pitch integral contribution")
-    i_limit_yaw: float = _f(3.0, "rad/s^2", "bound of the yaw integral contribution")
+    kp_xy: float = _f(53.05, "1/s^2", "horizontal position proportional gain", gt=0.0)
+    ki_xy: float = _f(0.3906, "1/s^3", "horizontal position integral gain", ge=0.0)
+    kd_xy: float = _f(14.75, "1/s", "horizontal velocity (derivative) gain", ge=0.0)
+    kp_z: float = _f(127.3, "1/s^2", "altitude proportional gain", gt=0.0)
+    ki_z: float = _f(80.53, "1/s^3", "altitude integral gain", ge=0.0)
+    kd_z: float = _f(18.43, "1/s", "vertical velocity (derivative) gain", ge=0.0)
+    kp_rp: float = _f(512.0, "1/s^2", "roll/pitch angle proportional gain", gt=0.0)
+    ki_rp: float = _f(19.53, "1/s^3", "roll/pitch angle integral gain", ge=0.0)
+    kd_rp: float = _f(61.44, "1/s", "roll/pitch rate (derivative) gain", ge=0.0)
+    kp_yaw: float = _f(40.0, "1/s^2", "yaw angle proportional gain", gt=0.0)
+    ki_yaw: float = _f(5.0, "1/s^3", "yaw angle integral gain", ge=0.0)
+    kd_yaw: float = _f(10.0, "1/s", "yaw rate (derivative) gain", ge=0.0)
+    i_limit_xy: float = _f(3.0, "m/s^2", "bound of the horizontal integral contribution", ge=0.0)
+    i_limit_z: float = _f(4.0, "m/s^2", "bound of the vertical integral contribution", ge=0.0)
+    i_limit_rp: float = _f(40.0, "rad/s^2", "bound of the roll/pitch integral contribution", ge=0.0)
+    i_limit_yaw: float = _f(3.0, "rad/s^2", "bound of the yaw integral contribution", ge=0.0)
     d_cutoff_pos_hz: float = _f(97.15, "Hz", "derivative-term velocity filter cutoff (<= 0: off)")
     d_cutoff_att_hz: float = _f(60.0, "Hz", "derivative-term gyro-rate filter cutoff (<= 0: off)")
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_positive(self, ("kp_xy", "kp_z", "kp_rp", "kp_yaw"))
-        check_nonnegative(self, ("ki_xy", "ki_z", "ki_rp", "ki_yaw", "kd_xy", "kd_z", "kd_rp",
-                                 "kd_yaw", "i_limit_xy", "i_limit_z", "i_limit_rp", "i_limit_yaw"))
 
 
 class PIDBank:
@@ -106,6 +99,20 @@ class PIDBank:
              + self.kd * (np.asarray(rate_ref, dtype=float) - self.rate_filtered))
         self._unsaturated = u
         return np.clip(u, -self.output_limit, self.output_limit)
+
+    def initialize(self, output, error, rate_ref, rate_meas, feedforward=0.0) -> None:
+        """Prime the rate filter with ``rate_meas`` and set the integrators so that
+        :meth:`output` with these arguments returns ``output`` (as far as the integral bound
+        allows): the bumpless start of a controller taking over."""
+        self.reset()
+        self.rate_filtered[:] = np.asarray(rate_meas, dtype=float)
+        self._primed = True
+        without = (feedforward + self.kp * np.asarray(error, dtype=float)
+                   + self.kd * (np.asarray(rate_ref, dtype=float) - self.rate_filtered))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            integral = np.where(self.ki > 0.0, (np.asarray(output, dtype=float) - without) / self.ki, 0.0)
+            bound = np.where(self.ki > 0.0, self.integral_limit / self.ki, 0.0)
+        self.integral = np.clip(integral, -bound, bound)
 
     def commit(self, applied) -> None:
         """Advance the integrators given the output actually applied (after every limit)."""
@@ -164,3 +171,10 @@ class PIDController(CascadeController):
 
     def _attitude_commit(self, realised):
         self.attitude_pid.commit(realised)
+
+    def _initialize_laws(self, reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref,
+                         command, acceleration, alpha):
+        self.position_pid.initialize(acceleration, reference.position - position, reference.velocity,
+                                     velocity, reference.acceleration)
+        attitude_ref = self._attitude_reference(acceleration, yaw, body_z, yaw_ref)
+        self.attitude_pid.initialize(alpha, attitude_ref - attitude, [0.0, 0.0, reference.yaw_rate], rates)

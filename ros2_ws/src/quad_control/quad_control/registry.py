@@ -7,8 +7,9 @@ defaults shipped in ``config/controllers.yaml`` are the config dataclasses' defa
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
+
+from quad_util.config import settings_of
 
 from .base import DEFAULT_RATE_HZ, config_from
 from .ladrc import LADRCController
@@ -56,13 +57,9 @@ def parameter_table(name: str) -> list[ParameterSpec]:
     """Every config field of controller ``name`` as a :class:`ParameterSpec`, in field order."""
     _check_name(name)
     defaults = CONFIGS[name]()
-    out = []
-    for f in dataclasses.fields(CONFIGS[name]):
-        out.append(ParameterSpec(key=f"{name}.{f.name}", field=f.name,
-                                 default=getattr(defaults, f.name),
-                                 unit=f.metadata.get("unit", ""),
-                                 description=f.metadata.get("description", "")))
-    return out
+    return [ParameterSpec(key=f"{name}.{field}", field=field, default=getattr(defaults, field),
+                          unit=spec.unit, description=spec.description)
+            for field, spec in settings_of(CONFIGS[name]).items()]
 
 
 def config_from_parameters(name: str, parameters: dict):

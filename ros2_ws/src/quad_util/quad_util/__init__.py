@@ -2,7 +2,8 @@
 
 Modules (import them directly; this package imports nothing, so ``quad_util.cdr`` stays
 importable without rclpy):
-  ``params``    Param tables, ``declare``, dataclass configs <-> parameters, ParameterError
+  ``config``    typed settings: dataclass fields with unit, range/choices and when a change applies
+  ``params``    LiveParameters: config dataclasses as ROS parameters, validated and applied live
   ``qos``       every QoS profile the nodes use, defined once
   ``executor``  HotPathExecutor: a lockstep loop's hot subscriptions without executor overhead
   ``cdr``       readers of the loop's messages straight from their CDR bytes, ``read_raw``
@@ -10,4 +11,4 @@ importable without rclpy):
 """
 
 #: Modules importable without rclpy or any ROS package.
-CORE_MODULES = ('cdr',)
+CORE_MODULES = ('cdr', 'config')

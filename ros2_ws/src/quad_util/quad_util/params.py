@@ -1,146 +1,211 @@
-"""Parameters declared once, from a table, with descriptions and ranges.
+"""A node's config dataclasses as ROS 2 parameters: declared with full descriptors, validated
+on every set by the same checks and messages as at start-up, applied live through a hook.
 
-Each entry gives the name, the default, a description with units, and an optional numeric range
-or list of choices. Ranges go into the ParameterDescriptor (so `ros2 param describe` shows them
-and later sets are checked by rclpy) and are also checked at start-up, where an invalid value
-raises ``ParameterError`` naming the parameter and its allowed range instead of a bare rclpy
-error.
+    class PlantNode(Node):
+        def __init__(self):
+            super().__init__('plant')
+            self.params = LiveParameters(self, {'': PlantParameters}, validate=self._check,
+                                         apply=self._apply)
+            self.config = self.params['']          # a PlantParameters instance
 
-Dataclass configs of the pure cores become parameter tables with ``dataclass_params``, so
-gains are declared from the very fields the core reads (``ladrc.omega_o`` ...).
+The fields' ``quad_util.config.Setting`` metadata become the ParameterDescriptor
+(``ros2 param describe``): description with unit, ``floating_point_range``/``integer_range``
+for the bounds, ``additional_constraints`` for choices, strict bounds and array lengths,
+``read_only`` for READ_ONLY settings. Groups: prefix ``''`` declares ``<field>``, prefix
+``'ladrc'`` declares ``ladrc.<field>`` (the way ros2_controllers namespaces plug-in gains).
+
+One validation path, at start-up and for every later set:
+  1. rclpy applies the descriptor (type, closed range, read-only) and answers with its reason;
+  2. each changed field is checked against its Setting, under its parameter name;
+  3. the group's dataclass is rebuilt (its ``__post_init__``: cross-field rules), errors
+     prefixed with the group (``ladrc: ...``);
+  4. the node's ``validate(candidates)`` hook (e.g. a file that must load, a controller that
+     must build) raises ValueError to refuse.
+A start-up failure raises ParameterError with the same reason text a refused
+``ros2 param set`` returns. An accepted set calls ``apply(changes)`` from rclpy's post-set
+hook with the new configs; the node caches what its hot path needs (no parameter lookups
+there).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 
+from .config import READ_ONLY, Setting, SettingError, settings_of
+
+# rcl's integer parameters are int64; a bound-less side of a ranged integer ends here.
+_INT_LIMIT = 2 ** 63 - 1
+
 
 class ParameterError(ValueError):
-    """A parameter value outside its declared range or choices."""
+    """An invalid start-up configuration; the message is the reason a set would be refused with."""
+
+
+def descriptor(spec: Setting, default: Any) -> ParameterDescriptor:
+    """The ParameterDescriptor of one setting (``name`` is filled in by rclpy)."""
+    d = ParameterDescriptor(description=spec.full_description(), read_only=spec.change == READ_ONLY)
+    constraints = []
+    if spec.choices:
+        constraints.append('one of: ' + ', '.join(str(c) for c in spec.choices))
+    elif spec.gt is not None or spec.lt is not None:
+        constraints.append(spec.allowed())
+    scalar = default[0] if isinstance(default, (list, tuple)) and default else default
+    if isinstance(default, (list, tuple)):
+        if spec.length is not None:
+            constraints.append(f'exactly {spec.length} elements')
+        if spec.bounded:
+            constraints.append(f'each element {spec.allowed()}')
+    elif spec.bounded and not isinstance(scalar, bool):
+        if isinstance(scalar, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                         to_value=float(spec.high), step=0.0)]
+        elif isinstance(scalar, int):
+            low = -_INT_LIMIT if spec.low == -math.inf else math.ceil(spec.low)
+            high = _INT_LIMIT if spec.high == math.inf else math.floor(spec.high)
+            d.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    d.additional_constraints = '; '.join(constraints)
+    return d
+
+
+def to_parameter_value(value: Any) -> Any:
+    """A field value as rclpy takes it: tuples become lists of floats/ints/strings."""
+    if isinstance(value, tuple):
+        if not value:
+            raise TypeError('an empty array has no ROS parameter type; give the setting a non-empty default')
+        return [float(v) if isinstance(v, float) else v for v in value]
+    return value
+
+
+def to_field_value(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
 
 
 @dataclass(frozen=True)
-class Param:
-    name: str
-    default: Any
-    description: str
-    min: float | None = None
-    max: float | None = None
-    choices: tuple = ()
-    read_only: bool = False
+class Change:
+    """An accepted set: the group's config before and after, and the fields that changed."""
 
-    def allowed(self) -> str:
-        if self.choices:
-            return 'one of ' + ', '.join(repr(c) for c in self.choices)
-        lo = '-inf' if self.min is None else repr(self.min)
-        hi = 'inf' if self.max is None else repr(self.max)
-        return f'in [{lo}, {hi}]'
-
-    def check(self, value) -> None:
-        if self.choices and value not in self.choices:
-            raise ParameterError(f"parameter '{self.name}' = {value!r} is invalid: allowed values are "
-                                 f"{self.allowed()}")
-        values = value if isinstance(value, (list, tuple)) else [value]
-        for v in values:
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                continue
-            if isinstance(v, float) and not math.isfinite(v):
-                raise ParameterError(f"parameter '{self.name}' = {value!r} is not finite")
-            if (self.min is not None and v < self.min) or (self.max is not None and v > self.max):
-                raise ParameterError(f"parameter '{self.name}' = {value!r} is out of range: allowed "
-                                     f"{self.allowed()}")
-
-    def descriptor(self) -> ParameterDescriptor:
-        d = ParameterDescriptor(description=self.description, read_only=self.read_only)
-        if self.choices:
-            d.additional_constraints = 'one of: ' + ', '.join(str(c) for c in self.choices)
-        scalar = self.default
-        if isinstance(scalar, bool) or (self.min is None and self.max is None):
-            return d
-        lo = -math.inf if self.min is None else self.min
-        hi = math.inf if self.max is None else self.max
-        if isinstance(scalar, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-        elif isinstance(scalar, int):
-            int_lo = -(2 ** 62) if lo == -math.inf else int(lo)
-            int_hi = 2 ** 62 if hi == math.inf else int(hi)
-            d.integer_range = [IntegerRange(from_value=int_lo, to_value=int_hi, step=1)]
-        else:
-            d.additional_constraints = f'each element {self.allowed()}'
-        return d
+    prefix: str
+    old: Any
+    new: Any
+    fields: tuple[str, ...]
 
 
-def declare(node, table: list[Param]) -> dict[str, Any]:
-    """Declare every parameter of `table` on `node`; return {name: value} after overrides.
+class LiveParameters:
+    """The config dataclasses of a node, declared as parameters and kept in step with them.
 
-    Raises ParameterError for a start-up value outside its range/choices. Later
-    `ros2 param set` calls are validated by the same rules (the set is refused with the reason).
+    Args:
+        node: the rclpy Node.
+        groups: {prefix: config dataclass type}; ``''`` for the node's own settings.
+        validate: ``validate(candidates)`` with {prefix: config} after a proposed change
+            (every group, changed or not); raise ValueError to refuse with its message.
+        apply: ``apply(changes)`` with the list of :class:`Change` after a set was accepted.
+
+    Raises ParameterError at construction for an invalid start-up configuration.
     """
-    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-    by_name = {p.name: p for p in table}
-    values = {}
-    for p in table:
-        try:
-            value = node.declare_parameter(p.name, p.default, p.descriptor()).value
-        except InvalidParameterValueException:
-            raise ParameterError(f"parameter '{p.name}' is out of range: allowed {p.allowed()}") from None
-        except InvalidParameterTypeException as exc:
-            raise ParameterError(f"parameter '{p.name}' has the wrong type ({exc}); its default is "
-                                 f"{p.default!r}") from None
-        p.check(value)
-        values[p.name] = value
+    def __init__(self, node, groups: dict[str, type], validate: Callable[[dict], None] | None = None,
+                 apply: Callable[[list[Change]], None] | None = None):
+        from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-    def validate(params) -> SetParametersResult:
-        for param in params:
-            spec = by_name.get(param.name)
-            if spec is None:
-                continue
-            if spec.read_only:
-                return SetParametersResult(successful=False, reason=f"parameter '{param.name}' is read-only")
+        self._node = node
+        self._validate = validate
+        self._apply = apply
+        self._fields: dict[str, tuple[str, str, Setting]] = {}   # parameter name -> (prefix, field, spec)
+        self._quiet = False
+        self._accepted: list[Change] = []
+        values: dict[str, dict[str, Any]] = {}
+        for prefix, config_type in groups.items():
+            defaults = config_type()
+            values[prefix] = {}
+            for field, spec in settings_of(config_type).items():
+                name = f'{prefix}.{field}' if prefix else field
+                self._fields[name] = (prefix, field, spec)
+                default = to_parameter_value(getattr(defaults, field))
+                try:
+                    value = node.declare_parameter(name, default, descriptor(spec, default)).value
+                except InvalidParameterValueException as exc:
+                    # rclpy's own reason: the text a later `ros2 param set` of this value gets.
+                    raise ParameterError(exc.args[0].split('Reason: ', 1)[-1]) from None
+                except InvalidParameterTypeException as exc:
+                    raise ParameterError(f"parameter '{name}' has the wrong type: {exc.args[0]}") from None
+                values[prefix][field] = to_field_value(value)
+        self.configs: dict[str, Any] = {}
+        for prefix, config_type in groups.items():
             try:
-                spec.check(param.value)
-            except ParameterError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
+                self.configs[prefix] = self._build(prefix, config_type(), values[prefix])
+            except ValueError as exc:
+                raise ParameterError(str(exc)) from None
+        if validate is not None:
+            try:
+                validate(dict(self.configs))
+            except ValueError as exc:
+                raise ParameterError(str(exc)) from None
+        node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._on_post_set)
+
+    def __getitem__(self, prefix: str):
+        return self.configs[prefix]
+
+    def _build(self, prefix: str, base, fields: dict[str, Any]):
+        """``base`` with ``fields`` replaced; ValueError with the reason a set is refused with."""
+        for field, value in fields.items():
+            name = f'{prefix}.{field}' if prefix else field
+            self._fields[name][2].check(name, value)
+        try:
+            return dataclasses.replace(base, **fields)
+        except SettingError as exc:
+            raise ValueError(f'{prefix}.{exc}' if prefix else str(exc)) from None
+        except ValueError as exc:
+            raise ValueError(f'{prefix}: {exc}' if prefix else str(exc)) from None
+
+    def _on_set(self, parameters) -> SetParametersResult:
+        self._accepted = []
+        if self._quiet:
+            return SetParametersResult(successful=True)
+        by_group: dict[str, dict[str, Any]] = {}
+        for p in parameters:
+            if p.name in self._fields:
+                prefix, field, _ = self._fields[p.name]
+                by_group.setdefault(prefix, {})[field] = to_field_value(p.value)
+        if not by_group:
+            return SetParametersResult(successful=True)
+        candidates = dict(self.configs)
+        changes = []
+        try:
+            for prefix, fields in by_group.items():
+                old = self.configs[prefix]
+                candidates[prefix] = new = self._build(prefix, old, fields)
+                changed = tuple(f for f in fields if getattr(old, f) != getattr(new, f))
+                changes.append(Change(prefix, old, new, changed))
+            if self._validate is not None:
+                self._validate(candidates)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._accepted = changes
         return SetParametersResult(successful=True)
 
-    node.add_on_set_parameters_callback(validate)
-    return values
+    def _on_post_set(self, parameters) -> None:
+        changes, self._accepted = self._accepted, []
+        if self._quiet or not changes:
+            return
+        for change in changes:
+            self.configs[change.prefix] = change.new
+        if self._apply is not None:
+            self._apply([c for c in changes if c.fields])
 
+    def record(self, name: str, value: Any) -> None:
+        """Show a value the node chose itself (e.g. a scheduled controller switch) as the
+        parameter's value, without validating or applying it again."""
+        from rclpy.parameter import Parameter
 
-def dataclass_params(prefix: str, config, ranges: dict[str, tuple] | None = None,
-                     descriptions: dict[str, str] | None = None) -> list[Param]:
-    """Parameters `<prefix>.<field>` for every scalar/sequence field of a config dataclass.
-
-    `ranges` maps field names to (min, max); `descriptions` to text (the field's name otherwise).
-    Tuples become lists (ROS array parameters); None-valued fields are skipped.
-    """
-    ranges = ranges or {}
-    descriptions = descriptions or {}
-    out = []
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        if value is None or dataclasses.is_dataclass(value):
-            continue
-        if isinstance(value, tuple):
-            value = [float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v for v in value]
-        lo, hi = ranges.get(f.name, (None, None))
-        out.append(Param(f'{prefix}.{f.name}', value, descriptions.get(f.name, f.name.replace('_', ' ')),
-                         min=lo, max=hi))
-    return out
-
-
-def dataclass_from_params(config_type, prefix: str, values: dict[str, Any], base=None):
-    """Build `config_type` from declared values `<prefix>.<field>` (lists back to tuples)."""
-    base = config_type() if base is None else base
-    changes = {}
-    for f in dataclasses.fields(config_type):
-        key = f'{prefix}.{f.name}'
-        if key in values:
-            v = values[key]
-            changes[f.name] = tuple(v) if isinstance(v, list) else v
-    return dataclasses.replace(base, **changes)
+        prefix, field, _ = self._fields[name]
+        self._quiet = True
+        try:
+            self._node.set_parameters([Parameter(name, value=to_parameter_value(value))])
+        finally:
+            self._quiet = False
+        self.configs[prefix] = dataclasses.replace(self.configs[prefix], **{field: to_field_value(value)})

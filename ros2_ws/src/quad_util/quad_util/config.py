@@ -1,0 +1,144 @@
+"""Typed settings: dataclass fields that carry their unit, description, range or choices, and
+when a change takes effect. Pure Python (no ROS), so the cores validate themselves with it.
+
+    @dataclass(frozen=True)
+    class Gains:
+        kp: float = setting(2.0, 'position gain', '1/s^2', gt=0.0)
+        mode: str = setting('fast', 'update mode', choices=('fast', 'exact'))
+        rate_hz: float = setting(250.0, 'loop rate', 'Hz', ge=1.0, le=5000.0, change=READ_ONLY)
+
+        def __post_init__(self):
+            check_settings(self)          # every field against its own metadata
+
+The same metadata is what ``quad_util.params`` turns into ROS parameter descriptors
+(``ros2 param describe`` shows the range, the choices and read-only), so a core's limits and
+its node's parameter ranges are one set of numbers.
+
+``change`` says when a new value takes effect on a running node:
+  ``LIVE``       at once (the node applies it at its next step);
+  ``ON_RESET``   accepted now, applied at the next reset of the run (said in the description);
+  ``READ_ONLY``  only at start-up (lockstep, rates, files): a set is refused.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+LIVE = 'live'
+ON_RESET = 'on_reset'
+READ_ONLY = 'read_only'
+CHANGES = (LIVE, ON_RESET, READ_ONLY)
+
+#: Key of the Setting in a dataclass field's metadata.
+METADATA_KEY = 'setting'
+
+
+class SettingError(ValueError):
+    """A value outside its setting's range or choices; the message names the setting."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """What a field means and allows. Bounds: ``ge``/``le`` inclusive, ``gt``/``lt`` exclusive;
+    ``length``: exact element count of an array value; ``choices``: the allowed values."""
+
+    description: str
+    unit: str = ''
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+    lt: float | None = None
+    choices: tuple = ()
+    length: int | None = None
+    change: str = LIVE
+
+    def __post_init__(self) -> None:
+        if self.change not in CHANGES:
+            raise ValueError(f'change must be one of {CHANGES}, got {self.change!r}')
+        if self.ge is not None and self.gt is not None or self.le is not None and self.lt is not None:
+            raise ValueError('give at most one lower (ge or gt) and one upper (le or lt) bound')
+
+    # --- bounds as a closed interval (what a ROS range can say) and the strict parts -------------
+    @property
+    def low(self) -> float:
+        return self.ge if self.ge is not None else self.gt if self.gt is not None else -math.inf
+
+    @property
+    def high(self) -> float:
+        return self.le if self.le is not None else self.lt if self.lt is not None else math.inf
+
+    @property
+    def bounded(self) -> bool:
+        return math.isfinite(self.low) or math.isfinite(self.high)
+
+    def allowed(self) -> str:
+        """The constraint in words: "one of 'a', 'b'", "> 0", "in [1.0, 5000.0]"."""
+        if self.choices:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        parts = []
+        if self.gt is not None:
+            parts.append(f'> {self.gt!r}')
+        if self.lt is not None:
+            parts.append(f'< {self.lt!r}')
+        if parts and (self.ge is None and self.le is None):
+            return ' and '.join(parts)
+        lo = '(' if self.gt is not None else '['
+        hi = ')' if self.lt is not None else ']'
+        low = '-inf' if self.low == -math.inf else repr(self.low)
+        high = 'inf' if self.high == math.inf else repr(self.high)
+        return f'in {lo}{low}, {high}{hi}'
+
+    def full_description(self) -> str:
+        """Description with the unit and, unless live, when a change applies."""
+        text = self.description + (f' [{self.unit}]' if self.unit and self.unit not in ('-', '1') else '')
+        if self.change == ON_RESET:
+            text += ' (a change applies at the next reset)'
+        elif self.change == READ_ONLY:
+            text += ' (read-only: set at start-up)'
+        return text
+
+    def check(self, name: str, value: Any) -> None:
+        """Raise SettingError naming ``name`` unless ``value`` is allowed."""
+        if self.choices:
+            if value not in self.choices:
+                raise SettingError(f"{name} = {value!r} is invalid: allowed values are {self.allowed()}")
+            return
+        if self.length is not None and isinstance(value, (list, tuple)) and len(value) != self.length:
+            raise SettingError(f'{name} = {_show(value)} must have {self.length} elements, got {len(value)}')
+        for v in value if isinstance(value, (list, tuple)) else (value,):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            if not math.isfinite(v):
+                raise SettingError(f'{name} = {_show(value)} is not finite')
+            if (self.ge is not None and v < self.ge or self.gt is not None and v <= self.gt
+                    or self.le is not None and v > self.le or self.lt is not None and v >= self.lt):
+                raise SettingError(f'{name} = {_show(value)} is out of range: allowed {self.allowed()}')
+
+
+def _show(value) -> str:
+    return repr(list(value)) if isinstance(value, tuple) else repr(value)
+
+
+def setting(default, description: str, unit: str = '', *, ge=None, gt=None, le=None, lt=None,
+            choices=(), length=None, change: str = LIVE):
+    """A dataclass field with its Setting (see the module docstring)."""
+    spec = Setting(description, unit, ge, gt, le, lt, tuple(choices), length, change)
+    if isinstance(default, list):
+        raise TypeError('use a tuple default for an array setting (dataclass fields must be immutable)')
+    return dataclasses.field(default=default, metadata={METADATA_KEY: spec})
+
+
+def settings_of(config_type) -> dict[str, Setting]:
+    """{field name: Setting} of a dataclass (type or instance), in field order; fields without
+    a Setting are left out."""
+    return {f.name: f.metadata[METADATA_KEY] for f in dataclasses.fields(config_type)
+            if METADATA_KEY in f.metadata}
+
+
+def check_settings(config, prefix: str = '') -> None:
+    """Check every field of ``config`` against its Setting; SettingError names the first bad one
+    as ``<prefix><field>``. Cores call it first thing in ``__post_init__``."""
+    for name, spec in settings_of(config).items():
+        spec.check(prefix + name, getattr(config, name))
