@@ -124,18 +124,32 @@ step "colcon build of ros2_ws"
 # shellcheck disable=SC1091
 source "$ROOT/scripts/env_common.sh"
 cd "$WS"
-build_args=(build --symlink-install --event-handlers console_cohesion- console_stderr-
-            --cmake-args -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release)
+build_args=(build --symlink-install --event-handlers console_cohesion- console_stderr-)
+# ros2_ws/src/tf2_msgs stands in for ROS's tf2_msgs, which the PyPI wheels lack; where an
+# installed ROS 2 (apt: /opt/ros/jazzy) provides the real one, that one is used and ours skipped.
+skipped=()
+IFS=: read -r -a prefixes <<< "${AMENT_PREFIX_PATH:-}"
+for prefix in "${prefixes[@]}"; do
+  case "$prefix" in "$WS/install"|"$WS/install/"*|"") continue ;; esac
+  if [ -f "$prefix/share/ament_index/resource_index/packages/tf2_msgs" ]; then
+    skipped+=(tf2_msgs); build_args+=(--packages-skip tf2_msgs); break
+  fi
+done
+build_args+=(--cmake-args -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release)
 run_logged "$LOGS/colcon.log" "$VENV/bin/colcon" "${build_args[@]}" \
   || fail "colcon build failed (log: $LOGS/colcon.log; per-package logs under $WS/log/latest_build)"
 # Every package of the workspace must be in the install space (a stale install folder of a
 # package that no longer exists does not count).
 packages=()
-for xml in "$WS"/src/*/package.xml; do packages+=("$(basename "$(dirname "$xml")")"); done
+for xml in "$WS"/src/*/package.xml; do
+  pkg=$(basename "$(dirname "$xml")")
+  case " ${skipped[*]:-} " in *" $pkg "*) continue ;; esac
+  packages+=("$pkg")
+done
 not_built=()
 for pkg in "${packages[@]}"; do
   [ -f "$WS/install/$pkg/share/ament_index/resource_index/packages/$pkg" ] || not_built+=("$pkg")
 done
 [ ${#not_built[@]} -eq 0 ] || fail "colcon build left out ${not_built[*]} (log: $LOGS/colcon.log)"
-done_step "built ${#packages[@]} packages: ${packages[*]}"
+done_step "built ${#packages[@]} packages: ${packages[*]}${skipped[*]:+ (skipped ${skipped[*]}: an installed ROS 2 provides it)}"
 echo "[setup] ready: source scripts/env.sh for a shell with ros2, rclpy and quad_msgs"

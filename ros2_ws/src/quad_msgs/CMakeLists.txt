@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimStatus.msg"
   "msg/Obstacle.msg"
   "msg/Pulse.msg"
+  "msg/ControllerSwitch.msg"
   "srv/InjectDisturbance.srv"
   "srv/PlanPath.srv"
   "srv/ResetSim.srv"

@@ -9,7 +9,8 @@ bool started                    # false until the `start` service is called (aut
 bool finished                   # reached stop_time: no further steps until reset
 bool crashed                    # latched until reset
 string crash_reason             # empty unless crashed
-uint64 rejected_commands        # commands rejected (non-finite, wrong step) since start
+uint64 rejected_commands        # commands rejected (non-finite, unreadable, wrong step) since start
+uint64 stale_commands           # answers to odometry from before the last reset, ignored
 uint64 saturated_commands       # commands limited by the rotor speed bounds since start
 uint32 odom_subscribers         # subscriptions matched to odom (the controller, a recorder, ...)
 uint32 cmd_publishers           # publishers matched to cmd
