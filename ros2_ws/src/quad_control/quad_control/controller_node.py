@@ -1,16 +1,25 @@
 """`ros2 run quad_control controller --ros-args -p controller_type:=ladrc`: a flight controller node.
 
 Topics (relative names):
-  sub  odom            nav_msgs/Odometry          from the plant (pose world ENU, twist base_link FLU)
-  sub  path            nav_msgs/Path              reference path (transient-local), with reference:=path
-  pub  cmd             quad_msgs/ThrustTorque     one command per odometry step, answering that step
-  pub  reference       geometry_msgs/PoseStamped  the reference pose tracked at this step
-  pub  tracking_error  geometry_msgs/Vector3Stamped  reference - measured position, world ENU, m
+  sub  odom               nav_msgs/Odometry          from the plant (pose world ENU, twist base_link FLU)
+  sub  path               nav_msgs/Path              reference path (transient-local), used with reference:=path
+  pub  cmd                quad_msgs/ThrustTorque     one command per odometry step, answering that step
+  pub  reference          geometry_msgs/PoseStamped  the reference pose tracked at this step
+  pub  tracking_error     geometry_msgs/Vector3Stamped  reference - measured position, world ENU, m
+  pub  controller_switch  quad_msgs/ControllerSwitch  latched: each change of the flying law or its gains
 
 Lockstep: each odometry message at stamp k*T (T = 1 / control_rate_hz) is answered by exactly one
 command with ``step = k`` and the same stamp; a repeated odometry for a step already answered is
 ignored, and a step counter going backwards (plant reset) resets the controller. The control law
 is the pure core (quad_control.registry); this node only converts messages.
+
+Parameters (``ros2 param describe /controller <name>``): ``controller_type`` and every gain
+(``pid.*``, ``lqr.*``, ``ladrc.*``, the cores' config fields with their ranges) are live: a set
+is validated like a start-up value and, for the flying law, takes effect at the next step with
+bumpless transfer (``controller.initialize`` from the state and the last command), logged and
+published on ``controller_switch``. ``switch_schedule`` switches by simulated time, which keeps
+lockstep runs bit-identical. The reference (``reference``, ``yaw``, ``spiral.*``, ``hover.*``,
+``step.*``) applies at the next reset; ``control_rate_hz`` and ``vehicle_file`` are read-only.
 
 Safety: odometry containing NaN/inf never reaches the control law: the answer is the level,
 hover-thrust failsafe; bytes that are no readable Odometry are counted, logged and ignored. With no odometry for ``odom_timeout`` s of wall time the node warns and
@@ -21,90 +30,189 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
-from quad_msgs.msg import ThrustTorque
+from quad_msgs.msg import ControllerSwitch, ThrustTorque
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from quad_util.cdr import read_odometry, read_raw
+from quad_util.config import ON_RESET, READ_ONLY, check_settings, setting
 from quad_util.executor import HotPathExecutor
-from quad_util.node import ThrottledWarning, run_node
-from quad_util.params import Param, ParameterError, declare
+from quad_util.node import ThrottledWarning, frame_prefix, run_node
+from quad_util.params import LiveParameters
 from quad_util.qos import LATCHED_QOS, LOCKSTEP_QOS, STREAM_QOS
 from rclpy.node import Node
 
 from .references import Hover, PathReference, Spiral, SpiralConfig, Step
-from .registry import CONTROLLERS, config_from_parameters, make_controller, parameter_table
+from .registry import CONFIGS, CONTROLLERS, make_controller
 
 REFERENCES = ('spiral', 'hover', 'step', 'path')
+CONTROLLER_TYPES = tuple(sorted(CONTROLLERS))
 _SPIRAL = SpiralConfig()
 
-PARAMETERS = [
-    Param('controller_type', 'ladrc', 'control law', choices=tuple(sorted(CONTROLLERS))),
-    Param('control_rate_hz', 250.0, 'Hz, must equal the plant control_rate_hz (lockstep period)',
-          min=1.0, max=5000.0),
-    Param('vehicle_file', '', 'vehicle YAML for the nominal model; empty = the packaged default'),
-    Param('reference', 'spiral', 'what to track', choices=REFERENCES),
-    Param('spiral.radius', _SPIRAL.radius, 'm, spiral radius', min=0.1, max=1000.0),
-    Param('spiral.turns', _SPIRAL.turns, 'spiral revolutions', min=0.1, max=100.0),
-    Param('spiral.z_start', _SPIRAL.z_start, 'm, spiral start altitude', min=0.0, max=10000.0),
-    Param('spiral.z_end', _SPIRAL.z_end, 'm, spiral end altitude', min=0.0, max=10000.0),
-    Param('spiral.duration', _SPIRAL.duration, 's, spiral duration incl. ramps', min=1.0, max=1e5),
-    Param('spiral.ramp_time', _SPIRAL.ramp_time, 's, speed ramp at each end', min=0.0, max=1e4),
-    Param('spiral.center', [float(c) for c in _SPIRAL.center], 'm, (x, y) of the spiral axis'),
-    Param('hover.position', [0.0, 0.0, 1.0], 'm, world ENU hover point (reference:=hover)'),
-    Param('step.initial', [0.0, 0.0, 1.0], 'm, position before the step (reference:=step)'),
-    Param('step.final', [1.0, 0.0, 1.0], 'm, position after the step'),
-    Param('step.time', 1.0, 's, time of the step', min=0.0, max=1e5),
-    Param('yaw', 0.0, 'rad, reference heading', min=-math.pi, max=math.pi),
-    Param('path.max_speed', 8.0, 'm/s, speed limit of the path time parametrisation', min=0.1, max=100.0),
-    Param('path.max_acceleration', 3.0, 'm/s^2, acceleration limit along the path', min=0.1, max=50.0),
-    Param('odom_timeout', 0.5, 's wall, odometry silence before the failsafe', min=0.01, max=60.0),
-    Param('failsafe_rate_hz', 20.0, 'Hz wall, failsafe command rate while odometry is stale',
-          min=1.0, max=1000.0),
-]
+
+def parse_schedule(text: str) -> tuple[tuple[float, str], ...]:
+    """``'8.0:lqr, 16.0:pid'`` -> ((8.0, 'lqr'), (16.0, 'pid')): switch times (s of simulated
+    time, increasing, >= 0) and controller types. ValueError says what is wrong."""
+    entries = []
+    for item in (part.strip() for part in text.split(',')):
+        if not item:
+            continue
+        when, sep, kind = item.partition(':')
+        try:
+            t = float(when)
+        except ValueError:
+            raise ValueError(f"switch_schedule entry {item!r}: expected 'time:controller' with the time in s")\
+                from None
+        if not sep or kind.strip() not in CONTROLLERS:
+            raise ValueError(f"switch_schedule entry {item!r}: the controller must be one of "
+                             f"{', '.join(CONTROLLER_TYPES)}")
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ValueError(f'switch_schedule entry {item!r}: the time must be finite and >= 0 s')
+        if entries and t <= entries[-1][0]:
+            raise ValueError(f'switch_schedule entry {item!r}: times must increase')
+        entries.append((t, kind.strip()))
+    return tuple(entries)
 
 
-def gain_parameters() -> list[Param]:
-    """Every controller's gains as `<type>.<field>`, from the core's config dataclasses."""
-    table = []
-    for name in sorted(CONTROLLERS):
-        for spec in parameter_table(name):
-            default = spec.default
-            if isinstance(default, tuple):
-                default = [float(v) for v in default]
-            unit = f' [{spec.unit}]' if spec.unit else ''
-            table.append(Param(spec.key, default, f'{spec.description}{unit}'.strip()))
-    return table
+@dataclass(frozen=True)
+class ControllerParameters:
+    """The controller node's own parameters (the gains are the core configs, ``<type>.<field>``)."""
+
+    controller_type: str = setting('ladrc', 'control law flown; a change switches at the next step, '
+                                   'bumplessly (integrators and observers from the state and the last '
+                                   'command)', choices=CONTROLLER_TYPES)
+    switch_schedule: str = setting('', "switches by simulated time, 'time:controller, ...' (e.g. "
+                                   "'8.0:lqr, 16.0:pid'), taken at the first step stamped at or after each "
+                                   "time, so lockstep runs stay bit-identical; restarts at a plant reset "
+                                   'from the controller_type it began with', 's')
+    control_rate_hz: float = setting(250.0, 'must equal the plant control_rate_hz (lockstep period)', 'Hz',
+                                     ge=1.0, le=5000.0, change=READ_ONLY)
+    vehicle_file: str = setting('', 'vehicle YAML for the nominal model; empty = the packaged default',
+                                change=READ_ONLY)
+    reference: str = setting('spiral', 'what to track', choices=REFERENCES, change=ON_RESET)
+    yaw: float = setting(0.0, 'reference heading', 'rad', ge=-math.pi, le=math.pi, change=ON_RESET)
+    odom_timeout: float = setting(0.5, 'wall-clock odometry silence before the failsafe', 's',
+                                  ge=0.01, le=60.0)
+    failsafe_rate_hz: float = setting(20.0, 'failsafe command rate (wall clock) while odometry is stale',
+                                      'Hz', ge=1.0, le=1000.0)
+
+    def __post_init__(self):
+        check_settings(self)
+        parse_schedule(self.switch_schedule)
+
+    @property
+    def schedule(self) -> tuple[tuple[float, str], ...]:
+        return parse_schedule(self.switch_schedule)
+
+
+@dataclass(frozen=True)
+class SpiralParameters:
+    radius: float = setting(_SPIRAL.radius, 'spiral radius', 'm', ge=0.1, le=1000.0, change=ON_RESET)
+    turns: float = setting(_SPIRAL.turns, 'spiral revolutions', ge=0.1, le=100.0, change=ON_RESET)
+    z_start: float = setting(_SPIRAL.z_start, 'spiral start altitude', 'm', ge=0.0, le=10000.0,
+                             change=ON_RESET)
+    z_end: float = setting(_SPIRAL.z_end, 'spiral end altitude', 'm', ge=0.0, le=10000.0, change=ON_RESET)
+    duration: float = setting(_SPIRAL.duration, 'spiral duration incl. ramps', 's', ge=1.0, le=1e5,
+                              change=ON_RESET)
+    ramp_time: float = setting(_SPIRAL.ramp_time, 'speed ramp at each end', 's', ge=0.0, le=1e4,
+                               change=ON_RESET)
+    center: tuple = setting(tuple(float(c) for c in _SPIRAL.center), '(x, y) of the spiral axis', 'm',
+                            length=2, change=ON_RESET)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class HoverParameters:
+    position: tuple = setting((0.0, 0.0, 1.0), 'world ENU hover point (reference:=hover)', 'm', length=3,
+                              change=ON_RESET)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class StepParameters:
+    initial: tuple = setting((0.0, 0.0, 1.0), 'position before the step (reference:=step)', 'm', length=3,
+                             change=ON_RESET)
+    final: tuple = setting((1.0, 0.0, 1.0), 'position after the step', 'm', length=3, change=ON_RESET)
+    time: float = setting(1.0, 'time of the step', 's', ge=0.0, le=1e5, change=ON_RESET)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class PathParameters:
+    max_speed: float = setting(8.0, 'speed limit of the path time parametrisation (applies to the next '
+                               'path received)', 'm/s', ge=0.1, le=100.0)
+    max_acceleration: float = setting(3.0, 'acceleration limit along the path (applies to the next path '
+                                      'received)', 'm/s^2', ge=0.1, le=50.0)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
+#: Parameter groups: prefix -> config dataclass (the gains are the cores' own configs).
+GROUPS = {'': ControllerParameters, 'spiral': SpiralParameters, 'hover': HoverParameters,
+          'step': StepParameters, 'path': PathParameters, **CONFIGS}
+_REFERENCE_GROUPS = ('spiral', 'hover', 'step')
+
+
+def reference_from(configs: dict):
+    """The reference trajectory the parameters describe (None for reference:=path)."""
+    node = configs['']
+    yaw = node.yaw
+    if node.reference == 'spiral':
+        c = configs['spiral']
+        return Spiral(SpiralConfig(radius=c.radius, turns=c.turns, z_start=c.z_start, z_end=c.z_end,
+                                   duration=c.duration, ramp_time=c.ramp_time, center=tuple(c.center),
+                                   yaw=yaw))
+    if node.reference == 'hover':
+        return Hover(configs['hover'].position, yaw)
+    if node.reference == 'step':
+        c = configs['step']
+        return Step(c.initial, c.final, step_time=c.time, yaw=yaw)
+    return None
 
 
 class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-        self.p = p = declare(self, PARAMETERS + gain_parameters())
-        self.kind = p['controller_type']
-        self.period_ns = round(1e9 / p['control_rate_hz'])
-        try:
-            vehicle = load_vehicle(p['vehicle_file'] or None).nominal()
-            config = config_from_parameters(self.kind, {k: tuple(v) if isinstance(v, list) else v
-                                                        for k, v in p.items() if k.startswith(self.kind + '.')})
-            self.controller = make_controller(self.kind, vehicle, p['control_rate_hz'], config)
-            self.reference = None if p['reference'] == 'path' else self._parameter_reference(p)
-        except (OSError, ValueError) as exc:
-            raise ParameterError(str(exc)) from None
+        self.vehicle = None
+        self._built: dict = {}          # controller type -> (config, controller) prepared by validation
+        self._pending_reference = None
+        self.params = LiveParameters(self, GROUPS, validate=self._validate, apply=self._apply)
+        p = self.params['']
+        self.kind = p.controller_type
+        self.period_ns = round(1e9 / p.control_rate_hz)
+        self.controller = self._controller(self.kind)
+        self._reference_mode = p.reference
+        self._path_points = None
+        self.reference = reference_from(self.params.configs)
+        self._schedule = p.schedule
+        self._schedule_base = self.kind
+        self._next_switch = 0
+        self._next_switch_time = self._schedule[0][0] if self._schedule else math.inf
+        self._pending = None            # (controller, type, reason, changed) taken over at the next step
+        self.last_command = None        # WrenchCommand answering the last step
 
+        prefix = frame_prefix(self.get_namespace())
         self.cmd_pub = self.create_publisher(ThrustTorque, 'cmd', STREAM_QOS)
         self.ref_pub = self.create_publisher(PoseStamped, 'reference', STREAM_QOS)
         self.err_pub = self.create_publisher(Vector3Stamped, 'tracking_error', STREAM_QOS)
-        self._make_messages()
+        self.switch_pub = self.create_publisher(ControllerSwitch, 'controller_switch', LATCHED_QOS)
+        self._make_messages(prefix)
         # Raw: the loop reads the 13 numbers it needs straight from the CDR bytes (quad_util.cdr).
         self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, LOCKSTEP_QOS, raw=True)
-        if p['reference'] == 'path':
-            self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
-        self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
+        self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
+        self._watchdog_timer = self.create_timer(1.0 / p.failsafe_rate_hz, self._watchdog)
 
         self.last_step = -1
         self.path_t0 = None   # s, simulated time the current path's clock started
@@ -116,36 +224,131 @@ class ControllerNode(Node):
         self.invalid_odom = 0
         self._warn = ThrottledWarning(self.get_logger())
         self._said_waiting_for_path = False
-        self.get_logger().info(f'controller ready: {self.kind} at {p["control_rate_hz"]:g} Hz, '
-                               f'reference {p["reference"]}'
-                               + ('' if self.reference is None else f' ({self.reference.duration:g} s)'))
+        self.get_logger().info(f'controller ready: {self.kind} at {p.control_rate_hz:g} Hz, '
+                               f'reference {p.reference}'
+                               + ('' if self.reference is None else f' ({self.reference.duration:g} s)')
+                               + (f', switch schedule {p.switch_schedule}' if self._schedule else ''))
 
-    @staticmethod
-    def _parameter_reference(p):
-        yaw = p['yaw']
-        if p['reference'] == 'spiral':
-            return Spiral(SpiralConfig(radius=p['spiral.radius'], turns=p['spiral.turns'],
-                                       z_start=p['spiral.z_start'], z_end=p['spiral.z_end'],
-                                       duration=p['spiral.duration'], ramp_time=p['spiral.ramp_time'],
-                                       center=tuple(p['spiral.center']), yaw=yaw))
-        if p['reference'] == 'hover':
-            return Hover(p['hover.position'], yaw)
-        return Step(p['step.initial'], p['step.final'], step_time=p['step.time'], yaw=yaw)
+    # --- parameters -----------------------------------------------------------------------
+    def _controller(self, kind: str, configs: dict | None = None):
+        """The controller of type ``kind`` for ``configs`` (built once per config)."""
+        configs = self.params.configs if configs is None else configs
+        config = configs[kind]
+        built = self._built.get(kind)
+        if built is None or built[0] != config:
+            if self.vehicle is None:
+                self.vehicle = load_vehicle(configs[''].vehicle_file or None).nominal()
+            built = (config, make_controller(kind, self.vehicle, configs[''].control_rate_hz, config))
+            self._built[kind] = built
+        return built[1]
+
+    def _validate(self, configs: dict) -> None:
+        """Refuse what could not fly: a vehicle file that does not load, a law that does not
+        build (e.g. LQR weights without a solution), a reference that cannot be made."""
+        try:
+            node = configs['']
+            needed = {node.controller_type, *(kind for _, kind in node.schedule)}
+            for kind in needed:
+                self._controller(kind, configs)
+            reference_from(configs)
+        except OSError as exc:
+            raise ValueError(str(exc)) from None
+
+    def _apply(self, changes) -> None:
+        configs = self.params.configs
+        node = configs['']
+        changed = {(c.prefix, f) for c in changes for f in c.fields}
+        names = sorted(f'{prefix}.{f}' if prefix else f for prefix, f in changed)
+        if ('', 'controller_type') in changed:
+            self._pending = (self._controller(node.controller_type), node.controller_type, 'parameter', names)
+        elif any(prefix == self.kind for prefix, _ in changed):
+            self._pending = (self._controller(self.kind), self.kind, 'gains', names)
+        if ('', 'switch_schedule') in changed:
+            self._set_schedule(node.schedule, self.last_stamp_ns)
+        if any(prefix in _REFERENCE_GROUPS or (prefix, f) in {('', 'reference'), ('', 'yaw')}
+               for prefix, f in changed):
+            self._pending_reference = (node.reference, reference_from(configs))
+            self.get_logger().info(f'{", ".join(names)}: the new reference applies at the next reset')
+        if ('', 'failsafe_rate_hz') in changed:
+            self.destroy_timer(self._watchdog_timer)
+            self._watchdog_timer = self.create_timer(1.0 / node.failsafe_rate_hz, self._watchdog)
+
+    def _set_schedule(self, schedule, stamp_ns) -> None:
+        self._schedule = schedule
+        self._schedule_base = self.kind
+        t = -math.inf if stamp_ns is None else stamp_ns * 1e-9
+        self._next_switch = next((i for i, (when, _) in enumerate(schedule) if when > t), len(schedule))
+        self._next_switch_time = (schedule[self._next_switch][0] if self._next_switch < len(schedule)
+                                  else math.inf)
+
+    def _take_over(self, step: int, stamp, t: float, state, reference) -> None:
+        """Install the pending controller at this step, bumplessly from the last command."""
+        controller, kind, reason, changed = self._pending
+        self._pending = None
+        previous = self.kind
+        bumpless = state is not None and self.last_command is not None
+        if bumpless:
+            controller.initialize(t, state, reference, self.last_command)
+        else:
+            controller.reset()
+        self.controller, self.kind = controller, kind
+        msg = ControllerSwitch(step=step, from_controller=previous, to_controller=kind, reason=reason,
+                               changed=list(changed), bumpless=bumpless)
+        msg.header.stamp = stamp
+        msg.header.frame_id = self._cmd.header.frame_id
+        self.switch_pub.publish(msg)
+        what = f'{previous} -> {kind}' if kind != previous else f'{kind} with new gains'
+        self.get_logger().info(f'switched {what} at step {step} (t = {t:.3f} s, {reason}: '
+                               f'{", ".join(changed)}), '
+                               + ('bumpless from the last command' if bumpless else 'from rest'))
+
+    def _scheduled_switch(self) -> None:
+        when, kind = self._schedule[self._next_switch]
+        self._next_switch += 1
+        self._next_switch_time = (self._schedule[self._next_switch][0]
+                                  if self._next_switch < len(self._schedule) else math.inf)
+        if kind != self.kind:
+            self._pending = (self._controller(kind), kind, 'schedule', [f'switch_schedule@{when:g}s'])
+            self.params.record('controller_type', kind)
+
+    def _on_reset(self, step: int) -> None:
+        self.get_logger().info(f'plant reset detected (step {self.last_step} -> {step}): resetting '
+                               'the controller')
+        if self._pending_reference is not None:
+            (self._reference_mode, self.reference), self._pending_reference = self._pending_reference, None
+            self.get_logger().info('the new reference parameters apply from this reset on')
+            if self._reference_mode == 'path' and self._path_points is not None:
+                self._follow_path(self._path_points)
+        if self._schedule and self._schedule_base != self.kind:
+            self._pending = None
+            self.controller, self.kind = self._controller(self._schedule_base), self._schedule_base
+            self.params.record('controller_type', self.kind)
+        self._next_switch = 0
+        self._next_switch_time = self._schedule[0][0] if self._schedule else math.inf
+        self.controller.reset()
+        self.last_command = None
+        if isinstance(self.reference, PathReference):
+            self.path_t0 = None
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_path(self, msg: Path) -> None:
         points = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z] for ps in msg.poses])
+        self._path_points = points
+        if self._reference_mode == 'path':
+            self._follow_path(points)
+
+    def _follow_path(self, points) -> None:
+        limits, yaw = self.params['path'], self.params[''].yaw
         try:
-            reference = PathReference(points, self.p['path.max_speed'], self.p['path.max_acceleration'],
-                                      yaw=self.p['yaw'])
+            reference = PathReference(points, limits.max_speed, limits.max_acceleration, yaw=yaw)
         except ValueError as exc:
-            self.get_logger().error(f'path refused ({len(msg.poses)} poses): {exc}')
+            self.get_logger().error(f'path refused ({len(points)} poses): {exc}')
             return
         self.reference = reference
         # The path's clock starts at the next step answered.
         self.path_t0 = None
         self.get_logger().info(f'tracking a path of {reference.length:.1f} m in {reference.duration:.1f} s '
-                               f'(max {self.p["path.max_speed"]:g} m/s, {self.p["path.max_acceleration"]:g} m/s^2)')
+                               f'(max {limits.max_speed:g} m/s, {limits.max_acceleration:g} m/s^2)')
 
     def _on_odom(self, data: bytes) -> None:
         self.last_odom_wall = time.monotonic()
@@ -162,11 +365,7 @@ class ControllerNode(Node):
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
             return  # a re-sent odometry for a step already answered
         if step < self.last_step:
-            self.get_logger().info(f'plant reset detected (step {self.last_step} -> {step}): resetting '
-                                   'the controller')
-            self.controller.reset()
-            if isinstance(self.reference, PathReference):
-                self.path_t0 = None
+            self._on_reset(step)
         if self.reference is None:
             if not self._said_waiting_for_path:
                 self._said_waiting_for_path = True
@@ -179,12 +378,17 @@ class ControllerNode(Node):
             self.path_t0 = t
         reference = self._reference_at(stamp_ns)
         state = self._state(values)
+        if t >= self._next_switch_time:
+            self._scheduled_switch()
+        if self._pending is not None:
+            self._take_over(step, stamp, t, state, reference)
         if state is None:
             command = self.controller.safe_command()
             self._invalid(f'non-finite odometry at step {step}: sending the level hover failsafe',
                           'non-finite')
         else:
             command = self.controller.update(t, state, reference)
+        self.last_command = command
         self._publish(step, stamp, command, reference, state)
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
@@ -223,10 +427,10 @@ class ControllerNode(Node):
         return QuadState.from_vector((px, py, pz, *velocity_world, *q, wx, wy, wz, 0.0, 0.0, 0.0, 0.0))
 
     # --- outputs --------------------------------------------------------------------------
-    def _make_messages(self) -> None:
+    def _make_messages(self, prefix: str) -> None:
         # One message per topic, refilled each step (publish() serialises at once).
         self._cmd = ThrustTorque()
-        self._cmd.header.frame_id = 'base_link'
+        self._cmd.header.frame_id = prefix + 'base_link'
         self._ref = PoseStamped()
         self._ref.header.frame_id = 'world'
         self._err = Vector3Stamped()
@@ -257,16 +461,16 @@ class ControllerNode(Node):
             self.err_pub.publish(err)
 
     def _watchdog(self) -> None:
-        if self.last_stamp is None or time.monotonic() - self.last_odom_wall < self.p['odom_timeout']:
+        timeout = self.params[''].odom_timeout
+        if self.last_stamp is None or time.monotonic() - self.last_odom_wall < timeout:
             return
         if not self.stale:
             self.stale = True
-            self.get_logger().warn(f'no odometry for {self.p["odom_timeout"]:g} s: failsafe (level attitude, '
-                                   'hover thrust)')
+            self.get_logger().warn(f'no odometry for {timeout:g} s: failsafe (level attitude, hover thrust)')
         command = self.controller.safe_command()
         cmd = ThrustTorque()
         cmd.header.stamp = self.last_stamp
-        cmd.header.frame_id = 'base_link'
+        cmd.header.frame_id = self._cmd.header.frame_id
         cmd.step = self.last_step
         cmd.thrust = float(command.thrust)
         self.cmd_pub.publish(cmd)

@@ -10,19 +10,24 @@ Latched topics (transient-local, so late subscribers and recordings get them):
   obstacles  visualization_msgs/MarkerArray   the map being planned in
   path       nav_msgs/Path                    the last successful smoothed path
 
+Parameters: ``default_algorithm`` and ``frame_id`` are live (checked like at start-up: an
+unknown algorithm is refused listing the valid ones); ``map`` is read-only.
+
 Planning runs in its own callback group on a multi-threaded executor, so a long plan never
 blocks parameter services or other callbacks of the node.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from quad_msgs.srv import PlanPath
 from quad_util.node import run_node
-from quad_util.params import Param, ParameterError, declare
+from quad_util.config import READ_ONLY, check_settings, setting
+from quad_util.params import LiveParameters, ParameterError
 from quad_util.qos import LATCHED_QOS
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
@@ -34,12 +39,21 @@ from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan
 from .maps import MAP_SPEC_HELP, resolve_map
 from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps
 
-PARAMETERS = [
-    Param('map', 'default', f'map spec: {MAP_SPEC_HELP}; bundled maps: {", ".join(available_maps())}'),
-    Param('default_algorithm', DEFAULT_ALGORITHM, 'algorithm used when a request leaves it empty',
-          choices=tuple(sorted(OPTIMIZERS))),
-    Param('frame_id', 'world', 'frame of the published path and markers'),
-]
+@dataclass(frozen=True)
+class PlannerParameters:
+    """The planner node's parameters (``ros2 param describe /planner <name>``)."""
+
+    map: str = setting('default', f'map spec: {MAP_SPEC_HELP}; bundled maps: {", ".join(available_maps())}',
+                       change=READ_ONLY)
+    default_algorithm: str = setting(DEFAULT_ALGORITHM, 'algorithm used when a request leaves it empty',
+                                     choices=tuple(sorted(OPTIMIZERS)))
+    frame_id: str = setting('world', 'frame of the published path and markers (a change re-publishes '
+                            'the obstacles)')
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+        if not self.frame_id.strip():
+            raise ValueError('frame_id must not be empty')
 
 
 def obstacle_markers(problem: PlanningProblem, frame_id: str, stamp) -> MarkerArray:
@@ -90,18 +104,28 @@ def path_message(points: np.ndarray, frame_id: str, stamp) -> Path:
 class PlannerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('planner', **kwargs)
-        self.p = declare(self, PARAMETERS)
+        self.params = LiveParameters(self, {'': PlannerParameters}, apply=self._apply)
+        p = self.params['']
         try:
-            self.problem = resolve_map(self.p['map'])
+            self.problem = resolve_map(p.map)
         except (OSError, ValueError, PlanningError) as exc:
-            raise ParameterError(f"parameter 'map' = {self.p['map']!r}: {exc}") from None
+            raise ParameterError(f"parameter 'map' = {p.map!r}: {exc}") from None
         self.obstacles_pub = self.create_publisher(MarkerArray, 'obstacles', LATCHED_QOS)
         self.path_pub = self.create_publisher(Path, 'path', LATCHED_QOS)
         self.create_service(PlanPath, 'plan_path', self._on_plan,
                             callback_group=MutuallyExclusiveCallbackGroup())
-        self.obstacles_pub.publish(obstacle_markers(self.problem, self.p['frame_id'], self.get_clock().now().to_msg()))
+        self.shown = self.problem   # the map the obstacles topic shows (a request may override it)
+        self.obstacles_pub.publish(obstacle_markers(self.problem, p.frame_id, self.get_clock().now().to_msg()))
         self.get_logger().info(f"planner ready: map '{self.problem.name}' with {len(self.problem.obstacles)} "
-                               f"obstacles, default algorithm {self.p['default_algorithm']}")
+                               f"obstacles, default algorithm {p.default_algorithm}")
+
+    def _apply(self, changes) -> None:
+        p = self.params['']
+        for change in changes:
+            if 'frame_id' in change.fields:
+                self.obstacles_pub.publish(obstacle_markers(self.shown, p.frame_id,
+                                                            self.get_clock().now().to_msg()))
+            self.get_logger().info(', '.join(f'{f} = {getattr(p, f)!r}' for f in change.fields))
 
     def _problem_for(self, request: PlanPath.Request) -> tuple[PlanningProblem, bool]:
         start = [request.start.x, request.start.y, request.start.z]
@@ -117,7 +141,8 @@ class PlannerNode(Node):
                                     name='request override'), True
 
     def _on_plan(self, request: PlanPath.Request, response: PlanPath.Response):
-        algorithm = request.algorithm.strip() or self.p['default_algorithm']
+        p = self.params['']
+        algorithm = request.algorithm.strip() or p.default_algorithm
         try:
             problem, override = self._problem_for(request)
             budget = {}
@@ -144,13 +169,14 @@ class PlannerNode(Node):
         response.planning_time = float(result.planning_time)
         if result.success:
             stamp = self.get_clock().now().to_msg()
-            response.path = path_message(result.path, self.p['frame_id'], stamp)
+            response.path = path_message(result.path, p.frame_id, stamp)
             response.waypoints = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in result.waypoints]
             response.length = float(result.length)
             response.min_clearance = float(result.min_clearance)
             response.max_curvature = float(result.max_curvature)
             if override:
-                self.obstacles_pub.publish(obstacle_markers(problem, self.p['frame_id'], stamp))
+                self.shown = problem
+                self.obstacles_pub.publish(obstacle_markers(problem, p.frame_id, stamp))
             self.path_pub.publish(response.path)
         summary = f'{algorithm} seed {request.seed}: {ErrorCode(result.error_code).name} in {result.planning_time:.3f} s'
         # rclpy pins one severity per call site, hence two calls.

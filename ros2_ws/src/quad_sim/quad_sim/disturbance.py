@@ -14,6 +14,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 import yaml
 
+from quad_util.config import check_settings, setting
+
 from .paths import config_path
 
 
@@ -65,6 +67,39 @@ class Pulse:
 
     def active(self, t: float) -> bool:
         return self.start <= t < self.end
+
+
+@dataclass(frozen=True)
+class PulseLimits:
+    """How large a pulse injected at run time may be, relative to the vehicle (see
+    :meth:`check`); a bound of 0 allows no force (or torque) at all."""
+
+    force_weights: float = setting(2.0, "largest |force| of an injected pulse, in multiples of the "
+                                   "vehicle's true weight", "weights", ge=0.0, le=100.0)
+    torque_authority: float = setting(2.0, "largest injected torque, in multiples of the rotors' torque "
+                                      "authority at hover (roll/pitch: the norm of x and y against the "
+                                      "roll authority; yaw: |z| against the yaw authority)", "1",
+                                      ge=0.0, le=100.0)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+    def check(self, pulse: Pulse, weight: float, authority) -> str:
+        """Raise ValueError if ``pulse`` is larger than allowed for a vehicle of ``weight`` N and
+        torque ``authority`` (3,) N*m (``quad_sim.vehicle.torque_authority``); otherwise return
+        the pulse's size in those units, for the caller's message."""
+        force = math.sqrt(sum(f * f for f in pulse.force))
+        roll_pitch = math.hypot(pulse.torque[0], pulse.torque[1])
+        yaw = abs(pulse.torque[2])
+        for what, size, unit, limit in (
+                ('|force|', force, weight, self.force_weights),
+                ('roll/pitch torque', roll_pitch, authority[0], self.torque_authority),
+                ('yaw torque', yaw, authority[2], self.torque_authority)):
+            if size > limit * unit:
+                raise ValueError(f'{what} {size:.4g} exceeds the limit {limit:g} x {unit:.4g} = '
+                                 f'{limit * unit:.4g} (disturbance_limits)')
+        return (f'|force| {force / weight:.3g} x weight, roll/pitch torque {roll_pitch / authority[0]:.3g} x '
+                f'and yaw torque {yaw / authority[2]:.3g} x the authority at hover')
 
 
 class DisturbanceSchedule:

@@ -2,12 +2,16 @@
 
 Topics (relative names, so ``--ros-args -r __ns:=/uav1`` namespaces a vehicle):
   sub  cmd           quad_msgs/ThrustTorque   thrust (N) and body torques (N*m) answering a step
-  pub  odom          nav_msgs/Odometry        pose in ``world`` (ENU), twist in ``base_link`` (FLU)
+  pub  odom          nav_msgs/Odometry        pose in ``world`` (ENU), twist in ``<ns>/base_link`` (FLU)
   pub  /clock        rosgraph_msgs/Clock      simulated time, every step
-  pub  disturbance   geometry_msgs/WrenchStamped  mean pulse wrench over each step, in ``base_link``,
+  pub  disturbance   geometry_msgs/WrenchStamped  mean pulse wrench over each step, in ``<ns>/base_link``,
                                                 stamped at the step's start (acts for one period)
-  pub  pose          geometry_msgs/PoseStamped    vehicle pose at ``pose_rate_hz`` (for Rerun's importer)
-  pub  status        quad_msgs/SimStatus      step, time, crash, rejected commands, real-time factor
+  pub  pose          geometry_msgs/PoseStamped    vehicle pose at ``pose_rate_hz``
+  pub  status        quad_msgs/SimStatus      step, time, crash, rejected/stale commands, real-time factor
+  pub  /tf           tf2_msgs/TFMessage       ``world`` -> ``<ns>/base_link`` at ``tf_rate_hz`` (sim time)
+  pub  /tf_static    tf2_msgs/TFMessage       ``<ns>/base_link`` -> ``<ns>/rotor_1..4`` (latched)
+The streams are reliable and volatile (quad_util.qos): a late reader sees current samples only.
+Frame prefix: the node namespace (``/uav1`` -> ``uav1/base_link``; none in the root namespace).
 Services: ``reset`` (quad_msgs/ResetSim), ``inject_disturbance`` (quad_msgs/InjectDisturbance),
 ``start`` (std_srvs/Trigger: begins the run when ``autostart`` is false, so an orchestrator can
 first connect a recorder to every topic).
@@ -20,18 +24,23 @@ whatever the machine load. While waiting it re-publishes the pending odometry on
 busy-spins. Free-running (``lockstep: false``) advances on a wall timer at
 ``real_time_factor`` x real time with the latest command held.
 
+Parameters: rates, lockstep, the vehicle and the initial pose are read-only (``ros2 param
+describe``); telemetry rates, the disturbance file and limits, ``stop_time``,
+``real_time_factor`` and ``resend_period`` are live; ``start_in_hover`` applies at the next reset.
+
 Bad commands never stop the node: unreadable bytes and non-finite commands are rejected
 (counted, logged throttled) and the previous accepted command is held for that step; commands beyond what the rotors can
 produce are limited by the mixer (counted as saturated); commands for another step are ignored
-(counted as rejected).
+(counted as rejected); an answer to odometry from before a reset is counted as stale (debug log).
 """
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import SimStatus, ThrustTorque
 from quad_msgs.srv import InjectDisturbance, ResetSim
@@ -39,120 +48,191 @@ from std_srvs.srv import Trigger
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from quad_util.cdr import read_raw, read_thrust_torque
+from quad_util.config import ON_RESET, READ_ONLY, check_settings, setting
 from quad_util.executor import HotPathExecutor
-from quad_util.node import ThrottledWarning, run_node
-from quad_util.params import Param, ParameterError, declare
-from quad_util.qos import LOCKSTEP_QOS, STREAM_QOS
+from quad_util.node import ThrottledWarning, frame_prefix, run_node
+from quad_util.params import LiveParameters, ParameterError
+from quad_util.qos import LOCKSTEP_QOS, STREAM_QOS, TF_QOS, TF_STATIC_QOS
 from rosgraph_msgs.msg import Clock
+from tf2_msgs.msg import TFMessage
 
-from .disturbance import DisturbanceSchedule, Pulse, load_paper_schedule, load_schedule
+from .disturbance import DisturbanceSchedule, Pulse, PulseLimits, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
 from .state import QuadState, WrenchCommand, rotate_inverse
-from .vehicle import hover_rotor_speed, load_vehicle
+from .vehicle import hover_rotor_speed, load_vehicle, rotor_positions, torque_authority
 
-PARAMETERS = [
-    Param('vehicle_file', '', 'vehicle YAML (quad_sim.vehicle format); empty = the packaged default'),
-    Param('mass_scale', 1.0, 'true mass / nominal mass: model uncertainty the controllers do not know',
-          min=0.2, max=5.0),
-    Param('inertia_scale', 1.0, 'true inertia / nominal inertia: model uncertainty', min=0.2, max=5.0),
-    Param('physics_rate_hz', 1000.0, 'Hz, fixed RK4 integration rate (a multiple of control_rate_hz)',
-          min=50.0, max=20000.0),
-    Param('control_rate_hz', 250.0, 'Hz, command period: one lockstep step', min=1.0, max=5000.0),
-    Param('lockstep', True, 'true: advance one step per command (deterministic); false: free-run'),
-    Param('real_time_factor', 1.0, 'free-running speed, simulated s per wall s', min=0.01, max=100.0),
-    Param('resend_period', 0.5, 's wall, re-publish the pending odometry while waiting', min=0.05, max=10.0),
-    Param('disturbance_file', '', "pulse schedule YAML; 'paper' = the packaged paper scenario; empty = none"),
-    Param('initial_position', [0.0, 0.0, 0.0], 'm, world ENU start position (z = 0 rests on the ground)'),
-    Param('initial_yaw', 0.0, 'rad, start heading about world +z', min=-math.pi, max=math.pi),
-    Param('start_in_hover', True, 'start with rotors at hover speed when initial z > 0'),
-    Param('small_angle', False, "use the paper's small-angle attitude kinematics (eq. 15)"),
-    Param('motor_lag', True, 'first-order rotor speed lag'),
-    Param('autostart', True, 'publish and step at once; false: wait for the start service'),
-    Param('stop_time', 0.0, 's simulated, stop stepping at this time (0: run forever)', min=0.0, max=1e7),
-    Param('pose_rate_hz', 50.0, 'Hz of simulated time, PoseStamped on pose (0 disables)', min=0.0, max=5000.0),
-    Param('status_rate_hz', 10.0, 'Hz of simulated time, SimStatus on status', min=0.1, max=1000.0),
-]
+
+@dataclass(frozen=True)
+class PlantParameters:
+    """The plant node's parameters (``ros2 param describe /plant <name>``)."""
+
+    vehicle_file: str = setting('', 'vehicle YAML (quad_sim.vehicle format); empty = the packaged default',
+                                change=READ_ONLY)
+    mass_scale: float = setting(1.0, 'true mass / nominal mass: model uncertainty the controllers do not know',
+                                ge=0.2, le=5.0, change=READ_ONLY)
+    inertia_scale: float = setting(1.0, 'true inertia / nominal inertia: model uncertainty', ge=0.2, le=5.0,
+                                   change=READ_ONLY)
+    physics_rate_hz: float = setting(1000.0, 'fixed RK4 integration rate (a multiple of control_rate_hz)',
+                                     'Hz', ge=50.0, le=20000.0, change=READ_ONLY)
+    control_rate_hz: float = setting(250.0, 'command period: one lockstep step', 'Hz', ge=1.0, le=5000.0,
+                                     change=READ_ONLY)
+    lockstep: bool = setting(True, 'true: advance one step per command (deterministic); false: free-run',
+                             change=READ_ONLY)
+    real_time_factor: float = setting(1.0, 'free-running speed, simulated s per wall s', ge=0.01, le=100.0)
+    resend_period: float = setting(0.5, 'wall time between re-sends of the pending odometry while waiting',
+                                   's', ge=0.05, le=10.0)
+    disturbance_file: str = setting('', "pulse schedule YAML; 'paper' = the packaged paper scenario; empty = "
+                                    'none; a change replaces the schedule at once (its times are simulated '
+                                    'time since the last reset)')
+    initial_position: tuple = setting((0.0, 0.0, 0.0), 'world ENU start position (z = 0 rests on the ground); '
+                                      'the reset service takes its own', 'm', length=3, change=READ_ONLY)
+    initial_yaw: float = setting(0.0, 'start heading about world +z', 'rad', ge=-math.pi, le=math.pi,
+                                 change=READ_ONLY)
+    start_in_hover: bool = setting(True, 'start (and reset) with rotors at hover speed when z > 0',
+                                   change=ON_RESET)
+    small_angle: bool = setting(False, "use the paper's small-angle attitude kinematics (eq. 15)",
+                                change=READ_ONLY)
+    motor_lag: bool = setting(True, 'first-order rotor speed lag', change=READ_ONLY)
+    autostart: bool = setting(True, 'publish and step at once; false: wait for the start service',
+                              change=READ_ONLY)
+    stop_time: float = setting(0.0, 'stop stepping at this simulated time (0: run forever)', 's',
+                               ge=0.0, le=1e7)
+    pose_rate_hz: float = setting(50.0, 'PoseStamped on pose, per s of simulated time (0 disables)', 'Hz',
+                                  ge=0.0, le=5000.0)
+    status_rate_hz: float = setting(10.0, 'SimStatus on status, per s of simulated time', 'Hz',
+                                    ge=0.1, le=1000.0)
+    tf_rate_hz: float = setting(50.0, 'world -> <ns>/base_link on /tf, per s of simulated time (0 disables)',
+                                'Hz', ge=0.0, le=5000.0)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+        per_step = self.physics_rate_hz / self.control_rate_hz
+        if abs(per_step - round(per_step)) > 1e-9:
+            raise ValueError(f'physics_rate_hz = {self.physics_rate_hz!r} must be a whole multiple of '
+                             f'control_rate_hz = {self.control_rate_hz!r}')
+
+
+GROUPS = {'': PlantParameters, 'disturbance_limits': PulseLimits}
+
+
+def load_disturbances(source: str) -> DisturbanceSchedule:
+    """The schedule a ``disturbance_file`` value names (OSError/ValueError if it cannot load)."""
+    if not source:
+        return DisturbanceSchedule()
+    if source == 'paper':
+        return load_paper_schedule()
+    return load_schedule(source)
 
 
 class PlantNode(Node):
     def __init__(self, **kwargs):
         super().__init__('plant', **kwargs)
-        p = declare(self, PARAMETERS)
-        self.p = p
-        self.period_ns = round(1e9 / p['control_rate_hz'])
+        self._loaded = {}     # disturbance_file -> schedule, loaded by validation
+        self.params = LiveParameters(self, GROUPS, validate=self._validate, apply=self._apply)
+        p = self.params['']
+        self.lockstep = p.lockstep
+        self.period_ns = round(1e9 / p.control_rate_hz)
         self.period = self.period_ns * 1e-9
-        physics_per_step = p['physics_rate_hz'] / p['control_rate_hz']
-        if abs(physics_per_step - round(physics_per_step)) > 1e-9:
-            raise ParameterError(f"parameter 'physics_rate_hz' = {p['physics_rate_hz']} must be a whole "
-                                 f"multiple of control_rate_hz = {p['control_rate_hz']}")
-        if len(p['initial_position']) != 3:
-            raise ParameterError("parameter 'initial_position' must have 3 elements [x, y, z] (m)")
+        schedule = self._loaded[p.disturbance_file]
         try:
-            vehicle = load_vehicle(p['vehicle_file'] or None, mass_scale=p['mass_scale'],
-                                   inertia_scale=p['inertia_scale'])
-            schedule = self._load_schedule(p['disturbance_file'])
-            config = PlantConfig(physics_rate_hz=p['physics_rate_hz'], small_angle=p['small_angle'],
-                                 motor_lag=p['motor_lag'])
-            self.sim = Simulator(vehicle, config, schedule, self._initial_state(vehicle, p))
+            vehicle = load_vehicle(p.vehicle_file or None, mass_scale=p.mass_scale,
+                                   inertia_scale=p.inertia_scale)
+            config = PlantConfig(physics_rate_hz=p.physics_rate_hz, small_angle=p.small_angle,
+                                 motor_lag=p.motor_lag)
+            self.sim = Simulator(vehicle, config, schedule, self._initial_state(
+                vehicle, p.initial_position, p.initial_yaw, p.start_in_hover))
         except (OSError, ValueError) as exc:
             raise ParameterError(str(exc)) from None
         self.vehicle = vehicle
+        self.authority = torque_authority(vehicle)
+        self.frame_prefix = frame_prefix(self.get_namespace())
 
         self.odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
         self.clock_pub = self.create_publisher(Clock, '/clock', STREAM_QOS)
         self.dist_pub = self.create_publisher(WrenchStamped, 'disturbance', STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, 'pose', STREAM_QOS)
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
+        self.tf_pub = self.create_publisher(TFMessage, '/tf', TF_QOS)
+        self.tf_static_pub = self.create_publisher(TFMessage, '/tf_static', TF_STATIC_QOS)
         self._make_messages()
         # Raw: the loop reads the five numbers it needs straight from the CDR bytes (quad_util.cdr).
         self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, LOCKSTEP_QOS, raw=True)
         self.create_service(ResetSim, 'reset', self._on_reset)
         self.create_service(InjectDisturbance, 'inject_disturbance', self._on_inject)
         self.create_service(Trigger, 'start', self._on_start)
-        self.started = p['autostart']
-        self.stop_step = round(p['stop_time'] / self.period) if p['stop_time'] > 0.0 else None
-
-        self.pose_every = self._decimation(p['pose_rate_hz'])
-        self.status_every = max(1, self._decimation(p['status_rate_hz']))
+        self.started = p.autostart
+        self._set_rates(p)
         self.rejected = 0
+        self.stale = 0
         self.saturated = 0
+        self._steps_before_reset = -1   # the last step of the run before the latest reset
         self._warn = ThrottledWarning(self.get_logger())
         self._rtf_mark = (time.monotonic(), 0)
         self.rtf = 0.0
         self._reset_loop()
 
-        if p['lockstep']:
+        self._timer = None
+        if p.lockstep:
             self._said_waiting = False
-            self.create_timer(p['resend_period'], self._resend_pending)
-        else:
-            self.create_timer(self.period / p['real_time_factor'], self._free_run_tick)
+        self._start_timer(p)
         self.get_logger().info(
-            f"plant ready: {'lockstep' if p['lockstep'] else 'free-running x%.2f' % p['real_time_factor']}, "
-            f"control {p['control_rate_hz']:g} Hz, physics {p['physics_rate_hz']:g} Hz, "
+            f"plant ready: {'lockstep' if p.lockstep else 'free-running x%.2f' % p.real_time_factor}, "
+            f"control {p.control_rate_hz:g} Hz, physics {p.physics_rate_hz:g} Hz, "
             f"mass {vehicle.true_mass:.3f} kg (scale {vehicle.mass_scale:g}), "
-            f"{len(schedule)} scheduled pulse(s)" + ('' if self.started else "; waiting for the 'start' service"))
+            f"{len(schedule)} scheduled pulse(s), frames world -> {self.frame_prefix}base_link"
+            + ('' if self.started else "; waiting for the 'start' service"))
+        self.tf_static_pub.publish(self._static_transforms())
         if self.started:
             self._publish_step()
 
+    # --- parameters -----------------------------------------------------------------------
+    def _validate(self, configs) -> None:
+        source = configs[''].disturbance_file
+        if source not in self._loaded:
+            try:
+                self._loaded = {source: load_disturbances(source)}
+            except OSError as exc:
+                raise ValueError(f"disturbance_file = {source!r}: {exc}") from None
+            except ValueError as exc:
+                raise ValueError(f"disturbance_file = {source!r}: {exc}") from None
+
+    def _apply(self, changes) -> None:
+        p = self.params['']
+        fields = {f for c in changes if c.prefix == '' for f in c.fields}
+        if 'disturbance_file' in fields:
+            self.sim.disturbances = self._loaded[p.disturbance_file]
+            self.get_logger().info(f'disturbance schedule {p.disturbance_file or "(none)"}: '
+                                   f'{len(self.sim.disturbances)} pulse(s)')
+        if fields & {'pose_rate_hz', 'status_rate_hz', 'tf_rate_hz', 'stop_time'}:
+            self._set_rates(p)
+        if fields & {'real_time_factor', 'resend_period'}:
+            self._start_timer(p)
+
+    def _set_rates(self, p: PlantParameters) -> None:
+        self.stop_step = round(p.stop_time / self.period) if p.stop_time > 0.0 else None
+        self.pose_every = self._decimation(p.pose_rate_hz)
+        self.status_every = max(1, self._decimation(p.status_rate_hz))
+        self.tf_every = self._decimation(p.tf_rate_hz)
+
+    def _start_timer(self, p: PlantParameters) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        if p.lockstep:
+            self._timer = self.create_timer(p.resend_period, self._resend_pending)
+        else:
+            self._timer = self.create_timer(self.period / p.real_time_factor, self._free_run_tick)
+
     # --- set-up helpers -------------------------------------------------------------------
     @staticmethod
-    def _load_schedule(source: str) -> DisturbanceSchedule:
-        if not source:
-            return DisturbanceSchedule()
-        if source == 'paper':
-            return load_paper_schedule()
-        return load_schedule(source)
-
-    @staticmethod
-    def _initial_state(vehicle, p) -> QuadState:
-        position = [float(v) for v in p['initial_position']]
+    def _initial_state(vehicle, position, yaw: float, start_in_hover: bool) -> QuadState:
+        position = [float(v) for v in position]
         rotors = (0.0,) * 4
-        if p['start_in_hover'] and position[2] > 0.0:
+        if start_in_hover and position[2] > 0.0:
             rotors = (hover_rotor_speed(vehicle),) * 4
-        return QuadState.at_rest(position, p['initial_yaw'], rotors)
+        return QuadState.at_rest(position, yaw, rotors)
 
     def _decimation(self, rate_hz: float) -> int:
-        return 0 if rate_hz <= 0.0 else max(1, round(self.p['control_rate_hz'] / rate_hz))
+        return 0 if rate_hz <= 0.0 else max(1, round(self.params[''].control_rate_hz / rate_hz))
 
     def _reset_loop(self) -> None:
         self.step = 0
@@ -174,14 +254,19 @@ class PlantNode(Node):
             self._reject(f'unreadable command ({type(exc).__name__}: {exc})', 'unreadable')
             return
         stamp_ns = sec * 1_000_000_000 + nanosec
-        if self.p['lockstep'] and (step != self.step or stamp_ns != self.step * self.period_ns):
-            # A duplicate answer to a re-sent odometry, or a controller on another rate.
-            if step > self.step or stamp_ns != step * self.period_ns:
-                self._reject(f'command for step {step} (stamp {stamp_ns * 1e-9:.4f} s) does not match '
-                             f'the pending step {self.step} at {self.step * self.period:.4f} s: are plant and '
-                             'controller on the same control_rate_hz?', 'step')
+        if self.lockstep and (step != self.step or stamp_ns != self.step * self.period_ns):
+            if stamp_ns != step * self.period_ns:
+                self._reject(f'command for step {step} is stamped {stamp_ns * 1e-9:.4f} s, not step x '
+                             f'{self.period:g} s: are plant and controller on the same control_rate_hz?',
+                             'rate')
+            elif step <= self._steps_before_reset and step > self.step:
+                # The answer to odometry published before the latest reset, still in flight.
+                self.stale += 1
+                self.get_logger().debug(f'stale command for step {step} from before the reset ignored')
+            elif step > self.step:
+                self._reject(f'command for step {step} ahead of the pending step {self.step}', 'future')
             else:
-                self.rejected += 1
+                self.rejected += 1   # a second answer to odometry re-sent while waiting
             return
         isfinite = math.isfinite
         if isfinite(thrust) and isfinite(tx) and isfinite(ty) and isfinite(tz):
@@ -189,7 +274,7 @@ class PlantNode(Node):
         else:
             self._reject(f'non-finite command {(thrust, tx, ty, tz)} for step {step}; '
                          'holding the previous command', 'non-finite')
-        if self.p['lockstep']:
+        if self.lockstep:
             self._advance()
 
     def _reject(self, why: str, kind: str) -> None:
@@ -226,8 +311,8 @@ class PlantNode(Node):
         if self.step == 0 and not self._said_waiting:
             self._said_waiting = True
             self.get_logger().info("lockstep: waiting for the first command on 'cmd' (publishing odometry "
-                                   f'for step 0 every {self.p["resend_period"]:g} s until it comes)')
-        if time.monotonic() - self._last_publish_wall >= self.p['resend_period']:
+                                   f'for step 0 every {self.params[""].resend_period:g} s until it comes)')
+        if time.monotonic() - self._last_publish_wall >= self.params[''].resend_period:
             self.odom_pub.publish(self._odom)
             self._publish_status(waiting=True)
 
@@ -235,14 +320,32 @@ class PlantNode(Node):
     # One message object per topic, refilled each step: building an Odometry from scratch costs
     # more than integrating the step (publish() serialises at once, so reuse is safe).
     def _make_messages(self) -> None:
+        body = self.frame_prefix + 'base_link'
         self._odom = Odometry()
         self._odom.header.frame_id = 'world'
-        self._odom.child_frame_id = 'base_link'
+        self._odom.child_frame_id = body
         self._clock_msg = Clock()
         self._wrench = WrenchStamped()
-        self._wrench.header.frame_id = 'base_link'
+        self._wrench.header.frame_id = body
         self._pose = PoseStamped()
         self._pose.header.frame_id = 'world'
+        self._transform = TransformStamped()
+        self._transform.header.frame_id = 'world'
+        self._transform.child_frame_id = body
+        self._tf = TFMessage(transforms=[self._transform])
+
+    def _static_transforms(self) -> TFMessage:
+        """<ns>/base_link -> <ns>/rotor_i at the rotor hubs (body FLU, m): where RViz draws them."""
+        transforms = []
+        for i, (x, y, z) in enumerate(rotor_positions(self.vehicle), start=1):
+            t = TransformStamped()
+            t.header.frame_id = self.frame_prefix + 'base_link'
+            t.child_frame_id = f'{self.frame_prefix}rotor_{i}'
+            t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (
+                float(x), float(y), float(z))
+            t.transform.rotation.w = 1.0
+            transforms.append(t)
+        return TFMessage(transforms=transforms)
 
     def _stamp(self) -> Time:
         ns = self.step * self.period_ns
@@ -276,8 +379,16 @@ class PlantNode(Node):
             self._pose.header.stamp = stamp
             self._pose.pose = self._odom.pose.pose
             self.pose_pub.publish(self._pose)
+        if self.tf_every and self.step % self.tf_every == 0:
+            transform = self._transform
+            transform.header.stamp = stamp
+            position, q = self._odom.pose.pose.position, self._odom.pose.pose.orientation
+            translation, rotation = transform.transform.translation, transform.transform.rotation
+            translation.x, translation.y, translation.z = position.x, position.y, position.z
+            rotation.x, rotation.y, rotation.z, rotation.w = q.x, q.y, q.z, q.w
+            self.tf_pub.publish(self._tf)
         if self.step % self.status_every == 0:
-            self._publish_status(waiting=self.p['lockstep'])
+            self._publish_status(waiting=self.lockstep)
 
     def _publish_disturbance(self, info, quaternion) -> None:
         """The mean pulse wrench over the step just integrated, stamped at that step's start.
@@ -305,13 +416,14 @@ class PlantNode(Node):
         status.header.frame_id = 'world'
         status.step = self.step
         status.sim_time = self.step * self.period
-        status.lockstep = self.p['lockstep']
+        status.lockstep = self.lockstep
         status.waiting_for_command = waiting and self.started and not self.finished
         status.started = self.started
         status.finished = self.finished
         status.crashed = self.sim.crashed
         status.crash_reason = self.sim.crash_reason
         status.rejected_commands = self.rejected
+        status.stale_commands = self.stale
         status.saturated_commands = self.saturated
         status.odom_subscribers = self.odom_pub.get_subscription_count()
         status.cmd_publishers = self.cmd_sub.get_publisher_count()
@@ -324,11 +436,12 @@ class PlantNode(Node):
         try:
             if not all(math.isfinite(v) for v in (*position, request.yaw)):
                 raise ValueError('position and yaw must be finite')
-            p = dict(self.p, initial_position=position, initial_yaw=request.yaw)
-            self.sim.reset(self._initial_state(self.vehicle, p), clear_injected=request.clear_disturbances)
+            state = self._initial_state(self.vehicle, position, request.yaw, self.params[''].start_in_hover)
+            self.sim.reset(state, clear_injected=request.clear_disturbances)
         except ValueError as exc:
             response.success, response.message = False, f'reset refused: {exc}'
             return response
+        self._steps_before_reset = max(self._steps_before_reset, self.step)
         self._reset_loop()
         self._rtf_mark = (time.monotonic(), 0)
         self._publish_step()
@@ -350,18 +463,35 @@ class PlantNode(Node):
 
     def _on_inject(self, request: InjectDisturbance.Request, response: InjectDisturbance.Response):
         pulse = request.pulse
+        now = self.sim.time
         try:
-            scheduled = self.sim.add_pulse(Pulse(
-                pulse.start if pulse.start >= 0.0 else self.sim.time, pulse.duration,
-                (pulse.force.x, pulse.force.y, pulse.force.z), (pulse.torque.x, pulse.torque.y, pulse.torque.z)))
+            values = (pulse.start, pulse.duration, pulse.force.x, pulse.force.y, pulse.force.z,
+                      pulse.torque.x, pulse.torque.y, pulse.torque.z)
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f'every field must be finite, got start {pulse.start}, duration '
+                                 f'{pulse.duration}, force {_vec(pulse.force)}, torque {_vec(pulse.torque)}')
+            if 0.0 <= pulse.start < now:
+                raise ValueError(f'start {pulse.start:.3f} s is in the past (simulated time is {now:.3f} s); '
+                                 'give a later time, or a negative start for "now"')
+            start = now if pulse.start < 0.0 else pulse.start
+            scheduled = Pulse(start, pulse.duration, _vec(pulse.force), _vec(pulse.torque))
+            size = self.params['disturbance_limits'].check(scheduled, self.vehicle.true_hover_thrust,
+                                                           self.authority)
+            self.sim.add_pulse(scheduled)
         except ValueError as exc:
             response.success, response.message = False, f'pulse refused: {exc}'
             return response
         response.success = True
-        response.message = (f'pulse scheduled at {scheduled.start:.3f} s for {scheduled.duration:.3f} s: '
-                            f'force {scheduled.force} N (world), torque {scheduled.torque} N*m (body)')
+        when = 'now' if pulse.start < 0.0 else f'in {scheduled.start - now:.3f} s'
+        response.message = (f'pulse scheduled {when}: [{scheduled.start:.3f}, {scheduled.end:.3f}) s of simulated '
+                            f'time, force {list(scheduled.force)} N (world), torque {list(scheduled.torque)} N*m '
+                            f'(body); {size}')
         self.get_logger().info(response.message)
         return response
+
+
+def _vec(v) -> tuple[float, float, float]:
+    return (v.x, v.y, v.z)
 
 
 def _command_fields(msg: ThrustTorque) -> tuple:
@@ -371,7 +501,7 @@ def _command_fields(msg: ThrustTorque) -> tuple:
 
 def _executor(node: PlantNode):
     # In lockstep the command subscription is the loop; free-running, the step timer is.
-    return HotPathExecutor(node.cmd_sub) if node.p['lockstep'] else SingleThreadedExecutor()
+    return HotPathExecutor(node.cmd_sub) if node.lockstep else SingleThreadedExecutor()
 
 
 def main(args=None):

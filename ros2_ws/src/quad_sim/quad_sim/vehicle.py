@@ -297,6 +297,22 @@ def hover_rotor_speed(params: VehicleParams, true_plant: bool = True) -> float:
     return math.sqrt(weight / (4.0 * params.thrust_coefficient))
 
 
+def torque_authority(params: VehicleParams) -> np.ndarray:
+    """(3,) N*m: the largest torque about each body axis (x, y, z) the rotors can add while the
+    collective thrust holds the true plant in hover and the other torques stay zero, each rotor
+    within [rotor_speed_min, rotor_speed_max]. The yardstick of disturbance sizes."""
+    per_rotor = np.linalg.inv(_allocation(params) / params.thrust_coefficient)  # wrench -> rotor thrusts
+    hover = params.true_hover_thrust / 4.0
+    low = params.thrust_coefficient * params.rotor_speed_min ** 2
+    high = params.thrust_coefficient * params.rotor_speed_max ** 2
+    out = np.zeros(3)
+    for axis in range(3):
+        change = per_rotor[:, axis + 1]          # rotor thrust change per N*m about the axis
+        room = [(high - hover) / c if c > 0 else (hover - low) / -c for c in change if abs(c) > 1e-12]
+        out[axis] = min(room)
+    return out
+
+
 class Mixer:
     """Precomputed saturating mixer for one vehicle (see ``mix`` for the limiting rules)."""
 

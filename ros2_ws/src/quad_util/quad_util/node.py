@@ -51,3 +51,10 @@ class ThrottledWarning:
         if now - self._last.get(kind, -math.inf) > self._period:
             self._last[kind] = now
             self._logger.warn(text)
+
+
+def frame_prefix(namespace: str) -> str:
+    """tf2 frame prefix of a node namespace (REP-105 names per vehicle): ``/`` -> ``''``,
+    ``/uav1`` -> ``'uav1/'``, so the vehicle's body frame is ``uav1/base_link``."""
+    stripped = namespace.strip('/')
+    return f'{stripped}/' if stripped else ''

@@ -1,14 +1,16 @@
 """Every QoS profile the quadstack nodes use, defined once.
 
-Three kinds of traffic, three profiles (all KEEP_LAST and RELIABLE):
+Four kinds of traffic (all KEEP_LAST and RELIABLE):
 
-``STREAM_QOS``  (depth 10000, transient-local) — what the plant and the controller publish
-    every step: odom, /clock, disturbance, pose, status, cmd, reference, tracking_error.
-    Reliable, because the recorder must lose nothing and a lost lockstep message stalls the
-    loop until the plant re-sends. Transient-local with a deep history (10,000 samples = 40 s
-    of steps at 250 Hz), because a recorder that lags behind, or whose subscription matches a
-    moment after the run began, must still get every step: a volatile reader that matches late
-    never sees what was written before. Volatile readers (the controller, a CLI) still match.
+``STREAM_QOS``  (depth 10000, volatile) — what the plant and the controller publish every step:
+    odom, /clock, disturbance, pose, status, cmd, reference, tracking_error. Reliable, because
+    the recorder must lose nothing and a lost lockstep message stalls the loop until the plant
+    re-sends. Volatile, so a late reader (``ros2 topic echo``, a viewer) gets current samples,
+    never a backlog from before it started or from before a reset. The deep writer history is
+    what keeps a recorder that lags behind lossless: a reliable writer keeps every sample a
+    matched reader has not acknowledged, up to `depth` per topic (10,000 samples = 40 s of steps
+    at 250 Hz, 8 s at 5x real time; bench/bench_recorder.py measures it). The orchestrator
+    starts the run only once the recorder is matched, so nothing is written before it listens.
 
 ``LOCKSTEP_QOS``  (depth 100, volatile) — the reader side of the loop: the plant's
     subscription to cmd and the controller's subscription to odom. Volatile, because a node
@@ -17,16 +19,24 @@ Three kinds of traffic, three profiles (all KEEP_LAST and RELIABLE):
     busy (a free-running plant keeps publishing).
 
 ``LATCHED_QOS``  (depth 1, transient-local) — state rather than a stream: the planner's
-    obstacles and path, the recorder's status, and the controller's subscription to the path.
-    The last sample is what matters, and a late subscriber gets it at once.
+    obstacles and path, the controller's last switch, the recorder's status, and the
+    controller's subscription to the path. The last sample is what matters, and a late
+    subscriber gets it at once.
+
+``TF_QOS`` / ``TF_STATIC_QOS`` — tf2's own broadcaster profiles for ``/tf`` (depth 100,
+    volatile) and ``/tf_static`` (depth 1, transient-local), so RViz, Foxglove and tf2
+    listeners match them as they match any ROS 2 robot.
 """
 from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
-                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 LOCKSTEP_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+TF_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+TF_STATIC_QOS = LATCHED_QOS
