@@ -48,35 +48,11 @@ from quad_util.qos import LATCHED_QOS, LOCKSTEP_QOS, STREAM_QOS
 from rclpy.node import Node
 
 from .references import Hover, PathReference, Spiral, SpiralConfig, Step
-from .registry import CONFIGS, CONTROLLERS, make_controller
+from .registry import CONFIGS, CONTROLLERS, make_controller, parse_switch_schedule
 
 REFERENCES = ('spiral', 'hover', 'step', 'path')
 CONTROLLER_TYPES = tuple(sorted(CONTROLLERS))
 _SPIRAL = SpiralConfig()
-
-
-def parse_schedule(text: str) -> tuple[tuple[float, str], ...]:
-    """``'8.0:lqr, 16.0:pid'`` -> ((8.0, 'lqr'), (16.0, 'pid')): switch times (s of simulated
-    time, increasing, >= 0) and controller types. ValueError says what is wrong."""
-    entries = []
-    for item in (part.strip() for part in text.split(',')):
-        if not item:
-            continue
-        when, sep, kind = item.partition(':')
-        try:
-            t = float(when)
-        except ValueError:
-            raise ValueError(f"switch_schedule entry {item!r}: expected 'time:controller' with the time in s")\
-                from None
-        if not sep or kind.strip() not in CONTROLLERS:
-            raise ValueError(f"switch_schedule entry {item!r}: the controller must be one of "
-                             f"{', '.join(CONTROLLER_TYPES)}")
-        if not (math.isfinite(t) and t >= 0.0):
-            raise ValueError(f'switch_schedule entry {item!r}: the time must be finite and >= 0 s')
-        if entries and t <= entries[-1][0]:
-            raise ValueError(f'switch_schedule entry {item!r}: times must increase')
-        entries.append((t, kind.strip()))
-    return tuple(entries)
 
 
 @dataclass(frozen=True)
@@ -103,11 +79,11 @@ class ControllerParameters:
 
     def __post_init__(self):
         check_settings(self)
-        parse_schedule(self.switch_schedule)
+        parse_switch_schedule(self.switch_schedule)
 
     @property
     def schedule(self) -> tuple[tuple[float, str], ...]:
-        return parse_schedule(self.switch_schedule)
+        return parse_switch_schedule(self.switch_schedule)
 
 
 @dataclass(frozen=True)

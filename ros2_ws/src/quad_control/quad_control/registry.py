@@ -7,6 +7,7 @@ defaults shipped in ``config/controllers.yaml`` are the config dataclasses' defa
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from quad_util.config import settings_of
@@ -77,6 +78,37 @@ def config_from_parameters(name: str, parameters: dict):
         elif "." not in key:
             overrides[key] = value
     return config_from(CONFIGS[name], overrides)
+
+
+def parse_switch_schedule(text: str) -> tuple[tuple[float, str], ...]:
+    """A controller switch schedule: ``'8.0:lqr, 16.0:pid'`` -> ((8.0, 'lqr'), (16.0, 'pid')),
+    times in s of simulated time (finite, >= 0, increasing), controllers by name. ValueError
+    says which entry is wrong and why."""
+    entries: list[tuple[float, str]] = []
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        when, sep, kind = item.partition(":")
+        kind = kind.strip()
+        try:
+            t = float(when)
+        except ValueError:
+            raise ValueError(f"switch_schedule entry {item!r}: expected 'time:controller', the time in s") \
+                from None
+        if not sep or kind not in CONTROLLERS:
+            raise ValueError(f"switch_schedule entry {item!r}: the controller must be one of "
+                             f"{', '.join(sorted(CONTROLLERS))}")
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ValueError(f"switch_schedule entry {item!r}: the time must be finite and >= 0 s")
+        if entries and t <= entries[-1][0]:
+            raise ValueError(f"switch_schedule entry {item!r}: times must increase")
+        entries.append((t, kind))
+    return tuple(entries)
+
+
+def format_switch_schedule(entries) -> str:
+    """The text :func:`parse_switch_schedule` reads back for ((time s, controller), ...)."""
+    return ", ".join(f"{float(t)!r}:{kind}" for t, kind in entries)
 
 
 def default_parameters_yaml(node_name: str = "controller") -> str:

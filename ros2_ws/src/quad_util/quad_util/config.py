@@ -42,7 +42,9 @@ class SettingError(ValueError):
 @dataclass(frozen=True)
 class Setting:
     """What a field means and allows. Bounds: ``ge``/``le`` inclusive, ``gt``/``lt`` exclusive;
-    ``length``: exact element count of an array value; ``choices``: the allowed values."""
+    ``length``: exact element count of an array value; ``items``: the element type of an
+    array whose default is empty (ROS needs it to type the parameter); ``choices``: the allowed
+    values."""
 
     description: str
     unit: str = ''
@@ -53,6 +55,7 @@ class Setting:
     choices: tuple = ()
     length: int | None = None
     change: str = LIVE
+    items: type | None = None
 
     def __post_init__(self) -> None:
         if self.change not in CHANGES:
@@ -122,9 +125,9 @@ def _show(value) -> str:
 
 
 def setting(default, description: str, unit: str = '', *, ge=None, gt=None, le=None, lt=None,
-            choices=(), length=None, change: str = LIVE):
+            choices=(), length=None, change: str = LIVE, items: type | None = None):
     """A dataclass field with its Setting (see the module docstring)."""
-    spec = Setting(description, unit, ge, gt, le, lt, tuple(choices), length, change)
+    spec = Setting(description, unit, ge, gt, le, lt, tuple(choices), length, change, items)
     if isinstance(default, list):
         raise TypeError('use a tuple default for an array setting (dataclass fields must be immutable)')
     return dataclasses.field(default=default, metadata={METADATA_KEY: spec})

@@ -41,6 +41,16 @@ from .config import READ_ONLY, Setting, SettingError, settings_of
 _INT_LIMIT = 2 ** 63 - 1
 
 
+def _array_type(item):
+    from rclpy.parameter import Parameter
+
+    return {str: Parameter.Type.STRING_ARRAY, float: Parameter.Type.DOUBLE_ARRAY,
+            int: Parameter.Type.INTEGER_ARRAY, bool: Parameter.Type.BOOL_ARRAY}[item]
+
+
+_ARRAY_TYPES = {item: (lambda item=item: _array_type(item)) for item in (str, float, int, bool)}
+
+
 class ParameterError(ValueError):
     """An invalid start-up configuration; the message is the reason a set would be refused with."""
 
@@ -124,14 +134,22 @@ class LiveParameters:
             for field, spec in settings_of(config_type).items():
                 name = f'{prefix}.{field}' if prefix else field
                 self._fields[name] = (prefix, field, spec)
-                default = to_parameter_value(getattr(defaults, field))
+                default = getattr(defaults, field)
+                if default == () and spec.items is not None:
+                    # An empty array has no type of its own: declare it typed, without a value.
+                    declared = _ARRAY_TYPES[spec.items]()
+                else:
+                    declared = default = to_parameter_value(default)
                 try:
-                    value = node.declare_parameter(name, default, descriptor(spec, default)).value
+                    value = node.declare_parameter(name, declared, descriptor(spec, default)).value
+                    value = default if value is None else value
                 except InvalidParameterValueException as exc:
                     # rclpy's own reason: the text a later `ros2 param set` of this value gets.
-                    raise ParameterError(exc.args[0].split('Reason: ', 1)[-1]) from None
+                    # (rclpy words it "Invalid parameter value (v) for parameter. Reason: R: name".)
+                    reason = exc.args[0].split('Reason: ', 1)[-1]
+                    raise ParameterError(reason.removesuffix(f': {name}')) from None
                 except InvalidParameterTypeException as exc:
-                    raise ParameterError(f"parameter '{name}' has the wrong type: {exc.args[0]}") from None
+                    raise ParameterError(exc.args[0].removesuffix(f': {name}')) from None
                 values[prefix][field] = to_field_value(value)
         self.configs: dict[str, Any] = {}
         for prefix, config_type in groups.items():

@@ -1,4 +1,4 @@
-"""quad_util.qos: the one definition of the nodes' QoS profiles, with the values they had."""
+"""quad_util.qos: the one definition of the nodes' QoS profiles."""
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
 from quad_util import qos
@@ -10,7 +10,11 @@ def policies(profile):
 
 def test_profiles_keep_their_values():
     keep_last, reliable = HistoryPolicy.KEEP_LAST, ReliabilityPolicy.RELIABLE
-    assert policies(qos.STREAM_QOS) == (keep_last, 10000, reliable, DurabilityPolicy.TRANSIENT_LOCAL)
+    # Volatile streams: a late reader (ros2 topic echo) gets current samples, never a backlog.
+    assert policies(qos.STREAM_QOS) == (keep_last, 10000, reliable, DurabilityPolicy.VOLATILE)
     assert policies(qos.LOCKSTEP_QOS) == (keep_last, 100, reliable, DurabilityPolicy.VOLATILE)
     assert policies(qos.LATCHED_QOS) == (keep_last, 1, reliable, DurabilityPolicy.TRANSIENT_LOCAL)
+    # tf2's broadcaster profiles, so tf2 listeners, RViz and Foxglove match /tf and /tf_static.
+    assert policies(qos.TF_QOS) == (keep_last, 100, reliable, DurabilityPolicy.VOLATILE)
+    assert policies(qos.TF_STATIC_QOS) == (keep_last, 1, reliable, DurabilityPolicy.TRANSIENT_LOCAL)
 
