@@ -1,4 +1,4 @@
-"""The MCAP recorder over DDS: nothing lost, latched topics, signals, the command line.
+"""The recorder over DDS: nothing lost, latched topics, signals, the bag folder, its parameters.
 
 The recorder (ros2 run quad_bringup recorder) and a publisher helper run as separate processes on
 the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
@@ -110,16 +110,19 @@ def _status_listener(rclpy_node):
     return latest
 
 
-def _recorder(tmp_path, start, name='run.mcap', *extra):
+def _recorder(tmp_path, start, name='bag', *extra):
     output = tmp_path / name
     cmd = recorder_command(output, (), '--max-chunk-age', '0.5', '--status-period', '0.2', *extra)
     return start('recorder', cmd), output
 
 
-def _messages(path):
+def _messages(folder):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(folder)
     with open(path, 'rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         return reader.get_header(), reader.get_summary(), [
@@ -172,13 +175,21 @@ def test_records_every_message_latched_topic_and_finalises_on_sigint(tmp_path, p
         assert offer.durability == ('transient_local' if topic in LATCHED else 'volatile')
     assert len(summary.chunk_indexes) > 1 and {c.compression for c in summary.chunk_indexes} == {'zstd'}
     assert summary.statistics.message_count == len(messages)
+    # The folder is a rosbag2 bag: an independent reader opens it and gets every message.
+    from quad_bringup.recorder.sample import read_with_rosbags
+    bagged, count, _ = read_with_rosbags(output)
+    assert count == len(messages) and {t: len(m) for t, m in bagged.items()} == counts
+    assert [m.step for m in bagged['/cmd']] == list(range(steps))
 
 
-def _read_prefix(path):
+def _read_prefix(folder):
     """Messages a non-seeking reader gets from a file without a summary, and why it stopped."""
     from mcap.reader import NonSeekingReader
     from mcap_ros2.decoder import DecoderFactory
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(folder)
     got, stop = [], None
     with open(path, 'rb') as f:
         try:
@@ -216,13 +227,20 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
     assert any(t == '/path' for t, _ in got)
     run = read_run(output)                          # the replay reads it too
     assert len(run.odom) == len(odom) and any('no summary' in n for n in run.notes)
+    # metadata.yaml, rewritten after every chunk on disk, counts no more than the file holds
+    # and is a valid bag description (ros2 bag info reads it; reindex rebuilds it exactly).
+    from quad_bringup.recorder.bag import read_metadata
+    info = read_metadata(output)
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
+    assert first <= counts['/odom'] <= len(odom)
+    assert info['message_count'] == sum(counts.values()) <= len(got)
 
 
 def test_sigterm_finalises_the_file(tmp_path, processes, rclpy_node):
     steps = 300
     publisher, _ = _publisher(tmp_path, processes, steps, rate=2000.0, awaited=['/odom'])
     status = _status_listener(rclpy_node)
-    recorder, output = _recorder(tmp_path, processes, 'term.mcap', '--topics', '/odom', '/path',
+    recorder, output = _recorder(tmp_path, processes, 'term', '--topics', '/odom', '/path',
                                  '--compression', 'lz4')
     wait_for(lambda: f'sent {steps} per topic' in publisher.log_tail(), 40, what='the burst')
     spin_until(rclpy_node.executor, lambda: 'status' in status and status['status'].topics.get('/odom')
@@ -244,8 +262,50 @@ def test_record_cli_help_and_refuses_to_overwrite(tmp_path, ros_env):
     out = subprocess.run(['ros2', 'run', 'quad_bringup', 'recorder', '--help'],
                          capture_output=True, text=True, env=ros_env, timeout=60)
     assert out.returncode == 0 and '--topics' in out.stdout and '/<node>/status' in out.stdout
-    existing = tmp_path / 'exists.mcap'
-    existing.write_bytes(b'')
+    assert 'ROS parameter' in out.stdout
+    existing = tmp_path / 'exists'
+    existing.mkdir()
+    (existing / 'keep.txt').write_text('mine')
     out = subprocess.run(recorder_command(existing), capture_output=True, text=True, env=ros_env, timeout=60)
-    assert out.returncode == 2 and '--overwrite' in out.stderr
-    assert existing.read_bytes() == b''
+    assert out.returncode == 2 and '--overwrite' in out.stderr, out.stderr
+    assert (existing / 'keep.txt').read_text() == 'mine'
+    out = subprocess.run(['ros2', 'run', 'quad_bringup', 'recorder'], capture_output=True, text=True,
+                         env=ros_env, timeout=60)
+    assert out.returncode == 2 and 'no output bag folder' in out.stderr, out.stderr
+
+
+def test_recorder_parameters_are_declared_and_the_options_map_onto_them(tmp_path, processes, rclpy_node):
+    """`-o` and `--compression` arrive as the parameters output and compression, read-only, with
+    descriptions; `--ros-args -p` sets the others; a live one (status_period) takes a set."""
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+    from rclpy.parameter import Parameter, parameter_value_to_python
+
+    recorder, output = _recorder(tmp_path, processes, 'bag', '--compression', 'lz4', '--ros-args',
+                                 '-p', 'progress_period:=2.5')
+    status = _status_listener(rclpy_node)
+    spin_until(rclpy_node.executor, lambda: 'status' in status, 30, what='the recorder')
+    names = ['output', 'compression', 'progress_period', 'max_chunk_age', 'topics']
+    got = _call(rclpy_node, GetParameters, '/recorder/get_parameters', GetParameters.Request(names=names))
+    values = [parameter_value_to_python(v) for v in got.values]
+    assert values[:4] == [str(output), 'lz4', 2.5, 0.5]
+    described = _call(rclpy_node, DescribeParameters, '/recorder/describe_parameters',
+                      DescribeParameters.Request(names=['output', 'max_chunk_age', 'compression']))
+    output_d, age_d, compression_d = described.descriptors
+    assert output_d.read_only and 'bag folder' in output_d.description
+    assert not age_d.read_only and age_d.floating_point_range[0].to_value == 3600.0
+    assert compression_d.additional_constraints == 'one of: zstd, lz4, none'
+    answer = _call(rclpy_node, SetParameters, '/recorder/set_parameters', SetParameters.Request(
+        parameters=[Parameter('output', value='/tmp/elsewhere').to_parameter_msg(),
+                    Parameter('status_period', value=0.5).to_parameter_msg()]))
+    assert not answer.results[0].successful and 'read-only' in answer.results[0].reason
+    assert answer.results[1].successful
+    assert recorder.stop(timeout=10.0) == 0
+
+
+def _call(node, srv_type, name, request):
+    client = node.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=30.0), name
+    future = client.call_async(request)
+    spin_until(node.executor, future.done, 30.0, what=name)
+    node.destroy_client(client)
+    return future.result()

@@ -30,8 +30,10 @@ import yaml
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
 from quad_bringup.scenario import MissionScenario
 
-PLANT_TOPICS = ('odom', '/clock', 'disturbance', 'pose', 'status')
-CONTROLLER_TOPICS = ('cmd', 'reference', 'tracking_error')
+PLANT_TOPICS = ('odom', '/clock', 'disturbance', 'pose', 'status', '/tf', '/tf_static')
+CONTROLLER_TOPICS = ('cmd', 'reference', 'tracking_error', 'controller_switch')
+#: The run folder's rosbag2 bag (metadata.yaml + bag_0.mcap); `ros2 bag info <run>/bag`.
+BAG_FOLDER = 'bag'
 PLANNER_TOPICS = ('obstacles', 'path')
 # Table 4 of the paper: MAE per axis (m).
 PAPER_MAE = {'pid': (0.1551, 0.1065, 0.0255), 'lqr': (0.1126, 0.0830, 0.0210), 'ladrc': (0.1035, 0.0789, 0.0143)}
@@ -168,7 +170,7 @@ class Flight:
         self.progress = progress
         self.interrupted = interrupted
         self.nodes: list[NodeProcess] = []
-        self.result = FlightResult(controller, out, out / 'run.mcap')
+        self.result = FlightResult(controller, out, out / BAG_FOLDER)
 
     # -- processes ----------------------------------------------------------------------
     def start(self, name: str, command: list[str]) -> NodeProcess:
@@ -221,6 +223,8 @@ class Flight:
             for p in s.tracking.pulses]}, sort_keys=False))
         controller_params = {'controller_type': self.controller, 'control_rate_hz': rate,
                              'vehicle_file': str(vehicle_file)}
+        if s.switch:
+            controller_params['switch_schedule'] = s.switch_schedule
         topics = list(PLANT_TOPICS + CONTROLLER_TOPICS)
 
         if s.plan is not None:
@@ -358,6 +362,9 @@ def _vehicle_dict(vehicle) -> dict:
 
 
 def _param_text(value) -> str:
+    if isinstance(value, str):
+        # rcl reads -p values as YAML: quote a string that would read back as something else.
+        return value if yaml.safe_load(value) == value else json.dumps(value)
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):

@@ -1,8 +1,10 @@
-"""`ros2 run quad_bringup replay`: replay a quadstack MCAP recording in Rerun, and draw its figures.
+"""`ros2 run quad_bringup replay`: replay a quadstack recording in Rerun, and draw its figures.
 
-  ros2 run quad_bringup replay run.mcap --save run.rrd     # full conversion to a Rerun recording
-  ros2 run quad_bringup replay run.mcap                    # the same, straight into a viewer
-  ros2 run quad_bringup replay run.mcap --importer --save run_mcap.rrd   # Rerun's own importer + layout
+The recording is a bag folder (what the recorder writes: metadata.yaml + MCAP) or an MCAP file.
+
+  ros2 run quad_bringup replay runs/x/bag --save run.rrd      # full conversion to a Rerun recording
+  ros2 run quad_bringup replay runs/x/bag                     # the same, straight into a viewer
+  ros2 run quad_bringup replay runs/x/bag --importer --save run_mcap.rrd   # Rerun's own importer + layout
   ros2 run quad_bringup replay run.mcap --save run.rrd --figures --screenshot run.png
 """
 import argparse
@@ -12,10 +14,10 @@ from pathlib import Path
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog='replay', description='Convert a quadstack MCAP recording '
-                                'into a Rerun recording (3D scene, time series on sim_time) and '
-                                'matplotlib figures.')
-    p.add_argument('mcap', help='recording written by ros2 run quad_bringup recorder')
+    p = argparse.ArgumentParser(prog='replay', description='Convert a quadstack recording (a bag folder '
+                                'or an MCAP file) into a Rerun recording (3D scene, time series on '
+                                'sim_time) and matplotlib figures.')
+    p.add_argument('mcap', metavar='BAG', help='bag folder (or .mcap file) written by ros2 run quad_bringup recorder')
     p.add_argument('--save', metavar='RRD', help='write an .rrd instead of opening a viewer')
     p.add_argument('--importer', action='store_true',
                    help="use Rerun's own MCAP importer (no quadstack decoding) with the shipped layout")
@@ -34,8 +36,12 @@ def main(argv=None) -> int:
     from quad_bringup.rerun.importer import import_with_rerun, screenshot
     from quad_bringup.rerun.run_data import read_run
 
-    if not Path(args.mcap).is_file():
-        p.error(f'{args.mcap}: no such file')
+    from quad_bringup.recorder.bag import BagError, storage_files
+
+    try:
+        storage_files(args.mcap)
+    except BagError as exc:
+        p.error(str(exc))
     if args.screenshot and not args.save:
         p.error('--screenshot needs --save')
     if args.importer:

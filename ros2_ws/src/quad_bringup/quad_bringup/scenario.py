@@ -16,6 +16,10 @@ A scenario is a YAML file (bundled: ``share/quad_bringup/scenarios/*.yaml``) wit
                 settle_time (s after the path's end, default 3)
   vehicle, disturbances, control_rate_hz:   with plan, as in a tracking scenario
   duration:     s simulated; default: the reference's duration (+ settle_time for a path)
+  switch:       controller switches in flight: [{time: s of simulated time, to: pid | lqr | ladrc}, ...]
+                (times increasing); the controller node takes them as its switch_schedule
+                parameter, so they happen at the same step in every run (lockstep stays
+                bit-identical), each with bumpless transfer
 
 Errors name the file and the field. The pure parts here never import rclpy.
 """
@@ -30,12 +34,13 @@ import yaml
 
 from quad_control.scenario import Scenario as TrackingScenario
 from quad_control.scenario import scenario_from_dict
-from quad_control.registry import CONTROLLERS
+from quad_control.registry import CONTROLLERS, format_switch_schedule, parse_switch_schedule
 
 from quad_bringup.paths import scenario_directory
 
 TOP_KEYS = ('description', 'controller', 'tracking', 'plan', 'path', 'vehicle', 'disturbances',
-            'control_rate_hz', 'duration')
+            'control_rate_hz', 'duration', 'switch')
+SWITCH_KEYS = ('time', 'to')
 PLAN_KEYS = ('map', 'algorithm', 'seed', 'start', 'goal')
 PATH_KEYS = ('max_speed', 'max_acceleration', 'settle_time')
 
@@ -70,10 +75,16 @@ class MissionScenario:
     plan: PlanSpec | None = None
     path: PathSpec = field(default_factory=PathSpec)
     duration: float | None = None
+    switch: tuple[tuple[float, str], ...] = ()   # (time s, controller) in flight
 
     @property
     def kind(self) -> str:
         return 'planned path' if self.plan is not None else 'spiral'
+
+    @property
+    def switch_schedule(self) -> str:
+        """The controller node's ``switch_schedule`` parameter for :attr:`switch`."""
+        return format_switch_schedule(self.switch)
 
 
 def available_scenarios(directory: Path | None = None) -> list[str]:
@@ -132,6 +143,26 @@ def _positive(value, where: str) -> float:
     return number
 
 
+def _switches(value, where: str) -> tuple[tuple[float, str], ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        raise ScenarioError(f'{where}: expected a list of {{time, to}} mappings, got {type(value).__name__}')
+    entries = []
+    for i, entry in enumerate(value):
+        item = _mapping(entry, f'{where}[{i}]', SWITCH_KEYS)
+        missing = [k for k in SWITCH_KEYS if k not in item]
+        if missing:
+            raise ScenarioError(f'{where}[{i}]: missing {missing} (each switch needs time, s, and to)')
+        if isinstance(item['time'], bool) or not isinstance(item['time'], (int, float)):
+            raise ScenarioError(f'{where}[{i}].time: expected a number of seconds, got {item["time"]!r}')
+        entries.append(f'{float(item["time"])!r}:{item["to"]}')
+    try:
+        return parse_switch_schedule(', '.join(entries))
+    except ValueError as exc:
+        raise ScenarioError(f'{where}: {exc}') from None
+
+
 def load(name_or_path: str) -> MissionScenario:
     path = resolve(name_or_path)
     where = str(path)
@@ -147,6 +178,7 @@ def load(name_or_path: str) -> MissionScenario:
     if has_plan == has_tracking:
         raise ScenarioError(f'{where}: give exactly one of tracking (fly the spiral) or plan (fly a planned path)')
     duration = None if data.get('duration') is None else _positive(data['duration'], f'{where}: duration')
+    switch = _switches(data.get('switch'), f'{where}: switch')
     if has_tracking:
         for key in ('path', 'vehicle', 'disturbances', 'control_rate_hz'):
             if key in data:
@@ -166,7 +198,7 @@ def load(name_or_path: str) -> MissionScenario:
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
         return MissionScenario(path.stem, where, str(data.get('description', '')), controller, track,
-                               duration=duration)
+                               duration=duration, switch=switch)
 
     plan = _mapping(data['plan'], f'{where}: plan', PLAN_KEYS)
     seed = plan.get('seed', 0)
@@ -183,4 +215,4 @@ def load(name_or_path: str) -> MissionScenario:
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
     return MissionScenario(path.stem, where, str(data.get('description', '')), controller, track,
-                           plan=spec, path=path_spec, duration=duration)
+                           plan=spec, path=path_spec, duration=duration, switch=switch)

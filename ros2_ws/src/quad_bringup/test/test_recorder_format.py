@@ -79,7 +79,7 @@ def test_select_topics_honours_hidden_exclude_explicit_and_own():
     assert [t for t, _ in select_topics(graph, RecorderConfig(exclude='^/rosout$'), own)] == ['/odom', '/pose']
     assert [t for t, _ in select_topics(graph, RecorderConfig(topics=('odom', '/_hidden/x')), own)] == \
         ['/odom', '/_hidden/x']
-    with pytest.raises(ValueError, match='zstd, lz4, none'):
+    with pytest.raises(ValueError, match="'zstd', 'lz4', 'none'"):
         RecorderConfig(compression='gzip')
 
 
@@ -120,3 +120,92 @@ def test_recording_writes_profile_schemas_and_channels(tmp_path):
         assert reader.get_summary().chunk_indexes[0].compression == 'lz4'
         got = [(m.log_time, m.publish_time, m.sequence, d.data) for _, _, m, d in reader.iter_decoded_messages()]
     assert got == [(1000 + i, 500 + i, i + 1, f'hello {i}') for i in range(3)]
+
+
+def test_bag_folder_is_what_rosbag2_and_rosbags_read(tmp_path):
+    import yaml
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from quad_bringup.recorder.bag import METADATA_FILE, BagError, BagRecording, storage_files
+
+    folder = tmp_path / 'run_bag'
+    bag = BagRecording(folder, compression='zstd')
+    # Written at once, before any message: a folder killed right away is still a bag.
+    first = yaml.safe_load((folder / METADATA_FILE).read_text())['rosbag2_bagfile_information']
+    assert (first['version'], first['storage_identifier'], first['ros_distro']) == (9, 'mcap', 'jazzy')
+    assert first['relative_file_paths'] == ['run_bag_0.mcap'] and first['message_count'] == 0
+    chatter = bag.add_channel('/chatter', 'std_msgs/msg/String',
+                              [QosOffer(durability='transient_local')], 'RIHS01_' + '1' * 64)
+    for i in range(5):
+        bag.write(chatter, serialize_message(String(data=f'hello {i}')), 1_000 + i * 100, 900 + i * 100)
+    bag.close()
+    info = yaml.safe_load((folder / METADATA_FILE).read_text())['rosbag2_bagfile_information']
+    assert '&id' not in (folder / METADATA_FILE).read_text(), 'no YAML aliases'
+    assert info['message_count'] == 5
+    assert info['starting_time'] == {'nanoseconds_since_epoch': 1000}
+    assert info['duration'] == {'nanoseconds': 400}
+    (topic,) = info['topics_with_message_count']
+    assert topic['message_count'] == 5
+    assert topic['topic_metadata'] == {
+        'name': '/chatter', 'type': 'std_msgs/msg/String', 'serialization_format': 'cdr',
+        'offered_qos_profiles': [{
+            'history': 'unknown', 'depth': 0, 'reliability': 'reliable', 'durability': 'transient_local',
+            'deadline': {'sec': 9223372036, 'nsec': 854775807}, 'lifespan': {'sec': 9223372036, 'nsec': 854775807},
+            'liveliness': 'automatic', 'liveliness_lease_duration': {'sec': 9223372036, 'nsec': 854775807},
+            'avoid_ros_namespace_conventions': False}],
+        'type_description_hash': 'RIHS01_' + '1' * 64}
+    assert info['files'] == [{'path': 'run_bag_0.mcap', 'starting_time': {'nanoseconds_since_epoch': 1000},
+                              'duration': {'nanoseconds': 400}, 'message_count': 5}]
+    assert (info['compression_format'], info['compression_mode'], info['custom_data']) == ('', '', {})
+
+    from quad_bringup.recorder.sample import read_with_rosbags
+
+    messages, count, connections = read_with_rosbags(folder)
+    assert count == 5 and [m.data for m in messages['/chatter']] == [f'hello {i}' for i in range(5)]
+    assert connections['/chatter'].digest == 'RIHS01_' + '1' * 64
+    assert storage_files(folder) == [folder / 'run_bag_0.mcap']
+    assert storage_files(folder / 'run_bag_0.mcap') == [folder / 'run_bag_0.mcap']
+
+    # The MCAP carries the same metadata in the record rosbag2's storage (and `reindex`) read.
+    from mcap.reader import make_reader
+    with open(folder / 'run_bag_0.mcap', 'rb') as f:
+        (record,) = [m for m in make_reader(f).iter_metadata() if m.name == 'rosbag2']
+    assert yaml.safe_load(record.metadata['serialized_metadata'])['message_count'] == 5
+
+    with pytest.raises(BagError, match='not empty'):
+        BagRecording(folder)
+    BagRecording(folder, overwrite=True).close()                 # replaces the bag it finds
+    (folder / 'notes.txt').write_text('mine')
+    with pytest.raises(BagError, match='notes.txt'):
+        BagRecording(folder, overwrite=True)                      # but never anything else
+    with pytest.raises(BagError, match='no metadata.yaml'):
+        storage_files(tmp_path)
+
+
+def test_metadata_follows_every_chunk_on_disk(tmp_path):
+    """After each chunk reaches the disk, metadata.yaml counts what is in the file: what a
+    recorder killed later leaves is consistent."""
+    import yaml
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from quad_bringup.recorder.bag import METADATA_FILE, BagRecording
+
+    bag = BagRecording(tmp_path / 'b')
+    channel = bag.add_channel('/chatter', 'std_msgs/msg/String', [QosOffer()])
+    for i in range(3):
+        bag.write(channel, serialize_message(String(data='x')), 10 + i, 10 + i)
+    assert bag.flush_if_older(0.0)
+    info = yaml.safe_load((tmp_path / 'b' / METADATA_FILE).read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == 3 and info['topics_with_message_count'][0]['message_count'] == 3
+    bag.close()
+
+
+def test_recorder_config_refuses_an_mcap_output_and_bad_regex():
+    with pytest.raises(ValueError, match='bag folder'):
+        RecorderConfig(output='run.mcap')
+    with pytest.raises(ValueError, match='no regular expression'):
+        RecorderConfig(exclude='(')
+    with pytest.raises(ValueError, match=r'max_chunk_age = 0.0 is out of range'):
+        RecorderConfig(max_chunk_age=0.0)

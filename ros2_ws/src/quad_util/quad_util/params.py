@@ -41,14 +41,23 @@ from .config import READ_ONLY, Setting, SettingError, settings_of
 _INT_LIMIT = 2 ** 63 - 1
 
 
-def _array_type(item):
+def _declare_empty_array(node, name: str, spec: Setting, full: ParameterDescriptor):
+    """Declare an array parameter whose default is empty: rclpy infers no element type from
+    ``[]``, so declare it typed, give it the empty value unless overridden, then apply the full
+    descriptor (read-only last, or the value could not be set)."""
     from rclpy.parameter import Parameter
 
-    return {str: Parameter.Type.STRING_ARRAY, float: Parameter.Type.DOUBLE_ARRAY,
-            int: Parameter.Type.INTEGER_ARRAY, bool: Parameter.Type.BOOL_ARRAY}[item]
-
-
-_ARRAY_TYPES = {item: (lambda item=item: _array_type(item)) for item in (str, float, int, bool)}
+    kind = {str: Parameter.Type.STRING_ARRAY, float: Parameter.Type.DOUBLE_ARRAY,
+            int: Parameter.Type.INTEGER_ARRAY, bool: Parameter.Type.BOOL_ARRAY}[spec.items]
+    open_descriptor = ParameterDescriptor(description=full.description,
+                                          additional_constraints=full.additional_constraints)
+    value = node.declare_parameter(name, kind, open_descriptor).value
+    if value is None:
+        node.set_parameters([Parameter(name, kind, [])])
+        value = []
+    full.type = kind.value
+    node.set_descriptor(name, full)
+    return value
 
 
 class ParameterError(ValueError):
@@ -135,14 +144,12 @@ class LiveParameters:
                 name = f'{prefix}.{field}' if prefix else field
                 self._fields[name] = (prefix, field, spec)
                 default = getattr(defaults, field)
-                if default == () and spec.items is not None:
-                    # An empty array has no type of its own: declare it typed, without a value.
-                    declared = _ARRAY_TYPES[spec.items]()
-                else:
-                    declared = default = to_parameter_value(default)
                 try:
-                    value = node.declare_parameter(name, declared, descriptor(spec, default)).value
-                    value = default if value is None else value
+                    if default == () and spec.items is not None:
+                        value = _declare_empty_array(node, name, spec, descriptor(spec, default))
+                    else:
+                        default = to_parameter_value(default)
+                        value = node.declare_parameter(name, default, descriptor(spec, default)).value
                 except InvalidParameterValueException as exc:
                     # rclpy's own reason: the text a later `ros2 param set` of this value gets.
                     # (rclpy words it "Invalid parameter value (v) for parameter. Reason: R: name".)

@@ -154,6 +154,10 @@ class McapRecording:
         self._writer.flush()
         self._unflushed_since = None
 
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """An MCAP Metadata record (written with the file's end, indexed in its summary)."""
+        self._writer.add_metadata(name, data)
+
     def close(self, message: str = 'finished') -> RecordingSummary:
         """Write the summary section and close the file; idempotent."""
         if self.closed is None:

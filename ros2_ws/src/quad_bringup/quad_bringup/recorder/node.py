@@ -1,10 +1,13 @@
-"""`ros2 run quad_bringup recorder`: record every topic of the ROS 2 graph to an MCAP file that
-rosbag2, Foxglove and Rerun read.
+"""`ros2 run quad_bringup recorder`: record every topic of the ROS 2 graph to a rosbag2 bag folder
+(metadata.yaml + an MCAP file) that ros2 bag, rosbags, Foxglove and Rerun read.
 
-    ros2 run quad_bringup recorder -o run.mcap [--topics /odom /cmd ...]
+    ros2 run quad_bringup recorder -o run_bag [--topics /odom /cmd ...]
+    ros2 run quad_bringup recorder --ros-args -p output:=run_bag -p compression:=lz4
 
-The file is written by quad_bringup.recorder.mcap_writer (format and durability are described
-there); the readiness status it publishes is quad_bringup.recorder.status.
+The folder is quad_bringup.recorder.bag's (layout, metadata, crash recovery), its MCAP file
+quad_bringup.recorder.mcap_writer's (format and durability); the readiness status it publishes is
+quad_bringup.recorder.status. Every setting is a ROS parameter (RecorderConfig: described, ranged,
+read-only where it cannot change while recording); the command line options set them.
 
 Loss: each topic is subscribed RELIABLE when every publisher offers RELIABLE and TRANSIENT_LOCAL
 when every publisher offers it (rosbag2's rule), so latched topics published before the recorder
@@ -31,40 +34,49 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 from quad_bringup.mcap_schema import QosOffer, canonical_type_name
-from quad_bringup.recorder.mcap_writer import COMPRESSIONS, McapRecording, RecordingSummary, format_summary
+from quad_bringup.recorder.bag import BagError, BagRecording
+from quad_bringup.recorder.mcap_writer import COMPRESSIONS, RecordingSummary, format_summary
 from quad_bringup.recorder.status import RecorderStatus, TopicStatus, absolute_topic
+from quad_util.config import READ_ONLY, check_settings, setting
 
 
 @dataclass(frozen=True)
 class RecorderConfig:
-    """Recorder settings. Times in seconds, sizes in bytes."""
+    """The recorder's ROS parameters (``ros2 param describe /recorder <name>``); the command line
+    options of ``main`` are a shorthand for them. Times in seconds, sizes in bytes."""
 
-    output: str = 'run.mcap'
-    topics: tuple[str, ...] = ()         # record these (absolute names); empty: every topic
-    exclude: str = ''                    # regex; matching topics are not recorded
-    include_hidden: bool = False         # also topics with a '_'-prefixed name token
-    discovery_period: float = 0.2        # s between graph polls
-    depth: int = 10000                   # subscription KEEP_LAST depth: DDS keeps receiving (C++ threads)
-                                         # while Python stalls, up to this many messages per topic
-    drain_limit: int = 2000              # messages taken per callback before yielding
-    compression: str = 'zstd'            # zstd | lz4 | none (chunk compression)
-    chunk_size: int = 1024 * 1024        # B of uncompressed messages per chunk
-    max_chunk_age: float = 1.0           # s; bounds what SIGKILL can lose
-    status_period: float = 1.0           # s between periodic status messages
-    progress_period: float = 5.0         # s between progress log lines
-    final_drain_timeout: float = 1.0     # s spent taking queued messages at shutdown
-    overwrite: bool = False              # replace an existing output file
+    output: str = setting('', 'bag folder to write: metadata.yaml and <folder name>_0.mcap (rosbag2 layout)',
+                          change=READ_ONLY)
+    topics: tuple = setting((), 'record only these topics (absolute names); empty: every topic',
+                            change=READ_ONLY, items=str)
+    exclude: str = setting('', 'regular expression; matching topics are not recorded', change=READ_ONLY)
+    include_hidden: bool = setting(False, "also topics with a '_'-prefixed name token", change=READ_ONLY)
+    discovery_period: float = setting(0.2, 'time between graph polls', 's', gt=0.0, le=60.0, change=READ_ONLY)
+    depth: int = setting(10000, 'subscription KEEP_LAST depth: DDS keeps receiving (C++ threads) while '
+                         'Python stalls, up to this many messages per topic', ge=1, le=1_000_000,
+                         change=READ_ONLY)
+    drain_limit: int = setting(2000, 'messages taken per callback before yielding', ge=1, le=1_000_000)
+    compression: str = setting('zstd', 'chunk compression', choices=COMPRESSIONS, change=READ_ONLY)
+    chunk_size: int = setting(1024 * 1024, 'uncompressed messages per chunk', 'B', ge=1, le=1 << 30,
+                              change=READ_ONLY)
+    max_chunk_age: float = setting(1.0, 'a chunk (and metadata.yaml) reaches the disk at most this long '
+                                   'after its first message: what SIGKILL can lose', 's', gt=0.0, le=3600.0)
+    status_period: float = setting(1.0, 'time between periodic status messages', 's', gt=0.0, le=3600.0)
+    progress_period: float = setting(5.0, 'time between progress log lines', 's', gt=0.0, le=3600.0)
+    final_drain_timeout: float = setting(1.0, 'time spent taking queued messages at shutdown', 's',
+                                         ge=0.0, le=600.0)
+    overwrite: bool = setting(False, 'replace a bag already in the output folder', change=READ_ONLY)
 
     def __post_init__(self):
-        if self.compression not in COMPRESSIONS:
-            raise ValueError(f'unknown compression {self.compression!r}; valid: {", ".join(COMPRESSIONS)}')
-        for name in ('discovery_period', 'max_chunk_age', 'status_period', 'progress_period'):
-            if not getattr(self, name) > 0:
-                raise ValueError(f'{name} must be > 0 s, got {getattr(self, name)!r}')
-        if self.depth < 1 or self.drain_limit < 1 or self.chunk_size < 1:
-            raise ValueError('depth, drain_limit and chunk_size must be >= 1')
+        check_settings(self)
         if self.exclude:
-            re.compile(self.exclude)
+            try:
+                re.compile(self.exclude)
+            except re.error as exc:
+                raise ValueError(f'exclude = {self.exclude!r} is no regular expression: {exc}') from None
+        if Path(self.output).suffix == '.mcap':
+            raise ValueError(f'output = {self.output!r}: the recorder writes a bag folder (metadata.yaml and '
+                             'the MCAP inside it); name the folder, e.g. run_bag')
 
 
 # --- topic selection and QoS ------------------------------------------------------------------
@@ -124,22 +136,31 @@ def request_qos(offers: Sequence[QosOffer], depth: int) -> RequestQos:
 # --- the node ----------------------------------------------------------------------------------
 
 class Recorder:
-    """The rclpy side: polls the graph, subscribes raw, writes into a McapRecording.
+    """The rclpy side: polls the graph, subscribes raw, writes into a BagRecording.
 
+    Its settings are the node's parameters (RecorderConfig, declared with
+    quad_util.params.LiveParameters); ``overrides`` (rclpy Parameters, e.g. from the command
+    line) take precedence over ``--ros-args -p``. Raises ParameterError for an invalid
+    configuration and BagError for an output folder it may not use.
     Composition rather than a Node subclass keeps this module importable without rclpy.
     """
 
-    def __init__(self, config: RecorderConfig, context=None, node_name: str = 'recorder'):
+    def __init__(self, overrides: Sequence = (), context=None, node_name: str = 'recorder'):
         from diagnostic_msgs.msg import DiagnosticStatus
+        from quad_util.params import LiveParameters, ParameterError
         from quad_util.qos import LATCHED_QOS
 
         import rclpy
 
-        self.config = config
-        self.node = rclpy.create_node(node_name, context=context)
+        self.node = rclpy.create_node(node_name, context=context, parameter_overrides=list(overrides))
         self.log = self.node.get_logger()
-        self.recording = McapRecording(config.output, config.compression, config.chunk_size,
-                                       config.overwrite)
+        self.params = LiveParameters(self.node, {'': RecorderConfig}, apply=self._apply)
+        config = self.config = self.params['']
+        if not config.output:
+            raise ParameterError('no output bag folder: give -o FOLDER (or --ros-args -p output:=FOLDER)')
+        self.recording = BagRecording(config.output, config.compression, config.chunk_size,
+                                      config.overwrite)
+        self._append = self.recording.recording.write   # the per-message path, one call shorter
         self._subscriptions: dict[str, object] = {}      # topic -> rclpy Subscription
         self._hot: list = []                             # the same subscriptions, for the executor
         self._channels: dict[str, int] = {}
@@ -149,13 +170,24 @@ class Recorder:
         self._status_pub = self.node.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
         self.status_topic = self._status_pub.topic_name
         self._discovery_timer = self.node.create_timer(config.discovery_period, self.discover)
-        self._flush_timer = self.node.create_timer(min(config.max_chunk_age / 2, 0.25),
-                                                   self._flush_old_chunk)
-        self._status_timer = self.node.create_timer(config.status_period, self.publish_status)
-        self.log.info(f'recording to {config.output} '
+        self._flush_timer = self._status_timer = None
+        self._start_timers(config)
+        self.log.info(f'recording to the bag folder {config.output} '
                       f'({"topics " + ", ".join(config.topics) if config.topics else "all topics"})')
         self.discover()
         self.publish_status()
+
+    def _start_timers(self, config: RecorderConfig) -> None:
+        for timer in (self._flush_timer, self._status_timer):
+            if timer is not None:
+                self.node.destroy_timer(timer)
+        self._flush_timer = self.node.create_timer(min(config.max_chunk_age / 2, 0.25), self._flush_old_chunk)
+        self._status_timer = self.node.create_timer(config.status_period, self.publish_status)
+
+    def _apply(self, changes) -> None:
+        self.config = self.params['']
+        if any({'max_chunk_age', 'status_period'} & set(c.fields) for c in changes):
+            self._start_timers(self.config)
 
     # graph polling -------------------------------------------------------------------------
     def discover(self) -> None:
@@ -218,7 +250,7 @@ class Recorder:
     def _write(self, channel_id: int, data: bytes, info: dict) -> None:
         received = info.get('received_timestamp') or time.time_ns()
         sent = info.get('source_timestamp') or received
-        self.recording.write(channel_id, data, received, sent)
+        self._append(channel_id, data, received, sent)
 
     def _drain(self, subscription, channel_id: int) -> None:
         # The executor rebuilds its wait set for every message it hands out; taking what is
@@ -296,37 +328,50 @@ def _import_message(type_name: str):
 def build_parser() -> argparse.ArgumentParser:
     defaults = RecorderConfig()
     p = argparse.ArgumentParser(
-        prog='recorder', description='Record ROS 2 topics to an MCAP file (rosbag2-compatible '
-        '"ros2" profile). Stop with SIGINT/SIGTERM to finalise the file. Readiness: '
-        'diagnostic_msgs/DiagnosticStatus on /<node>/status ("recording N topics").')
-    p.add_argument('-o', '--output', required=True, help='MCAP file to write')
+        prog='recorder', description='Record ROS 2 topics to a rosbag2 bag folder (metadata.yaml and an '
+        'MCAP file, "ros2" profile) that ros2 bag info/play, rosbags, Foxglove and Rerun open. Stop with '
+        'SIGINT/SIGTERM to finalise it. Readiness: diagnostic_msgs/DiagnosticStatus on /<node>/status '
+        '("recording N topics").',
+        epilog='Every option sets the ROS parameter of the same name (underscores for dashes), which can '
+        'also be given as --ros-args -p NAME:=VALUE or a params file; an option wins over both. '
+        '`ros2 param describe /recorder` lists them with their ranges.')
+    p.add_argument('-o', '--output', default=None, metavar='FOLDER',
+                   help='bag folder to write (created; refused if not empty unless --overwrite)')
     group = p.add_mutually_exclusive_group()
-    group.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
-                       help='record only these topics')
+    group.add_argument('--topics', nargs='+', default=None, metavar='TOPIC', help='record only these topics')
     group.add_argument('-a', '--all', action='store_true',
                        help='record every topic (default when --topics is not given)')
-    p.add_argument('--exclude', default='', metavar='REGEX', help='skip topics matching REGEX')
-    p.add_argument('--include-hidden', action='store_true', help='with --all, also hidden topics')
-    p.add_argument('--compression', choices=COMPRESSIONS, default=defaults.compression)
-    p.add_argument('--chunk-size', type=int, default=defaults.chunk_size, help='bytes per chunk')
-    p.add_argument('--max-chunk-age', type=float, default=defaults.max_chunk_age,
-                   help='s; a chunk is written at most this long after its first message')
-    p.add_argument('--depth', type=int, default=defaults.depth, help='subscription queue depth')
-    p.add_argument('--discovery-period', type=float, default=defaults.discovery_period,
-                   help='s between graph polls')
-    p.add_argument('--status-period', type=float, default=defaults.status_period)
+    p.add_argument('--exclude', default=None, metavar='REGEX', help='skip topics matching REGEX')
+    p.add_argument('--include-hidden', action='store_true', default=None,
+                   help='with --all, also hidden topics')
+    p.add_argument('--compression', choices=COMPRESSIONS, default=None,
+                   help=f'chunk compression (default {defaults.compression})')
+    p.add_argument('--chunk-size', type=int, default=None, help=f'bytes per chunk (default {defaults.chunk_size})')
+    p.add_argument('--max-chunk-age', type=float, default=None,
+                   help=f's; a chunk is written at most this long after its first message '
+                        f'(default {defaults.max_chunk_age:g})')
+    p.add_argument('--depth', type=int, default=None, help=f'subscription queue depth (default {defaults.depth})')
+    p.add_argument('--discovery-period', type=float, default=None,
+                   help=f's between graph polls (default {defaults.discovery_period:g})')
+    p.add_argument('--status-period', type=float, default=None,
+                   help=f's between status messages (default {defaults.status_period:g})')
     p.add_argument('--node-name', default='recorder')
-    p.add_argument('--overwrite', action='store_true', help='replace an existing output file')
+    p.add_argument('--overwrite', action='store_true', default=None, help='replace a bag in the output folder')
     return p
 
 
-def config_from_args(args: argparse.Namespace) -> RecorderConfig:
-    return RecorderConfig(
-        output=args.output, topics=tuple(absolute_topic(t) for t in args.topics),
-        exclude=args.exclude, include_hidden=args.include_hidden, compression=args.compression,
-        chunk_size=args.chunk_size, max_chunk_age=args.max_chunk_age, depth=args.depth,
-        discovery_period=args.discovery_period, status_period=args.status_period,
-        overwrite=args.overwrite)
+def overrides_from_args(args: argparse.Namespace) -> list:
+    """The parameters the given options stand for (options left out leave their parameter alone)."""
+    from rclpy.parameter import Parameter
+
+    given = {'output': args.output, 'exclude': args.exclude, 'include_hidden': args.include_hidden,
+             'compression': args.compression, 'chunk_size': args.chunk_size,
+             'max_chunk_age': args.max_chunk_age, 'depth': args.depth,
+             'discovery_period': args.discovery_period, 'status_period': args.status_period,
+             'overwrite': args.overwrite}
+    if args.topics:
+        given['topics'] = [absolute_topic(t) for t in args.topics]
+    return [Parameter(name, value=value) for name, value in given.items() if value is not None]
 
 
 def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str) -> list[str]:
@@ -341,6 +386,7 @@ def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
     from quad_util.executor import HotPathExecutor
+    from quad_util.params import ParameterError
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
@@ -350,10 +396,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         i = argv.index('--ros-args')
         argv, ros_args = argv[:i], argv[i:]
     args = build_parser().parse_args(argv)
-    config = config_from_args(args)
-    if Path(config.output).exists() and not config.overwrite:
-        print(f'recorder: {config.output} exists (use --overwrite)', file=sys.stderr)
-        return 2
 
     # Own handlers: the first SIGINT/SIGTERM only ends the spin loop, so queued messages are
     # taken and the summary written while the context is still valid; a second one aborts.
@@ -368,8 +410,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     recorder = None
     summary = None
+    code = 0
     try:
-        recorder = Recorder(config, node_name=args.node_name)
+        recorder = Recorder(overrides_from_args(args), node_name=args.node_name)
         # rclpy's executor would spend most of the recorder's CPU rebuilding its wait set (on
         # a 2-core machine, CPU the lockstep loop needs): wait on the subscriptions alone.
         executor = HotPathExecutor(recorder.hot_subscriptions)
@@ -377,11 +420,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         summary = recorder.finish()
+    except (ParameterError, BagError) as exc:
+        print(f'recorder: {exc}', file=sys.stderr)
+        code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if recorder is not None:
-            if summary is None:
+            if summary is None and hasattr(recorder, 'recording'):
                 summary = recorder.recording.close('interrupted')
             recorder.destroy()
         rclpy.try_shutdown()
@@ -389,4 +435,4 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(s, handler)
     if summary is not None:
         print(format_summary(summary), flush=True)
-    return 0
+    return code

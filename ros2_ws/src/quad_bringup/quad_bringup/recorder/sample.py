@@ -1,5 +1,6 @@
 """A recording of the quadstack graph's topics written without a graph: the fixture of the replay
-tests, the conversion benchmark and the docs.
+tests, the conversion benchmark and the docs; and reading a bag back with the independent
+``rosbags`` reader (a test dependency).
 
 Importable without rclpy; writing the sample needs rclpy's serializer and the message packages.
 """
@@ -164,6 +165,23 @@ def write_sample_recording(path: str | Path, duration: float, rng, rate_hz: floa
         err.vector.x, err.vector.y, err.vector.z = (float(v) for v in ref[k] - pos[k])
         put('/tracking_error', err, ns)
     return rec.close()
+
+
+def read_with_rosbags(folder):
+    """Every message of a bag folder through the rosbags library (an independent rosbag2 reader,
+    a test dependency): ({topic: [decoded messages]}, the message count of the bag's metadata,
+    {topic: connection}). The bag's own message definitions type the quadstack messages."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(folder) as reader:
+        for connection in reader.connections:    # our own types, from the definitions in the bag
+            store.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+        messages = {}
+        for connection, _, raw in reader.messages():
+            messages.setdefault(connection.topic, []).append(store.deserialize_cdr(raw, connection.msgtype))
+        return messages, reader.message_count, {c.topic: c for c in reader.connections}
 
 
 def _quaternion_from_rpy(roll, pitch, yaw):

@@ -51,7 +51,8 @@ def replay_blueprint():
         rrb.Horizontal(
             rrb.TimeSeriesView(name='disturbance force (N)', origin='/plots/disturbance/force'),
             rrb.TimeSeriesView(name='disturbance torque (N·m)', origin='/plots/disturbance/torque'),
-            rrb.TextLogView(name='logs', origin='/logs')))
+            rrb.Vertical(rrb.TextLogView(name='controller switches', origin='/events/controller_switch'),
+                         rrb.TextLogView(name='logs', origin='/logs'))))
     return rrb.Blueprint(rrb.Horizontal(scene, plots, column_shares=[2, 3]),
                          rrb.TimePanel(timeline=SIM_TIME), rrb.SelectionPanel(state='collapsed'),
                          collapse_panels=False)

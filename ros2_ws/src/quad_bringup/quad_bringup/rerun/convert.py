@@ -147,6 +147,15 @@ def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> l
         scalars('/plots/status/real_time_factor', run.status,
                 run.status.values['real_time_factor'].astype(np.float64), 'real-time factor',
                 (180, 180, 180))
+    if run.switches:
+        # Controller switches as a text log on simulated time, where the plots show their effect.
+        sw = run.switches
+        rr.send_columns('/events/controller_switch',
+                        indexes=[rr.TimeColumn(SIM_TIME, duration=np.array([s.t for s in sw])),
+                                 rr.TimeColumn(LOG_TIME, timestamp=np.array([s.log_time for s in sw]) * 1e-9)],
+                        columns=rr.TextLog.columns(text=[s.text() for s in sw], level=['INFO'] * len(sw)),
+                        recording=recording)
+        entities.append('/events/controller_switch')
     if run.logs:
         levels = {10: 'DEBUG', 20: 'INFO', 30: 'WARN', 40: 'ERROR', 50: 'FATAL'}
         log_ns = np.array([entry[0] for entry in run.logs], dtype=np.int64)
@@ -166,7 +175,7 @@ def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig) -
     centre); in any other frame they are taken as world vectors anchored at the vehicle position.
     """
     di = run.disturbance
-    body_frame = run.disturbance_frame in ('base_link', 'body', '')
+    body_frame = run.disturbance_frame in ('body', '') or run.disturbance_frame.endswith('base_link')
     entities = []
     for part, scale, color in (('force', config.arrow_scale, COLORS['arrow']),
                                ('torque', config.torque_arrow_scale, COLORS['torque_arrow'])):

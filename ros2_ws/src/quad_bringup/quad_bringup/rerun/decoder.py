@@ -190,52 +190,56 @@ class TopicData:
 
 def read_topics(path: str | Path, topics: Iterable[str] | None = None,
                 notes: list[str] | None = None) -> dict[str, TopicData]:
-    """Every topic of an MCAP file (or the given ones), decoded as described in the module doc.
+    """Every topic of a recording (or the given ones), decoded as described in the module doc.
 
-    A file without a summary (recorder killed) is read forward up to its last complete record;
-    that is said in `notes` when a list is given.
+    ``path`` is a bag folder (rosbag2 layout, quad_bringup.recorder.bag; its MCAP files are read
+    in order) or an MCAP file. A file without a summary (recorder killed) is read forward up to
+    its last complete record; that is said in `notes` when a list is given.
     """
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    from quad_bringup.recorder.bag import storage_files
+
     wanted = set(topics) if topics is not None else None
-    raw: dict[int, list] = {}
-    times: dict[int, list] = {}
+    raw: dict[str, list] = {}
+    times: dict[str, list] = {}
     channels, schemas = {}, {}
-    truncated = None
 
     def take(records) -> None:
         for schema, channel, message in records:
-            if wanted is not None and channel.topic not in wanted:
+            topic = channel.topic
+            if wanted is not None and topic not in wanted:
                 continue
-            cid = channel.id
-            if cid not in raw:
-                raw[cid], times[cid] = [], []
-                channels[cid], schemas[cid] = channel, schema
-            raw[cid].append(message.data)
-            times[cid].append(message.log_time)
+            if topic not in raw:
+                raw[topic], times[topic] = [], []
+                channels[topic], schemas[topic] = channel, schema
+            raw[topic].append(message.data)
+            times[topic].append(message.log_time)
 
-    with open(path, 'rb') as stream:
-        reader = make_reader(stream)
-        try:
-            summary = reader.get_summary()
-        except Exception:  # a recording cut short has no footer/summary
-            summary = None
-        if summary is not None:
-            take(reader.iter_messages(log_time_order=False))
-        else:
-            # A killed recorder leaves complete chunks and a torn last record: read forward to it.
-            from mcap.reader import NonSeekingReader
-
-            stream.seek(0)
+    for file in storage_files(path):
+        truncated = None
+        with open(file, 'rb') as stream:
+            reader = make_reader(stream)
             try:
-                take(NonSeekingReader(stream).iter_messages(log_time_order=False))
-            except Exception as error:  # the torn record
-                truncated = f'{type(error).__name__}: {error}'
-    if truncated is not None and notes is not None:
-        notes.append(f'{path}: no summary, read up to the last complete record ({truncated})')
-    elif summary is None and notes is not None:
-        notes.append(f'{path}: no summary (recording not finalised)')
+                summary = reader.get_summary()
+            except Exception:  # a recording cut short has no footer/summary
+                summary = None
+            if summary is not None:
+                take(reader.iter_messages(log_time_order=False))
+            else:
+                # A killed recorder leaves complete chunks and a torn last record: read forward to it.
+                from mcap.reader import NonSeekingReader
+
+                stream.seek(0)
+                try:
+                    take(NonSeekingReader(stream).iter_messages(log_time_order=False))
+                except Exception as error:  # the torn record
+                    truncated = f'{type(error).__name__}: {error}'
+        if truncated is not None and notes is not None:
+            notes.append(f'{file}: no summary, read up to the last complete record ({truncated})')
+        elif summary is None and notes is not None:
+            notes.append(f'{file}: no summary (recording not finalised)')
     factory = DecoderFactory()
     out = {}
     for cid, payloads in raw.items():

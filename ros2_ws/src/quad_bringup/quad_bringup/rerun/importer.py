@@ -4,6 +4,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from quad_bringup.recorder.bag import storage_files
 from quad_bringup.rerun.blueprint import mcap_blueprint
 from quad_bringup.rerun.constants import MCAP_APPLICATION_ID, SIM_TIME
 from quad_bringup.rerun.convert import ConvertResult, _open_recording, rrd_entities
@@ -11,12 +12,14 @@ from quad_bringup.rerun.convert import ConvertResult, _open_recording, rrd_entit
 
 def import_with_rerun(mcap_path: str | Path, rrd_path: str | Path | None = None,
                       spawn: bool = False, application_id: str = MCAP_APPLICATION_ID) -> ConvertResult:
-    """Rerun's own MCAP importer, nothing of ours, plus the MCAP blueprint embedded in the file
+    """Rerun's own MCAP importer on a bag folder's MCAP (or an .mcap file), nothing of ours, plus
+    the MCAP blueprint embedded in the file
     (an .rbl opened beside a .mcap is not applied by rerun 0.41, see quad_bringup.rerun.blueprint)."""
     started = time.perf_counter()
     recording = _open_recording(application_id, mcap_path, rrd_path, spawn, 'import_with_rerun')
     recording.send_blueprint(mcap_blueprint(), make_active=True, make_default=True)
-    recording.log_file_from_path(str(mcap_path))
+    for file in storage_files(mcap_path):     # a bag folder's MCAP files, or the .mcap itself
+        recording.log_file_from_path(str(file))
     recording.flush()
     recording.disconnect()
     entities = tuple(sorted(rrd_entities(rrd_path))) if rrd_path is not None else ()

@@ -34,6 +34,7 @@ class TopicNames:
     obstacles: str = 'obstacles'
     path: str = 'path'
     rosout: str = 'rosout'
+    controller_switch: str = 'controller_switch'
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,26 @@ class Series:
         return len(self.t)
 
 
+@dataclass(frozen=True)
+class Switch:
+    """A controller switch (quad_msgs/ControllerSwitch) as it happened in the run."""
+
+    t: float                     # s, simulated time of the first step the new law answered
+    log_time: int                # ns, wall time of reception
+    step: int
+    from_controller: str
+    to_controller: str
+    reason: str                  # parameter | schedule | gains
+    changed: tuple[str, ...]
+    bumpless: bool
+
+    def text(self) -> str:
+        what = (f'{self.from_controller} -> {self.to_controller}' if self.from_controller != self.to_controller
+                else f'{self.to_controller}: new gains')
+        return (f'controller {what} at step {self.step} ({self.reason}: {", ".join(self.changed)}; '
+                + ('bumpless)' if self.bumpless else 'from rest)'))
+
+
 @dataclass
 class RunData:
     """A recording as arrays (SI, world ENU / body FLU, quaternions [x, y, z, w])."""
@@ -75,6 +96,7 @@ class RunData:
     path: np.ndarray | None = None      # (M,3) planned path, world
     obstacles: list[Shape] = field(default_factory=list)
     logs: list[tuple[int, int, str, str]] = field(default_factory=list)   # (log ns, level, node, text)
+    switches: list[Switch] = field(default_factory=list)   # controller switches, in time order
     topics: dict[str, int] = field(default_factory=dict)   # topic -> messages in the file
     notes: list[str] = field(default_factory=list)
 
@@ -171,6 +193,12 @@ def run_from_topics(topics: dict[str, TopicData], source: str = '',
     markers = _find(topics, names.obstacles, 'visualization_msgs/msg/MarkerArray')
     if markers is not None and markers.messages:
         run.obstacles = shapes_from_markers(markers.messages[-1].markers, notes)
+    switches = _find(topics, names.controller_switch, 'quad_msgs/msg/ControllerSwitch')
+    if switches is not None and switches.messages:
+        run.switches = sorted((Switch(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, int(t), int(m.step),
+                                      m.from_controller, m.to_controller, m.reason, tuple(m.changed),
+                                      bool(m.bumpless))
+                               for t, m in zip(switches.log_time, switches.messages)), key=lambda s: s.log_time)
     rosout = _find(topics, names.rosout, 'rcl_interfaces/msg/Log')
     if rosout is not None and rosout.messages:
         run.logs = [(int(t), int(m.level), m.name, m.msg) for t, m in zip(rosout.log_time, rosout.messages)]
@@ -214,7 +242,8 @@ def shapes_from_markers(markers, notes: list[str] | None = None) -> list[Shape]:
 
 
 def read_run(path: str | Path, names: TopicNames = TopicNames()) -> RunData:
-    """RunData of an MCAP recording (see the module doc for times and decoding)."""
+    """RunData of a recording, a bag folder or an MCAP file (see the module doc for times and
+    decoding)."""
     notes: list[str] = []
     run = run_from_topics(read_topics(path, notes=notes), str(path), names)
     run.notes[:0] = notes
