@@ -72,8 +72,8 @@ def test_unknown_controller_type_fails_listing_the_valid_ones(launch):
     controller = launch('quad_control', 'controller', '--ros-args', '-p', 'controller_type:=mpc')
     wait_for(lambda: controller.poll() is not None, 30.0, what='the controller to refuse mpc')
     assert controller.poll() != 0
-    assert "'controller_type' = 'mpc' is invalid: allowed values are one of 'ladrc', 'lqr', 'pid'" \
-        in controller.log_tail()
+    assert "invalid configuration: controller_type = 'mpc' is invalid: allowed values are one of 'ladrc', " \
+        "'lqr', 'pid'" in controller.log_tail()
 
 
 def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):

@@ -19,13 +19,14 @@ SRC = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
 ROS_MODULES = {'quad_util': {'params', 'qos', 'executor', 'node'}, 'quad_planner': {'plan_client'}}
 # Modules that must be among the pure ones (so a rename cannot silently shrink the check).
 EXPECTED = {
-    'quad_util': {'quad_util.cdr'},
+    'quad_util': {'quad_util.cdr', 'quad_util.config'},
     'quad_sim': {'quad_sim.state', 'quad_sim.vehicle', 'quad_sim.dynamics', 'quad_sim.disturbance'},
     'quad_control': {'quad_control.pid', 'quad_control.lqr', 'quad_control.ladrc', 'quad_control.scenario'},
     'quad_planner': {'quad_planner.planning', 'quad_planner.cost', 'quad_planner.optimizers.hamt_aisl_pso'},
     'quad_bringup': {'quad_bringup.scenario', 'quad_bringup.paths', 'quad_bringup.mcap_schema',
                      'quad_bringup.recorder.mcap_writer', 'quad_bringup.recorder.status',
-                     'quad_bringup.recorder.sample', 'quad_bringup.recorder.node', 'quad_bringup.figures',
+                     'quad_bringup.recorder.sample', 'quad_bringup.recorder.node', 'quad_bringup.recorder.bag',
+                     'quad_bringup.figures',
                      'quad_bringup.rerun.decoder', 'quad_bringup.rerun.run_data',
                      'quad_bringup.rerun.convert', 'quad_bringup.rerun.blueprint', 'quad_bringup.mission'},
 }

@@ -6,12 +6,14 @@ import signal
 import subprocess
 from pathlib import Path
 
+import numpy as np
+
 from quad_bringup.waiting import spin_until
 
 MISSION = ['ros2', 'run', 'quad_bringup', 'mission', '--no-progress']
 # Topics of a spiral flight and the least each must hold for the smoke scenario's 1000 steps.
 EXPECTED = {'/odom': 1001, '/clock': 1001, '/disturbance': 1000, '/pose': 80, '/status': 10,
-            '/cmd': 1000, '/reference': 1000, '/tracking_error': 1000}
+            '/cmd': 1000, '/reference': 1000, '/tracking_error': 1000, '/tf': 200, '/tf_static': 1}
 
 
 def processes_on_domain(domain: int) -> list[str]:
@@ -38,10 +40,13 @@ def start_mission(ros_env, ros_domain, out: Path, *args: str) -> subprocess.Pope
                             start_new_session=True)
 
 
-def read_mcap(path: Path):
+def read_mcap(bag: Path):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(bag)
     with open(path, 'rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
@@ -59,7 +64,7 @@ def test_smoke_scenario_end_to_end(ros_env, ros_domain, tmp_path):
     assert proc.returncode == 0, stderr + stdout
     assert 'MAE x' in stdout and 'recording' in stdout
 
-    summary, counts = read_mcap(out / 'run.mcap')
+    summary, counts = read_mcap(out / 'bag')
     for topic, least in EXPECTED.items():
         assert counts.get(topic, 0) >= least, f'{topic}: {counts.get(topic)} < {least}'
     channels = {c.topic: c for c in summary.channels.values()}
@@ -73,12 +78,56 @@ def test_smoke_scenario_end_to_end(ros_env, ros_domain, tmp_path):
     assert schemas[channels['/cmd'].schema_id].name == 'quad_msgs/msg/ThrustTorque'
     assert b'MSG: geometry_msgs/Vector3' in schemas[channels['/cmd'].schema_id].data
 
+    # The run's bag is a rosbag2 bag: an independent reader opens the folder and decodes every
+    # message, its metadata counts what the file holds.
+    from quad_bringup.recorder.bag import read_metadata
+    from quad_bringup.recorder.sample import read_with_rosbags
+    bagged, count, connections = read_with_rosbags(out / 'bag')
+    assert {t: len(m) for t, m in bagged.items()} == counts and count == sum(counts.values())
+    info = read_metadata(out / 'bag')
+    assert {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']
+            if t['message_count']} == counts
+    assert connections['/tf'].digest == TF_MESSAGE_HASH
+    assert bagged['/tf'][0].transforms[0].child_frame_id == 'base_link'
+
     from quad_bringup.rerun.convert import rrd_entities
     entities = rrd_entities(out / 'run.rrd')
     assert entities, 'the Rerun recording has no entities'
+    assert_importer_draws_the_transforms(out / 'bag', tmp_path / 'imported.rrd', bagged)
     for figure in ('tracking.png', 'errors.png', 'path_3d.png'):
         assert (out / figure).stat().st_size > 1000
     assert processes_on_domain(ros_domain) == []
+
+
+#: RIHS01 type hash of tf2_msgs/msg/TFMessage in ROS 2 Jazzy (share/tf2_msgs/msg/TFMessage.json of
+#: an apt Jazzy install): ours, built from the same definition where no ROS provides it, matches.
+TF_MESSAGE_HASH = 'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
+
+
+def assert_importer_draws_the_transforms(bag: Path, rrd: Path, bagged) -> None:
+    """Rerun's own MCAP importer (rerun-sdk 0.41) turns /tf into Transform3D rows from 'world' to
+    'base_link' at the recorded positions, so its views can place the vehicle by TF."""
+    from rerun.chunk import RrdReader
+
+    done = subprocess.run(['ros2', 'run', 'quad_bringup', 'replay', str(bag), '--importer', '--save', str(rrd)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    translations, parents, children = [], set(), set()
+    for chunk in RrdReader(rrd).stream():
+        if chunk.entity_path != '/tf' or chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        if 'Transform3D:translation' not in batch.schema.names:
+            continue
+        translations += [row[0] for row in batch.column('Transform3D:translation').to_pylist()]
+        parents.update(row[0] for row in batch.column('Transform3D:parent_frame').to_pylist())
+        children.update(row[0] for row in batch.column('Transform3D:child_frame').to_pylist())
+    assert (parents, children) == ({'world'}, {'base_link'})
+    recorded = [(t.transform.translation.x, t.transform.translation.y, t.transform.translation.z)
+                for msg in bagged['/tf'] for t in msg.transforms]
+    assert len(translations) == len(recorded)
+    # The same positions (each coordinate as a multiset; Rerun stores float32).
+    assert np.allclose(np.sort(np.array(translations), axis=0), np.sort(np.array(recorded), axis=0), atol=1e-4)
 
 
 def wait_until_flying(node, proc, seconds: float) -> None:
@@ -99,7 +148,7 @@ def test_sigint_mid_run_finalises_the_recording(ros_env, ros_domain, rclpy_node,
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
     assert 'interrupted' in stderr
-    summary, counts = read_mcap(out / 'run.mcap')
+    summary, counts = read_mcap(out / 'bag')
     assert summary is not None and counts.get('/odom', 0) > 10
     assert processes_on_domain(ros_domain) == []
 
@@ -116,7 +165,7 @@ def test_a_dead_controller_is_reported_and_everything_cleaned_up(ros_env, ros_do
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 1
     assert 'controller died' in stderr, stderr
-    summary, counts = read_mcap(out / 'run.mcap')
+    summary, counts = read_mcap(out / 'bag')
     assert counts.get('/odom', 0) > 0
     assert processes_on_domain(ros_domain) == []
 
@@ -150,3 +199,43 @@ def test_bad_scenarios_and_existing_outputs_are_refused(tmp_path, ros_env):
     assert (existing / 'keep.txt').read_text() == 'mine'
     assert subprocess.run([*MISSION, '--help'], capture_output=True, text=True, env=ros_env,
                           timeout=60).stdout.count('--controller') >= 1
+
+
+def command_jumps(commands, switch_steps, window: int = 50):
+    """For each switch step s: (J, R) with J = |u_s - u_(s-1)| per component (thrust, torque x, y,
+    z) and R the outgoing controller's largest per-step change over the `window` steps before
+    (quad_control/test/test_switching.py defines the bound)."""
+    by_step = {int(c.step): (c.thrust, c.torque.x, c.torque.y, c.torque.z) for c in commands}
+    u = np.array([by_step[k] for k in range(max(by_step) + 1)])
+    change = np.abs(np.diff(u, axis=0))
+    return [(change[s - 1], change[s - 1 - window:s - 1].max(axis=0)) for s in switch_steps]
+
+
+def test_spiral_with_two_scheduled_switches(ros_env, ros_domain, tmp_path):
+    """ladrc -> lqr at 1.5 s -> pid at 3 s, scheduled in the scenario: both switches happen at
+    their steps, the command does not jump at either (within one step of the outgoing law),
+    the recording and the Rerun conversion show them."""
+    import yaml
+
+    from quad_bringup.paths import scenario_directory
+    from quad_bringup.recorder.sample import read_with_rosbags
+    from quad_bringup.rerun.convert import rrd_entities
+
+    smoke = yaml.safe_load((scenario_directory() / 'smoke.yaml').read_text())
+    scenario = tmp_path / 'switching.yaml'
+    scenario.write_text(yaml.safe_dump({**smoke, 'description': 'smoke with two switches',
+                                        'switch': [{'time': 1.5, 'to': 'lqr'}, {'time': 3.0, 'to': 'pid'}]}))
+    out = tmp_path / 'switching'
+    proc = start_mission(ros_env, ros_domain, out, '--scenario', str(scenario))
+    stdout, stderr = proc.communicate(timeout=600)
+    assert proc.returncode == 0, stderr + stdout
+
+    bagged, _, _ = read_with_rosbags(out / 'bag')
+    switches = bagged['/controller_switch']
+    assert [(s.from_controller, s.to_controller, s.reason, int(s.step), s.bumpless) for s in switches] == [
+        ('ladrc', 'lqr', 'schedule', 375, True), ('lqr', 'pid', 'schedule', 750, True)]
+    for (jump, bound), s in zip(command_jumps(bagged['/cmd'], [375, 750]), switches):
+        assert np.all(jump <= bound), f'switch at step {s.step}: jump {jump} > one step of the outgoing law {bound}'
+    entities = rrd_entities(out / 'run.rrd')
+    assert entities.get('/events/controller_switch') == 2
+    assert 'switched ladrc -> lqr at step 375' in (out / 'logs' / 'controller.log').read_text()

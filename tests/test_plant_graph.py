@@ -62,6 +62,8 @@ def test_lockstep_runs_are_bit_identical(launch, rclpy_node):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     runs = []
+    # The controller also switches law at 1 s (step 250) by its schedule: switches by simulated
+    # time keep lockstep runs bit-identical.
     for run in range(2):
         rows = {}
         sub = rclpy_node.create_subscription(
@@ -71,7 +73,8 @@ def test_lockstep_runs_are_bit_identical(launch, rclpy_node):
                        'disturbance_file:=paper', name=f'plant{run}')
         # The controller starts after the plant has matched our probe, so the plant is waiting.
         wait_for(lambda: rclpy_node.count_publishers('odom') == 1, 30.0, what='the plant')
-        controller = launch('quad_control', 'controller', '--ros-args', '-p', 'controller_type:=ladrc', name=f'controller{run}')
+        controller = launch('quad_control', 'controller', '--ros-args', '-p', 'controller_type:=ladrc',
+                            '-p', 'switch_schedule:=1.0:pid', name=f'controller{run}')
         spin_until(rclpy_node.executor, lambda: len(rows) >= 600, 60.0, what='600 lockstep steps')
         controller.stop()
         plant.stop()
@@ -82,6 +85,7 @@ def test_lockstep_runs_are_bit_identical(launch, rclpy_node):
     assert np.array_equal(np.diff(a[:, 0]), np.full(599, 4_000_000)), 'one odometry per 4 ms step'
     assert np.array_equal(a, b), f'max difference {np.max(np.abs(a - b))}'
     assert np.linalg.norm(a[-1, 1:4] - a[0, 1:4]) > 0.05, 'the vehicle moved along the spiral'
+    assert 'switched ladrc -> pid at step 250' in controller.log_tail(50)
 
 
 def test_disturbance_schedule_is_applied_on_time_and_published(launch, rclpy_node, tmp_path):
@@ -156,7 +160,7 @@ def test_reset_and_inject_services(launch, rclpy_node):
     assert inject.wait_for_service(timeout_sec=20.0) and reset.wait_for_service(timeout_sec=20.0)
 
     bad = InjectDisturbance.Request()
-    bad.pulse.duration = -1.0
+    bad.pulse.start, bad.pulse.duration = -1.0, -1.0
     answer = _call(rclpy_node, inject, bad)
     assert not answer.success and 'duration' in answer.message
 
@@ -172,11 +176,56 @@ def test_reset_and_inject_services(launch, rclpy_node):
     assert not _call(rclpy_node, reset, request).success
 
 
+def test_inject_disturbance_refuses_what_it_cannot_mean(launch, rclpy_node):
+    """NaN fields and start times in the past are refused, a negative start is "now", sizes are
+    bounded by the disturbance_limits parameters, and the answer says what was scheduled."""
+    from quad_msgs.srv import InjectDisturbance
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    responder = Responder(rclpy_node, thrust=1.5 * 9.81)
+    launch('quad_sim', 'plant', *HOVER)
+    spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 100, 30.0, what='100 steps')
+    inject = rclpy_node.create_client(InjectDisturbance, 'inject_disturbance')
+    assert inject.wait_for_service(timeout_sec=20.0)
+
+    def pulse(start, duration=0.1, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)):
+        request = InjectDisturbance.Request()
+        request.pulse.start, request.pulse.duration = start, duration
+        request.pulse.force.x, request.pulse.force.y, request.pulse.force.z = force
+        request.pulse.torque.x, request.pulse.torque.y, request.pulse.torque.z = torque
+        return _call(rclpy_node, inject, request)
+
+    for bad in (pulse(math.nan), pulse(1e3, duration=math.inf), pulse(1e3, torque=(math.nan, 0.0, 0.0))):
+        assert not bad.success and 'finite' in bad.message, bad.message
+    past = pulse(0.1)
+    assert not past.success and 'in the past' in past.message, past.message
+    heavy = pulse(-1.0, force=(0.0, 0.0, 3.0 * 1.5 * 9.81))     # 3 x the weight; the limit is 2 x
+    assert not heavy.success and '|force| 44.15 exceeds the limit 2 x 14.71 = 29.43' in heavy.message, heavy.message
+    spun = pulse(-1.0, torque=(0.0, 0.0, 1.0))                   # beyond 2 x the yaw authority
+    assert not spun.success and 'yaw torque' in spun.message, spun.message
+    now = pulse(-1.0, force=(0.0, 0.0, 1.5 * 9.81))
+    assert now.success and now.message.startswith('pulse scheduled now: [') and '1 x weight' in now.message, \
+        now.message
+    later = pulse(100.0, torque=(0.5, 0.0, 0.0))
+    assert later.success and 'pulse scheduled in ' in later.message and '[100.000, 100.100)' in later.message
+
+    # The limit is a live parameter with a range.
+    client = rclpy_node.create_client(SetParameters, 'plant/set_parameters')
+    assert client.wait_for_service(timeout_sec=20.0)
+    request = SetParameters.Request(parameters=[Parameter('disturbance_limits.force_weights', value=4.0)
+                                                .to_parameter_msg()])
+    assert _call(rclpy_node, client, request).results[0].successful
+    assert pulse(-1.0, force=(0.0, 0.0, 3.0 * 1.5 * 9.81)).success
+
+
 def test_invalid_parameter_fails_at_start_naming_it(launch):
     plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'physics_rate_hz:=-5.0')
     wait_for(lambda: plant.poll() is not None, 30.0, what='the plant to refuse its parameter')
     assert plant.poll() != 0
-    assert "parameter 'physics_rate_hz' is out of range: allowed in [50.0, 20000.0]" in plant.log_tail()
+    # rclpy's own reason for a value outside the descriptor's range: what `ros2 param set` answers.
+    assert 'invalid configuration: Parameter physics_rate_hz out of range Min: 50.0, Max: 20000.0, value: -5.0' \
+        in plant.log_tail()
 
 
 def _stamp(ns: int):

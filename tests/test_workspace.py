@@ -22,6 +22,7 @@ def test_nodes_share_one_definition_of_each_qos_profile():
     assert plant_node.STREAM_QOS is controller_node.STREAM_QOS is qos.STREAM_QOS
     assert plant_node.LOCKSTEP_QOS is controller_node.LOCKSTEP_QOS is qos.LOCKSTEP_QOS
     assert planner_node.LATCHED_QOS is controller_node.LATCHED_QOS is qos.LATCHED_QOS
+    assert plant_node.TF_QOS is qos.TF_QOS and plant_node.TF_STATIC_QOS is qos.TF_STATIC_QOS
     # No node builds a profile of its own.
     for module in (plant_node, controller_node, planner_node):
         assert 'QoSProfile(' not in Path(module.__file__).read_text(), module.__name__

@@ -175,7 +175,7 @@ class ControllerNode(Node):
         self._schedule = p.schedule
         self._schedule_base = self.kind
         self._next_switch = 0
-        self._next_switch_time = self._schedule[0][0] if self._schedule else math.inf
+        self._next_switch_ns = _switch_ns(self._schedule, 0)
         self._pending = None            # (controller, type, reason, changed) taken over at the next step
         self.last_command = None        # WrenchCommand answering the last step
 
@@ -252,10 +252,10 @@ class ControllerNode(Node):
     def _set_schedule(self, schedule, stamp_ns) -> None:
         self._schedule = schedule
         self._schedule_base = self.kind
-        t = -math.inf if stamp_ns is None else stamp_ns * 1e-9
-        self._next_switch = next((i for i, (when, _) in enumerate(schedule) if when > t), len(schedule))
-        self._next_switch_time = (schedule[self._next_switch][0] if self._next_switch < len(schedule)
-                                  else math.inf)
+        now = -1 if stamp_ns is None else stamp_ns
+        self._next_switch = next((i for i in range(len(schedule)) if _switch_ns(schedule, i) > now),
+                                 len(schedule))
+        self._next_switch_ns = _switch_ns(schedule, self._next_switch)
 
     def _take_over(self, step: int, stamp, t: float, state, reference) -> None:
         """Install the pending controller at this step, bumplessly from the last command."""
@@ -281,8 +281,7 @@ class ControllerNode(Node):
     def _scheduled_switch(self) -> None:
         when, kind = self._schedule[self._next_switch]
         self._next_switch += 1
-        self._next_switch_time = (self._schedule[self._next_switch][0]
-                                  if self._next_switch < len(self._schedule) else math.inf)
+        self._next_switch_ns = _switch_ns(self._schedule, self._next_switch)
         if kind != self.kind:
             self._pending = (self._controller(kind), kind, 'schedule', [f'switch_schedule@{when:g}s'])
             self.params.record('controller_type', kind)
@@ -300,7 +299,7 @@ class ControllerNode(Node):
             self.controller, self.kind = self._controller(self._schedule_base), self._schedule_base
             self.params.record('controller_type', self.kind)
         self._next_switch = 0
-        self._next_switch_time = self._schedule[0][0] if self._schedule else math.inf
+        self._next_switch_ns = _switch_ns(self._schedule, 0)
         self.controller.reset()
         self.last_command = None
         if isinstance(self.reference, PathReference):
@@ -354,7 +353,7 @@ class ControllerNode(Node):
             self.path_t0 = t
         reference = self._reference_at(stamp_ns)
         state = self._state(values)
-        if t >= self._next_switch_time:
+        if stamp_ns >= self._next_switch_ns:
             self._scheduled_switch()
         if self._pending is not None:
             self._take_over(step, stamp, t, state, reference)
@@ -450,6 +449,12 @@ class ControllerNode(Node):
         cmd.step = self.last_step
         cmd.thrust = float(command.thrust)
         self.cmd_pub.publish(cmd)
+
+
+def _switch_ns(schedule, index: int) -> int | float:
+    """ns of simulated time of schedule entry `index` (inf past the end): switches compare whole
+    nanoseconds with the odometry stamp, so they land on the same step in every run."""
+    return round(schedule[index][0] * 1e9) if index < len(schedule) else math.inf
 
 
 def _odometry_fields(msg: Odometry) -> tuple:
