@@ -2,8 +2,9 @@
 """Recorder throughput with zero loss, and replay conversion speed.
 
 Part 1: a publisher process sends nav_msgs/Odometry on several topics at a fixed total rate
-(reliable, KEEP_LAST depth like the plant's STREAM_QOS); the recorder (ros2 run quad_bringup recorder,
-its own process) records them; the file is read back and compared with what was sent. The rate doubles
+(reliable, volatile, KEEP_LAST depth like the plant's STREAM_QOS); the recorder (ros2 run
+quad_bringup recorder, its own process) records them into a bag folder; the file is read back
+and compared with what was sent. The rate doubles
 until messages are lost or the publisher cannot keep up; the last loss-free rate is the
 recorder's sustained rate. Goal: the graph's load, 250 Hz x 7 streamed topics = 1750 msg/s.
 
@@ -63,9 +64,12 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def count_messages(path: Path) -> dict[str, int]:
+def count_messages(bag: Path) -> dict[str, int]:
     from mcap.reader import make_reader
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(bag)
     with open(path, 'rb') as f:
         summary = make_reader(f).get_summary()
     return {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
@@ -132,7 +136,7 @@ def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Pat
 
     script = workdir / 'bench_publisher.py'
     script.write_text(PUBLISHER)
-    output = workdir / f'bench_{int(rate)}.mcap'
+    output = workdir / f'bench_{int(rate)}'
     names = [f'/stream{i}' for i in range(topics)]
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
@@ -162,7 +166,7 @@ def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Pat
     recorded = sum(counts.get(n, 0) for n in names)
     return {'rate': rate, 'achieved': sent / elapsed, 'sent': sent, 'recorded': recorded,
             'lost': sent - recorded, 'cpu': (cpu1 - cpu0) / max(wall1 - wall0, 1e-9),
-            'bytes': output.stat().st_size}
+            'bytes': sum(f.stat().st_size for f in output.iterdir())}
 
 
 def bench_conversion(messages: int, workdir: Path, seed: int) -> dict:
@@ -199,7 +203,9 @@ def main(argv=None) -> int:
                    help='total publish rates to try, msg/s (ascending; stops at the first loss)')
     p.add_argument('--topics', type=int, default=7, help='topics the rate is spread over')
     p.add_argument('--seconds', type=float, default=4.0, help='s of publishing per rate')
-    p.add_argument('--depth', type=int, default=1000, help="publisher KEEP_LAST depth (plant: 1000)")
+    from quad_util.qos import STREAM_QOS
+    p.add_argument('--depth', type=int, default=STREAM_QOS.depth,
+                   help=f'publisher KEEP_LAST depth (the graph\'s streams, reliable and volatile: {STREAM_QOS.depth})')
     p.add_argument('--convert-messages', type=int, default=60000)
     p.add_argument('--seed', type=int, default=7, help='seed of the sample recording')
     p.add_argument('--skip-recorder', action='store_true')

@@ -5,12 +5,13 @@ Starts plant, controller, recorder (and, for a planned mission, the planner) as 
 processes with `ros2 run` semantics on a ROS_DOMAIN_ID of its own, flies the scenario in
 lockstep to its end in simulated time, stops every process and prints planning cost/length/time,
 tracking MAE and maximum error per axis, simulated and wall time and the real-time factor. Each
-flight's folder holds run.mcap, run.rrd (Rerun), the figures (PNG), metrics.json and the node
+flight's folder holds bag/ (the rosbag2 bag: metadata.yaml + MCAP), run.rrd (Rerun), the figures (PNG), metrics.json and the node
 logs; summary.json collects the numbers.
 
 Open the results with `rerun <folder>/run.rrd` (3D scene and time series on simulated time).
 The raw MCAP opens in Rerun's own importer with the shipped layout:
-`ros2 run quad_bringup replay <folder>/run.mcap --importer --save run_mcap.rrd && rerun run_mcap.rrd`.
+`ros2 run quad_bringup replay <folder>/bag --importer --save run_mcap.rrd && rerun run_mcap.rrd`;
+`ros2 bag info <folder>/bag` (a real rosbag2) describes the bag.
 """
 import argparse
 import sys

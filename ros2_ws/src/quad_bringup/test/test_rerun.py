@@ -281,7 +281,7 @@ def test_replay_cli(sample, tmp_path):
     assert out.stat().st_size > 0 and (tmp_path / 'figs' / 'errors.png').exists()
     assert '/world/vehicle' in rrd_entities(out)
     bad = subprocess.run([*REPLAY, str(tmp_path / 'none.mcap')], capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and 'no such file' in bad.stderr
+    assert bad.returncode == 2 and 'no such bag folder or MCAP file' in bad.stderr
 
 
 @pytest.mark.skipif(not Path('/usr/share/vulkan/icd.d').is_dir() or shutil.which('rerun') is None,

@@ -1,5 +1,6 @@
 """The shipped scenario files, found in the package's share folder (or the source tree)."""
 import os
+import re
 import subprocess
 import sys
 
@@ -79,3 +80,27 @@ def test_without_ros_the_source_tree_is_used():
     assert out.returncode == 0, out.stderr
     share, radius = out.stdout.split()
     assert share == str(paths.source_directory()) and float(radius) == 5.0
+
+
+@pytest.mark.parametrize('switch, message', [
+    ('[{time: 1.0, to: mpc}]', "must be one of ladrc, lqr, pid"),
+    ('[{time: 2.0, to: lqr}, {time: 1.0, to: pid}]', 'times must increase'),
+    ('[{time: -1.0, to: lqr}]', 'finite and >= 0'),
+    ('[{time: 1.0}]', "missing ['to']"),
+    ('[{time: 1.0, to: lqr, at: 3}]', "unknown field(s) ['at']"),
+    ('{time: 1.0, to: lqr}', 'expected a list'),
+])
+def test_switch_schedules_are_validated(tmp_path, switch, message):
+    path = tmp_path / 'switching.yaml'
+    path.write_text(f'tracking: {{spiral: {{duration: 4.0, ramp_time: 1.0}}}}\nswitch: {switch}\n')
+    with pytest.raises(ScenarioError, match=re.escape(message)):
+        load(str(path))
+
+
+def test_a_switch_schedule_becomes_the_controller_parameter(tmp_path):
+    path = tmp_path / 'switching.yaml'
+    path.write_text('tracking: {spiral: {duration: 4.0, ramp_time: 1.0}}\n'
+                    'switch: [{time: 1.5, to: lqr}, {time: 3, to: pid}]\n')
+    scenario = load(str(path))
+    assert scenario.switch == ((1.5, 'lqr'), (3.0, 'pid'))
+    assert scenario.switch_schedule == '1.5:lqr, 3.0:pid'

@@ -40,7 +40,7 @@ from quad_msgs.msg import ControllerSwitch, ThrustTorque
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from quad_util.cdr import read_odometry, read_raw
-from quad_util.config import ON_RESET, READ_ONLY, check_settings, setting
+from quad_util.config import ON_RESET, READ_ONLY, Checked, check_settings, setting
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, frame_prefix, run_node
 from quad_util.params import LiveParameters
@@ -87,7 +87,7 @@ class ControllerParameters:
 
 
 @dataclass(frozen=True)
-class SpiralParameters:
+class SpiralParameters(Checked):
     radius: float = setting(_SPIRAL.radius, 'spiral radius', 'm', ge=0.1, le=1000.0, change=ON_RESET)
     turns: float = setting(_SPIRAL.turns, 'spiral revolutions', ge=0.1, le=100.0, change=ON_RESET)
     z_start: float = setting(_SPIRAL.z_start, 'spiral start altitude', 'm', ge=0.0, le=10000.0,
@@ -100,39 +100,27 @@ class SpiralParameters:
     center: tuple = setting(tuple(float(c) for c in _SPIRAL.center), '(x, y) of the spiral axis', 'm',
                             length=2, change=ON_RESET)
 
-    def __post_init__(self):
-        check_settings(self)
-
 
 @dataclass(frozen=True)
-class HoverParameters:
+class HoverParameters(Checked):
     position: tuple = setting((0.0, 0.0, 1.0), 'world ENU hover point (reference:=hover)', 'm', length=3,
                               change=ON_RESET)
 
-    def __post_init__(self):
-        check_settings(self)
-
 
 @dataclass(frozen=True)
-class StepParameters:
+class StepParameters(Checked):
     initial: tuple = setting((0.0, 0.0, 1.0), 'position before the step (reference:=step)', 'm', length=3,
                              change=ON_RESET)
     final: tuple = setting((1.0, 0.0, 1.0), 'position after the step', 'm', length=3, change=ON_RESET)
     time: float = setting(1.0, 'time of the step', 's', ge=0.0, le=1e5, change=ON_RESET)
 
-    def __post_init__(self):
-        check_settings(self)
-
 
 @dataclass(frozen=True)
-class PathParameters:
+class PathParameters(Checked):
     max_speed: float = setting(8.0, 'speed limit of the path time parametrisation (applies to the next '
                                'path received)', 'm/s', ge=0.1, le=100.0)
     max_acceleration: float = setting(3.0, 'acceleration limit along the path (applies to the next path '
                                       'received)', 'm/s^2', ge=0.1, le=50.0)
-
-    def __post_init__(self):
-        check_settings(self)
 
 
 #: Parameter groups: prefix -> config dataclass (the gains are the cores' own configs).

@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import yaml
 
-from quad_util.config import check_settings, setting
+from quad_util.config import Checked, setting
 
 from .paths import config_path
 
@@ -70,7 +70,7 @@ class Pulse:
 
 
 @dataclass(frozen=True)
-class PulseLimits:
+class PulseLimits(Checked):
     """How large a pulse injected at run time may be, relative to the vehicle (see
     :meth:`check`); a bound of 0 allows no force (or torque) at all."""
 
@@ -80,9 +80,6 @@ class PulseLimits:
                                       "authority at hover (roll/pitch: the norm of x and y against the "
                                       "roll authority; yaw: |z| against the yaw authority)", "1",
                                       ge=0.0, le=100.0)
-
-    def __post_init__(self) -> None:
-        check_settings(self)
 
     def check(self, pulse: Pulse, weight: float, authority) -> str:
         """Raise ValueError if ``pulse`` is larger than allowed for a vehicle of ``weight`` N and

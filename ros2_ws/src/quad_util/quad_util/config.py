@@ -145,3 +145,11 @@ def check_settings(config, prefix: str = '') -> None:
     as ``<prefix><field>``. Cores call it first thing in ``__post_init__``."""
     for name, spec in settings_of(config).items():
         spec.check(prefix + name, getattr(config, name))
+
+
+class Checked:
+    """Mixin for a settings dataclass whose only rules are its fields' own: ``__post_init__``
+    runs :func:`check_settings` (a subclass with cross-field rules calls it itself)."""
+
+    def __post_init__(self) -> None:
+        check_settings(self)

@@ -10,9 +10,9 @@ Two layouts, because the two ways of opening a recording produce different entit
   commands and the disturbance. Shipped as quadstack.rbl (application id "quadstack"); a
   blueprint applies to recordings of the same application id, and rerun 0.41 does not apply an
   .rbl opened beside a .mcap (the .mcap is "imported", the .rbl goes to the viewer catalog), so:
-      rerun mcap convert run.mcap --application-id quadstack -o run_mcap.rrd
+      rerun mcap convert run_bag/run_bag_0.mcap --application-id quadstack -o run_mcap.rrd
       rerun run_mcap.rrd $(ros2 pkg prefix quad_bringup)/share/quad_bringup/rerun/quadstack.rbl
-  or `ros2 run quad_bringup replay run.mcap --importer --save run_mcap.rrd` (layout embedded).
+  or `ros2 run quad_bringup replay run_bag --importer --save run_mcap.rrd` (layout embedded).
 - replay_blueprint(): for the recordings quad_bringup.rerun.convert writes (embedded in them).
 
 The shipped file is share/quad_bringup/rerun/quadstack.rbl (quad_bringup.paths.rerun_layout());
