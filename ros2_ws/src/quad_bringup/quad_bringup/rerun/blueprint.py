@@ -10,9 +10,9 @@ Two layouts, because the two ways of opening a recording produce different entit
   commands and the disturbance. Shipped as quadstack.rbl (application id "quadstack"); a
   blueprint applies to recordings of the same application id, and rerun 0.41 does not apply an
   .rbl opened beside a .mcap (the .mcap is "imported", the .rbl goes to the viewer catalog), so:
-      rerun mcap convert run.mcap --application-id quadstack -o run_mcap.rrd
+      rerun mcap convert run_bag/run_bag_0.mcap --application-id quadstack -o run_mcap.rrd
       rerun run_mcap.rrd $(ros2 pkg prefix quad_bringup)/share/quad_bringup/rerun/quadstack.rbl
-  or `ros2 run quad_bringup replay run.mcap --importer --save run_mcap.rrd` (layout embedded).
+  or `ros2 run quad_bringup replay run_bag --importer --save run_mcap.rrd` (layout embedded).
 - replay_blueprint(): for the recordings quad_bringup.rerun.convert writes (embedded in them).
 
 The shipped file is share/quad_bringup/rerun/quadstack.rbl (quad_bringup.paths.rerun_layout());
@@ -51,7 +51,8 @@ def replay_blueprint():
         rrb.Horizontal(
             rrb.TimeSeriesView(name='disturbance force (N)', origin='/plots/disturbance/force'),
             rrb.TimeSeriesView(name='disturbance torque (N·m)', origin='/plots/disturbance/torque'),
-            rrb.TextLogView(name='logs', origin='/logs')))
+            rrb.Vertical(rrb.TextLogView(name='controller switches', origin='/events/controller_switch'),
+                         rrb.TextLogView(name='logs', origin='/logs'))))
     return rrb.Blueprint(rrb.Horizontal(scene, plots, column_shares=[2, 3]),
                          rrb.TimePanel(timeline=SIM_TIME), rrb.SelectionPanel(state='collapsed'),
                          collapse_panels=False)
