@@ -215,6 +215,9 @@ class TrackingMetrics:
         mae: (3,) m, mean absolute error per axis (x, y, z) over the whole log.
         rmse: (3,) m, root-mean-square error per axis.
         max_error: (3,) m, largest |error| per axis.
+        itae: (3,) m*s^2, integral of time-weighted absolute error per axis,
+            sum(t_k |e_k|) * dt with t measured from the first sample (late errors weigh more,
+            so a slow recovery or a drift shows more than in the MAE).
         pulses: one :class:`PulseResponse` per pulse, in time order.
         crashed: the flight ended in a crash (metrics cover the flown part).
         samples: number of samples.
@@ -223,6 +226,7 @@ class TrackingMetrics:
     mae: np.ndarray
     rmse: np.ndarray
     max_error: np.ndarray
+    itae: np.ndarray = field(default_factory=lambda: np.zeros(3))
     pulses: tuple = field(default_factory=tuple)
     crashed: bool = False
     samples: int = 0
@@ -230,7 +234,7 @@ class TrackingMetrics:
 
 def tracking_metrics(log: FlightLog, pulses=(),
                      band: RecoveryBand = RecoveryBand()) -> TrackingMetrics:
-    """Per-axis MAE/RMSE/max error and, for each pulse (objects with ``start`` and
+    """Per-axis MAE/RMSE/max error/ITAE and, for each pulse (objects with ``start`` and
     ``duration``), the maximum error and recovery time (see :class:`PulseResponse`)."""
     err = np.asarray(log.error, dtype=float)
     if err.shape[0] == 0:
@@ -263,6 +267,9 @@ def tracking_metrics(log: FlightLog, pulses=(),
             recovery = float(tw[above[-1] + 1] - start)
         responses.append(PulseResponse(start, end, window_end, baseline, limit, float(nw.max()),
                                        abs_err[inside].max(axis=0), recovery))
+    elapsed = t - t[0]
     return TrackingMetrics(mae=abs_err.mean(axis=0), rmse=np.sqrt((err ** 2).mean(axis=0)),
-                           max_error=abs_err.max(axis=0), pulses=tuple(responses),
+                           max_error=abs_err.max(axis=0),
+                           itae=(elapsed[:, None] * abs_err).sum(axis=0) * dt,
+                           pulses=tuple(responses),
                            crashed=bool(log.crashed), samples=int(err.shape[0]))

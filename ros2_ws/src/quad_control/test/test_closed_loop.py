@@ -32,6 +32,22 @@ def test_mae_rmse_max_per_axis():
     assert m.samples == 4 and m.pulses == ()
 
 
+
+def test_itae_weights_late_errors_by_their_time():
+    # A constant 1 cm error for 10 s sampled at 100 Hz: ITAE = 0.01 * integral of t dt ~ 0.5;
+    # the same error only in the last second weighs ~19x more than only in the first.
+    t = np.arange(1000) * 0.01
+    err = np.zeros((1000, 3))
+    err[:, 0] = 0.01
+    m = tracking_metrics(synthetic_log(t, err))
+    assert m.itae[0] == pytest.approx(0.01 * 0.5 * 10.0 ** 2, rel=0.01)
+    assert m.itae[1] == 0.0 and m.itae[2] == 0.0
+    early, late = np.zeros((1000, 3)), np.zeros((1000, 3))
+    early[:100, 1] = 0.01
+    late[900:, 1] = 0.01
+    ratio = tracking_metrics(synthetic_log(t, late)).itae[1] / tracking_metrics(synthetic_log(t, early)).itae[1]
+    assert ratio == pytest.approx(9.495 / 0.495, rel=0.01)
+
 def test_recovery_time_and_pulse_window():
     dt = 0.01
     t = np.arange(0, 10, dt)

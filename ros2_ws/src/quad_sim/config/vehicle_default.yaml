@@ -15,3 +15,4 @@ gravity: 9.81                   # m/s^2
 rotor_layout: x                 # "x" (rotor 1 front-left) or "+" (rotor 1 front)
 mass_scale: 1.0                 # true plant mass = mass * mass_scale (model uncertainty)
 inertia_scale: 1.0              # true plant inertia = inertia * inertia_scale
+motor_time_constant_scale: 1.0   # true plant rotor lag = motor_time_constant * scale

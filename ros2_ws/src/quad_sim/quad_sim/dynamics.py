@@ -27,7 +27,7 @@ renormalised after every physics step. ``PlantConfig.small_angle=True`` instead 
 paper's eq. 15 (Euler angle rates equal the body rates), a deliberately approximate option.
 
 Rotor speeds follow a first-order lag toward the mixed, saturated setpoint
-(``w_i_dot = (w_i_set - w_i) / motor_time_constant``) inside the same RK4 step.
+(``w_i_dot = (w_i_set - w_i) / true_motor_time_constant``) inside the same RK4 step.
 """
 from __future__ import annotations
 
@@ -132,7 +132,7 @@ def _kernel_constants(params: VehicleParams, config: PlantConfig) -> np.ndarray:
     k[_KF] = a[0, 0]
     k[_A10:_A33 + 1] = a[1:4].reshape(-1)
     k[_JR] = params.rotor_inertia
-    k[_INV_TAU] = 1.0 / params.motor_time_constant if config.motor_lag else 0.0
+    k[_INV_TAU] = 1.0 / params.true_motor_time_constant if config.motor_lag else 0.0
     # Rotor spin-up reaction: -J_RP * W_dot / Izz, W_dot = (W_set - W) / tau; the W part lives
     # in the derivative, the setpoint part is a per-step input (``_kernel_inputs``).
     k[_K_REACT] = k[_JR] * k[_INV_TAU] * k[_INV_IZZ]

@@ -87,9 +87,11 @@ class VehicleParams:
     propellers, thrust-to-weight about 2.4, hover near 550 rad/s). The values are
     representative of that class, not a measured airframe.
 
-    ``mass`` and ``inertia`` are the *nominal* values that controllers should use. The true
-    plant uses ``true_mass = mass * mass_scale`` and ``true_inertia = inertia * inertia_scale``,
-    so model uncertainty is expressed by the scales without the controller seeing it.
+    ``mass``, ``inertia`` and ``motor_time_constant`` are the *nominal* values that controllers
+    should use. The true plant uses ``true_mass = mass * mass_scale``, ``true_inertia = inertia *
+    inertia_scale`` and ``true_motor_time_constant = motor_time_constant *
+    motor_time_constant_scale``, so model uncertainty is expressed by the scales without the
+    controller seeing it (a scale of 1.5 on the lag: motors slower than the controllers' model).
     """
 
     mass: float = 1.5                                   # kg, nominal
@@ -106,6 +108,7 @@ class VehicleParams:
     rotor_layout: str = "x"                             # "x" or "+", see module docstring
     mass_scale: float = 1.0                             # true mass / nominal mass
     inertia_scale: float = 1.0                          # true inertia / nominal inertia
+    motor_time_constant_scale: float = 1.0              # true rotor lag / nominal rotor lag
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inertia", _finite_tuple(self.inertia, 3, "inertia"))
@@ -122,7 +125,8 @@ class VehicleParams:
             object.__setattr__(self, f.name, value)
 
         positive = ("mass", "arm_length", "thrust_coefficient", "drag_coefficient",
-                    "rotor_speed_max", "motor_time_constant", "mass_scale", "inertia_scale")
+                    "rotor_speed_max", "motor_time_constant", "mass_scale", "inertia_scale",
+                    "motor_time_constant_scale")
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
@@ -161,6 +165,11 @@ class VehicleParams:
         return tuple(i * self.inertia_scale for i in self.inertia)
 
     @property
+    def true_motor_time_constant(self) -> float:
+        """s, first-order rotor speed lag of the simulated plant."""
+        return self.motor_time_constant * self.motor_time_constant_scale
+
+    @property
     def hover_thrust(self) -> float:
         """N, nominal hover thrust m*g (what a controller believes)."""
         return self.mass * self.gravity
@@ -181,8 +190,9 @@ class VehicleParams:
         return 4.0 * self.thrust_coefficient * self.rotor_speed_min ** 2
 
     def nominal(self) -> "VehicleParams":
-        """The same vehicle without model uncertainty (mass_scale = inertia_scale = 1)."""
-        return dataclasses.replace(self, mass_scale=1.0, inertia_scale=1.0)
+        """The same vehicle without model uncertainty (every ``*_scale`` = 1)."""
+        return dataclasses.replace(self, mass_scale=1.0, inertia_scale=1.0,
+                                   motor_time_constant_scale=1.0)
 
     def replace(self, **changes) -> "VehicleParams":
         """Copy with some fields changed (validated like the constructor)."""

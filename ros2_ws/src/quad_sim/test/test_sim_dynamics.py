@@ -174,6 +174,20 @@ def test_motor_lag_time_constant():
     np.testing.assert_array_equal(instant.state.rotor_speeds, target)
 
 
+
+def test_motor_time_constant_scale_slows_the_true_rotors_only():
+    # Motors 1.5x slower than the nominal model: after one nominal time constant the rotors
+    # have covered 1 - exp(-1/1.5) of the step, and the controllers' nominal() model is unchanged.
+    p = load_vehicle(motor_time_constant_scale=1.5)
+    assert p.true_motor_time_constant == pytest.approx(1.5 * p.motor_time_constant)
+    assert p.nominal().motor_time_constant_scale == 1.0
+    assert p.nominal().motor_time_constant == p.motor_time_constant
+    sim = Simulator(p, AIR, initial_state=hover_state(p))
+    w0 = hover_rotor_speed(p)
+    sim.step_rotors(np.full(4, w0 + 100.0), p.motor_time_constant)
+    np.testing.assert_allclose(sim.state.rotor_speeds, w0 + 100.0 * (1 - math.exp(-1 / 1.5)),
+                               rtol=1e-8)
+
 def test_resting_on_ground_never_goes_below_zero_and_lifts_off():
     p = load_vehicle()
     sim = Simulator(p)

@@ -32,6 +32,7 @@ def test_overrides_and_uncertainty_scales():
     assert p.true_hover_thrust == pytest.approx(1.2 * p.hover_thrust)
     n = p.nominal()
     assert n.mass_scale == 1.0 and n.inertia_scale == 1.0 and n.mass == p.mass
+    assert load_vehicle(motor_time_constant_scale=2.0).nominal() == n
 
 
 @pytest.mark.parametrize("override, field", [
@@ -40,6 +41,7 @@ def test_overrides_and_uncertainty_scales():
     ({"inertia": [0.01, 0.01, 0.05]}, "inertia"),
     ({"rotor_speed_min": 900.0}, "rotor_speed_min"),
     ({"motor_time_constant": 0.0}, "motor_time_constant"),
+    ({"motor_time_constant_scale": -1.0}, "motor_time_constant_scale"),
     ({"linear_drag": [0.1, -0.1, 0.0]}, "linear_drag"),
     ({"thrust_coefficient": 1e-7}, "thrust_coefficient"),
     ({"gravity": float("nan")}, "gravity"),
