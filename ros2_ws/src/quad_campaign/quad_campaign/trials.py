@@ -1,0 +1,670 @@
+"""Trial kinds: what one trial of a campaign runs, as a pure function of its parameters and seed.
+
+A trial kind is a :class:`TrialKind` in :data:`KINDS`:
+
+* ``run(params, seed) -> dict`` of metrics (floats, ints, bools, strings or lists of floats);
+  the same params and seed give the same metrics, bit for bit, on any machine with the same code
+  (timing metrics excepted, see :data:`TIMING_METRICS`);
+* ``validate(params)``: builds what the trial would build (optimiser config, controller,
+  vehicle, reference, noise) without running it, and raises :class:`ParamError` naming the
+  parameter at fault;
+* ``defaults``, ``num_cpus`` (Ray resources of one trial), ``packages`` (whose source is the
+  kind's code version, see :func:`code_version`), ``stochastic(params)`` (False when the seed
+  cannot change the result: the engine then runs one seed only) and ``inputs(params)`` (files
+  the trial reads, hashed into the trial key).
+
+Parameters are flat mappings; groups use dotted keys (``gains.kp_xy``, ``vehicle.mass_scale``,
+``spiral.duration``, ``noise.position``). Units are SI, positions in the world frame (ENU),
+body quantities in FLU, quaternions [x, y, z, w].
+
+Kinds
+-----
+``plan``
+    ``quad_planner.planning.plan`` on a map. Keys: ``map`` (bundled name or YAML path),
+    ``algorithm`` (registry name), ``max_iterations`` / ``population_size`` (budget; 0 or absent
+    keeps the algorithm's paper budget), every field of that algorithm's ``Config`` (e.g.
+    ``n_subswarms``, ``w_min``; lists become tuples) and the :class:`PlannerOptions` fields
+    (``max_attempts``, ``required_clearance``, ...). Metrics: success, cost, length (m),
+    min_clearance (m), max_curvature (1/m), nfev, nit, plan_attempts (optimiser runs),
+    planning_time (s, wall), error_code (the ErrorCode name) and convergence (best cost per
+    iteration, a list).
+
+``track``
+    ``quad_control.closed_loop.fly`` with the plant core ``quad_sim.dynamics.Simulator``.
+    Keys: ``scenario`` (tracking scenario: ``paper_spiral`` or a YAML path; gives the vehicle,
+    the spiral, the control rate and the pulses), ``controller`` (pid | lqr | ladrc),
+    ``gains.<field>`` (controller config overrides), ``vehicle.<field>`` (VehicleParams
+    overrides, e.g. ``vehicle.mass_scale``, ``vehicle.motor_time_constant_scale``),
+    ``reference`` (spiral | step | hover | path) with ``spiral.<field>`` (SpiralConfig),
+    ``step.initial`` / ``step.final`` (m) / ``step.time`` (s), ``hover.position`` (m),
+    ``duration`` (s, step and hover flights), ``path.waypoints`` (list of [x, y, z] m) or
+    ``path.plan`` (a nested ``plan`` parameter mapping, planned with the trial's seed),
+    ``path.max_speed`` (m/s), ``path.max_acceleration`` (m/s^2), ``path.settle`` (s flown after
+    the path ends); disturbances ``pulses`` (``scenario``, ``none`` or a list of
+    ``{start, duration, torque, force}``), ``pulse_scale`` (factor on every pulse's force and
+    torque), ``pulse_timing`` (``scaled``: pulse start times scale with the spiral duration
+    relative to the scenario's; ``absolute``), ``pulse_jitter`` (s: each pulse start moves by a
+    uniform draw in [-jitter, +jitter] from the trial's seed); odometry ``noise`` (a level of
+    :data:`NOISE_LEVELS`) and ``noise.<field>`` (SensorNoise overrides, per-sample sigma).
+    Metrics: mae_x/y/z, rmse_x/y/z, max_x/y/z, itae_x/y/z (m, m, m, m*s^2), crashed,
+    samples, pulse<i>_peak (m, largest error norm in pulse i's window), pulse<i>_recovery (s,
+    NaN = not recovered before the next pulse), pulse_peak_max, pulse_recovery_max,
+    pulses_unrecovered, path_length (m, path references) and flight_time (s, simulated).
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+__all__ = [
+    "ParamError", "TrialKind", "KINDS", "get_kind", "code_version", "NOISE_LEVELS",
+    "TIMING_METRICS", "resolve_map", "resolve_tracking_scenario", "noise_level",
+]
+
+#: Metrics that measure wall time: they differ between runs and machines (everything else is
+#: reproduced bit for bit).
+TIMING_METRICS = ("planning_time",)
+
+
+class ParamError(ValueError):
+    """A trial parameter is invalid. ``key``: the parameter, ``message``: what is allowed."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message
+
+
+@dataclass(frozen=True)
+class TrialKind:
+    """One kind of trial (module docstring)."""
+
+    name: str
+    run: Callable[[dict, int], dict]
+    validate: Callable[[dict], None]
+    defaults: Mapping[str, Any]
+    metrics: tuple
+    num_cpus: float = 1.0
+    packages: tuple = ()
+    stochastic: Callable[[dict], bool] = lambda params: True
+    inputs: Callable[[dict], list] = lambda params: []
+    #: regular expressions of metric names whose number depends on the trial (pulse<i>_peak).
+    metric_patterns: tuple = ()
+    description: str = ""
+
+    def knows_metric(self, name: str) -> bool:
+        return name in self.metrics or any(re.fullmatch(p, name) for p in self.metric_patterns)
+
+    def with_defaults(self, params: Mapping[str, Any]) -> dict:
+        out = dict(self.defaults)
+        out.update(params)
+        return out
+
+
+# --- shared helpers --------------------------------------------------------------------------
+def _number(params: Mapping, key: str, low: float | None = None, high: float | None = None,
+            integer: bool = False, low_open: bool = False) -> float:
+    value = params[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParamError(key, f"expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParamError(key, f"must be finite, got {value!r}")
+    if integer and value != int(value):
+        raise ParamError(key, f"expected a whole number, got {value!r}")
+    if low is not None and (value < low or (low_open and value == low)):
+        bound = f"> {low:g}" if low_open else f">= {low:g}"
+        raise ParamError(key, f"must be {bound}" + (f" and <= {high:g}" if high is not None else "")
+                         + f", got {value!r}")
+    if high is not None and value > high:
+        raise ParamError(key, f"must be <= {high:g}, got {value!r}")
+    return int(value) if integer else value
+
+
+def _group(params: Mapping, prefix: str) -> dict:
+    """``{field: value}`` of the keys ``<prefix>.<field>``."""
+    p = prefix + "."
+    return {k[len(p):]: v for k, v in params.items() if k.startswith(p)}
+
+
+def _tupled(value):
+    """YAML lists as tuples (the config dataclasses are frozen and hashable)."""
+    if isinstance(value, list):
+        return tuple(_tupled(v) for v in value)
+    return value
+
+
+def _error_key(exc: Exception, prefix: str, fields: list[str], fallback: str) -> str:
+    """The ``prefix.field`` a config's ValueError is about (its message names it), else ``fallback``."""
+    text = str(exc)
+    for f in sorted(fields, key=len, reverse=True):
+        if re.search(rf"\b{re.escape(f)}\b", text):
+            return f"{prefix}{f}"
+    return fallback
+
+
+def _file_digest(path: str | os.PathLike) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()[:16]
+
+
+# --- maps and scenarios ----------------------------------------------------------------------
+def resolve_map(spec: str):
+    """The :class:`quad_planner.problem.PlanningProblem` of a map spec, and its file.
+
+    ``spec``: a bundled map name (``quad_planner.problem.available_maps()``) or a YAML path.
+    The one place campaigns turn a map spec into a problem (quad_planner.maps.resolve_map,
+    once it exists, takes over here). Raises ValueError naming the valid maps.
+    """
+    from quad_planner.problem import available_maps, load_map, load_scenario, maps_dir
+
+    spec = str(spec)
+    if spec.endswith((".yaml", ".yml")) or os.sep in spec:
+        if not os.path.isfile(spec):
+            raise ValueError(f"map file {spec!r} not found")
+        return load_scenario(spec), spec
+    if spec not in available_maps():
+        raise ValueError(f"unknown map {spec!r}; bundled maps: {', '.join(available_maps())} "
+                         "(or give a map YAML path)")
+    return load_map(spec), str(maps_dir() / f"{spec}.yaml")
+
+
+def _tracking_scenario_dirs() -> list[Path]:
+    dirs = []
+    root = os.environ.get("QUADSTACK_ROOT")
+    if root:
+        dirs.append(Path(root) / "bench" / "scenarios")
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "bench" / "scenarios").is_dir():
+            dirs.append(parent / "bench" / "scenarios")
+            break
+    return dirs
+
+
+def resolve_tracking_scenario(spec: str) -> str:
+    """Path of a tracking scenario (``quad_control.scenario`` format): a path, or the name of a
+    file in the repository's ``bench/scenarios`` (``paper_spiral``). Raises ValueError."""
+    spec = str(spec)
+    if spec.endswith((".yaml", ".yml")) or os.sep in spec:
+        if not os.path.isfile(spec):
+            raise ValueError(f"scenario file {spec!r} not found")
+        return spec
+    searched = []
+    for d in _tracking_scenario_dirs():
+        cand = d / f"{spec}.yaml"
+        searched.append(str(d))
+        if cand.is_file():
+            return str(cand)
+    names = sorted({p.stem for d in _tracking_scenario_dirs() for p in d.glob("*.yaml")})
+    raise ValueError(f"unknown tracking scenario {spec!r}; known: {', '.join(names) or 'none'} "
+                     f"(searched {', '.join(searched) or 'nothing: set QUADSTACK_ROOT'}), or give a path")
+
+
+@lru_cache(maxsize=32)
+def _load_tracking_scenario(path: str):
+    from quad_control.scenario import load_scenario
+
+    return load_scenario(path)
+
+
+# --- plan ------------------------------------------------------------------------------------
+PLAN_DEFAULTS = {"map": "default", "algorithm": "hamt_aisl_pso"}
+PLAN_METRICS = ("success", "cost", "length", "min_clearance", "max_curvature", "nfev", "nit",
+                "plan_attempts", "planning_time", "error_code", "convergence")
+_BUDGET_KEYS = ("max_iterations", "population_size")
+
+
+def _plan_parts(params: Mapping):
+    """(problem, algorithm, config, options) of plan parameters; ParamError on bad ones."""
+    from quad_planner.optimizers import available, get_optimizer
+    from quad_planner.planning import PlannerOptions, make_config
+    from quad_planner.problem import PlanningError
+
+    p = {**PLAN_DEFAULTS, **params}
+    algorithm = str(p["algorithm"]).strip().lower()
+    try:
+        _, config_cls = get_optimizer(algorithm)
+    except ValueError:
+        raise ParamError("algorithm", f"unknown algorithm {p['algorithm']!r}; valid: "
+                                      f"{', '.join(available())}") from None
+    config_fields = [f.name for f in dataclasses.fields(config_cls)]
+    option_fields = [f.name for f in dataclasses.fields(PlannerOptions)]
+    allowed = set(PLAN_DEFAULTS) | set(config_fields) | set(option_fields)
+    for key in p:
+        if key not in allowed:
+            raise ParamError(key, f"not a parameter of plan with algorithm {algorithm}; valid: "
+                                  f"map, algorithm, {', '.join(config_fields)}, "
+                                  f"{', '.join(option_fields)}")
+    try:
+        problem, _ = resolve_map(p["map"])
+    except ValueError as exc:
+        raise ParamError("map", str(exc)) from None
+    except Exception as exc:  # a broken map file: schema or validation error
+        raise ParamError("map", f"{type(exc).__name__}: {exc}") from None
+    overrides = {k: _tupled(v) for k, v in p.items() if k in config_fields and k not in _BUDGET_KEYS}
+    budget = {}
+    for key in _BUDGET_KEYS:
+        if p.get(key) not in (None, 0):
+            budget[key] = _number(p, key, low=1, integer=True)
+    try:
+        config = make_config(algorithm, overrides, **budget)
+    except PlanningError as err:
+        raise ParamError(_error_key(ValueError(err.message), "", config_fields, "algorithm"),
+                         err.message) from None
+    except (ValueError, TypeError) as exc:
+        raise ParamError(_error_key(exc, "", config_fields, "algorithm"), str(exc)) from None
+    try:
+        options = PlannerOptions(**{k: _tupled(v) for k, v in p.items() if k in option_fields})
+    except (ValueError, TypeError) as exc:
+        raise ParamError(_error_key(exc, "", option_fields, "max_attempts"), str(exc)) from None
+    return problem, algorithm, config, options
+
+
+def validate_plan(params: Mapping) -> None:
+    _plan_parts(params)
+
+
+def plan_result(params: Mapping, seed: int):
+    """The :class:`quad_planner.planning.PlanResult` of plan parameters and a seed."""
+    from quad_planner.planning import plan
+
+    problem, algorithm, config, options = _plan_parts(params)
+    return plan(problem, algorithm, config, seed=int(seed), options=options)
+
+
+def run_plan(params: Mapping, seed: int) -> dict:
+    res = plan_result(params, seed)
+    return {"success": bool(res.success), "cost": float(res.cost), "length": float(res.length),
+            "min_clearance": float(res.min_clearance), "max_curvature": float(res.max_curvature),
+            "nfev": int(res.nfev), "nit": int(res.nit), "plan_attempts": int(res.attempts),
+            "planning_time": float(res.planning_time), "error_code": res.error_code.name,
+            "convergence": [float(v) for v in res.convergence]}
+
+
+def plan_inputs(params: Mapping) -> list:
+    try:
+        return [resolve_map({**PLAN_DEFAULTS, **params}["map"])[1]]
+    except Exception:
+        return []
+
+
+# --- track -----------------------------------------------------------------------------------
+def noise_level(name: str, rate_hz: float):
+    """The :class:`quad_control.closed_loop.SensorNoise` of a named odometry noise level.
+
+    Per-sample standard deviations of white noise on what the controller sees (the plant is
+    untouched), at control rate ``rate_hz``:
+
+    * ``none``: exact odometry (the paper's "ideal sensors").
+    * ``mocap``: motion capture, rotorpy's ExternalMocap default noise densities (0.0005 m,
+      0.005 m/s, 0.0005 rad, 0.0005 rad/s per sqrt(Hz); ``SensorNoise.from_density``): at 250 Hz
+      5.6 mm, 5.6 cm/s, 0.32 deg, 0.0056 rad/s (the bench_tracking "noisy" condition).
+    * ``gps_imu``: an RTK-GNSS + MEMS-IMU state estimate: position 2 cm (u-blox ZED-F9P RTK
+      datasheet: 0.01 m + 1 ppm CEP horizontal, about twice that vertical), velocity 5 cm/s
+      (the same receiver's 0.05 m/s velocity accuracy), attitude 0.5 deg (0.0087 rad, a MEMS
+      AHRS's pitch/roll accuracy, e.g. VectorNav VN-100's 0.5 deg static), angular rate
+      0.005 rad/s (a MEMS gyro's noise at 250 Hz with vibration: ICM-42688-P's density
+      0.0028 deg/s/sqrt(Hz) alone gives 0.0006 rad/s). White noise at every sample is harsher
+      than a real estimator's coloured error of the same sigma.
+    """
+    from quad_control.closed_loop import SensorNoise
+
+    if name == "none":
+        return SensorNoise()
+    if name == "mocap":
+        return SensorNoise.from_density(rate_hz)
+    if name == "gps_imu":
+        return SensorNoise(position=0.02, velocity=0.05, attitude=math.radians(0.5),
+                           angular_velocity=0.005)
+    raise ValueError(f"unknown noise level {name!r}; valid: {', '.join(NOISE_LEVELS)}")
+
+
+NOISE_LEVELS = ("none", "mocap", "gps_imu")
+REFERENCES = ("spiral", "step", "hover", "path")
+PULSE_TIMINGS = ("scaled", "absolute")
+
+TRACK_DEFAULTS = {
+    "scenario": "paper_spiral", "controller": "ladrc", "reference": "spiral", "pulses": "scenario",
+    "pulse_scale": 1.0, "pulse_timing": "scaled", "pulse_jitter": 0.0, "noise": "none",
+}
+_TRACK_PLAIN = set(TRACK_DEFAULTS) | {"duration", "step.initial", "step.final", "step.time",
+                                      "hover.position", "path.waypoints", "path.plan",
+                                      "path.max_speed", "path.max_acceleration", "path.settle"}
+_TRACK_GROUPS = ("gains", "vehicle", "spiral", "noise")
+TRACK_METRICS = tuple(f"{m}_{a}" for m in ("mae", "rmse", "max", "itae") for a in "xyz") + (
+    "crashed", "samples", "pulse_peak_max", "pulse_recovery_max", "pulses_unrecovered",
+    "path_length", "flight_time")
+
+
+@dataclass
+class _Flight:
+    """Everything a track trial builds before it flies."""
+
+    vehicle: Any
+    controller: Any
+    reference: Any
+    duration: float
+    rate_hz: float
+    schedule: Any
+    noise: Any
+    path_length: float = math.nan
+    extras: dict = field(default_factory=dict)
+
+
+def _vec3(params: Mapping, key: str) -> np.ndarray:
+    try:
+        v = np.asarray(params[key], dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParamError(key, f"expected [x, y, z] in m, got {params[key]!r}") from None
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ParamError(key, f"expected 3 finite numbers [x, y, z] in m, got {params[key]!r}")
+    return v
+
+
+def _pulses(p: Mapping, scenario, spiral_duration: float | None, rng) -> Any:
+    from quad_sim.disturbance import DisturbanceSchedule, Pulse, schedule_from_dict
+
+    spec = p["pulses"]
+    if spec == "scenario":
+        pulses = list(scenario.pulses)
+        if p["pulse_timing"] == "scaled" and spiral_duration is not None:
+            k = spiral_duration / scenario.spiral.duration
+            pulses = [dataclasses.replace(q, start=q.start * k) for q in pulses]
+    elif spec == "none" or spec is None:
+        pulses = []
+    elif isinstance(spec, list):
+        try:
+            pulses = list(schedule_from_dict({"pulses": spec}, source="pulses").pulses)
+        except ValueError as exc:
+            raise ParamError("pulses", str(exc)) from None
+    else:
+        raise ParamError("pulses", f"expected 'scenario', 'none' or a list of {{start, duration, "
+                                   f"torque, force}}, got {spec!r}")
+    scale = _number(p, "pulse_scale", low=0.0)
+    jitter = _number(p, "pulse_jitter", low=0.0)
+    out = []
+    for q in pulses:
+        start = q.start + (float(rng.uniform(-jitter, jitter)) if jitter > 0.0 else 0.0)
+        out.append(Pulse(start=max(start, 0.0), duration=q.duration,
+                         force=tuple(scale * f for f in q.force),
+                         torque=tuple(scale * t for t in q.torque)))
+    return DisturbanceSchedule(tuple(out)) if out else None
+
+
+def _track_flight(params: Mapping, seed: int | None) -> _Flight:
+    """Build the flight of track parameters (``seed`` None: validation only, no planning)."""
+    from quad_control.closed_loop import SensorNoise
+    from quad_control.references import Hover, PathReference, Spiral, SpiralConfig, Step
+    from quad_control.registry import CONFIGS, CONTROLLERS, make_controller
+    from quad_sim.vehicle import VehicleParams
+
+    p = {**TRACK_DEFAULTS, **params}
+    for key in p:
+        head = key.split(".", 1)[0]
+        if key not in _TRACK_PLAIN and not ("." in key and head in _TRACK_GROUPS):
+            raise ParamError(key, "not a parameter of track; valid: "
+                                  f"{', '.join(sorted(_TRACK_PLAIN))} and "
+                                  f"{', '.join(g + '.<field>' for g in _TRACK_GROUPS)}")
+    try:
+        scenario = _load_tracking_scenario(resolve_tracking_scenario(p["scenario"]))
+    except (ValueError, OSError) as exc:
+        raise ParamError("scenario", str(exc)) from None
+    rate = scenario.control_rate_hz
+
+    vehicle_fields = [f.name for f in dataclasses.fields(VehicleParams)]
+    changes = _group(p, "vehicle")
+    for k in changes:
+        if k not in vehicle_fields:
+            raise ParamError(f"vehicle.{k}", f"not a vehicle field; valid: {', '.join(vehicle_fields)}")
+    try:
+        vehicle = scenario.vehicle.replace(**{k: _tupled(v) for k, v in changes.items()})
+    except (ValueError, TypeError) as exc:
+        raise ParamError(_error_key(exc, "vehicle.", vehicle_fields, "vehicle"), str(exc)) from None
+
+    name = p["controller"]
+    if name not in CONTROLLERS:
+        raise ParamError("controller", f"unknown controller {name!r}; valid: {', '.join(CONTROLLERS)}")
+    gain_fields = [f.name for f in dataclasses.fields(CONFIGS[name])]
+    gains = _group(p, "gains")
+    for k in gains:
+        if k not in gain_fields:
+            raise ParamError(f"gains.{k}", f"not a {name} gain; valid: {', '.join(gain_fields)}")
+    try:
+        controller = make_controller(name, vehicle, rate, {k: _tupled(v) for k, v in gains.items()})
+    except (ValueError, TypeError) as exc:
+        raise ParamError(_error_key(exc, "gains.", gain_fields, "gains"), str(exc)) from None
+
+    ref_name = p["reference"]
+    if ref_name not in REFERENCES:
+        raise ParamError("reference", f"unknown reference {ref_name!r}; valid: {', '.join(REFERENCES)}")
+    rng = np.random.default_rng(seed if seed is not None else 0)
+    spiral_duration = None
+    path_length = math.nan
+    if ref_name == "spiral":
+        spiral_fields = [f.name for f in dataclasses.fields(SpiralConfig)]
+        overrides = _group(p, "spiral")
+        for k in overrides:
+            if k not in spiral_fields:
+                raise ParamError(f"spiral.{k}", f"not a spiral field; valid: {', '.join(spiral_fields)}")
+        try:
+            reference = Spiral(scenario.spiral, **{k: _tupled(v) for k, v in overrides.items()})
+        except (ValueError, TypeError) as exc:
+            raise ParamError(_error_key(exc, "spiral.", spiral_fields, "spiral"), str(exc)) from None
+        spiral_duration = reference.duration
+        duration = reference.duration
+    elif ref_name in ("step", "hover"):
+        duration = _number({"duration": p.get("duration", 10.0)}, "duration", low=0.0, low_open=True)
+        if ref_name == "step":
+            initial = _vec3({"step.initial": p.get("step.initial", [0.0, 0.0, 3.0])}, "step.initial")
+            final = _vec3({"step.final": p.get("step.final", [1.0, 0.0, 3.0])}, "step.final")
+            t_step = _number({"step.time": p.get("step.time", 1.0)}, "step.time", low=0.0)
+            reference = Step(initial, final, step_time=t_step, duration=duration)
+        else:
+            reference = Hover(_vec3({"hover.position": p.get("hover.position", [0.0, 0.0, 3.0])},
+                                    "hover.position"), duration=duration)
+    else:
+        has_wp, has_plan = "path.waypoints" in p, "path.plan" in p
+        if has_wp == has_plan:
+            raise ParamError("path.waypoints", "a path reference needs exactly one of "
+                                               "path.waypoints (list of [x, y, z] m) or path.plan "
+                                               "(a plan parameter mapping)")
+        speed = _number({"path.max_speed": p.get("path.max_speed", 2.0)}, "path.max_speed",
+                        low=0.0, low_open=True)
+        accel = _number({"path.max_acceleration": p.get("path.max_acceleration", 2.0)},
+                        "path.max_acceleration", low=0.0, low_open=True)
+        settle = _number({"path.settle": p.get("path.settle", 2.0)}, "path.settle", low=0.0)
+        if has_plan:
+            plan_params = p["path.plan"]
+            if not isinstance(plan_params, Mapping):
+                raise ParamError("path.plan", f"expected a mapping of plan parameters, got {plan_params!r}")
+            try:
+                _plan_parts(plan_params)
+            except ParamError as err:
+                raise ParamError(f"path.plan.{err.key}", err.message) from None
+            if seed is None:
+                points = [[0.0, 0.0, 3.0], [1.0, 0.0, 3.0]]  # validation: planning is the trial's job
+            else:
+                res = plan_result(plan_params, seed)
+                if not res.success:
+                    raise RuntimeError(f"path.plan: planning failed ({res.error_code.name}): {res.message}")
+                points = res.path
+        else:
+            points = p["path.waypoints"]
+        try:
+            reference = PathReference(points, speed, accel)
+        except (ValueError, TypeError) as exc:
+            raise ParamError("path.waypoints" if has_wp else "path.plan", str(exc)) from None
+        path_length = reference.length
+        duration = reference.duration + settle
+
+    if p["pulse_timing"] not in PULSE_TIMINGS:
+        raise ParamError("pulse_timing", f"unknown {p['pulse_timing']!r}; valid: {', '.join(PULSE_TIMINGS)}")
+    schedule = _pulses(p, scenario, spiral_duration, rng)
+
+    level = p["noise"]
+    if level not in NOISE_LEVELS:
+        raise ParamError("noise", f"unknown noise level {level!r}; valid: {', '.join(NOISE_LEVELS)}")
+    noise = noise_level(level, rate)
+    noise_fields = [f.name for f in dataclasses.fields(SensorNoise)]
+    noise_changes = _group(p, "noise")
+    for k in noise_changes:
+        if k not in noise_fields:
+            raise ParamError(f"noise.{k}", f"not a noise field; valid: {', '.join(noise_fields)}")
+    try:
+        noise = dataclasses.replace(noise, **noise_changes)
+    except (ValueError, TypeError) as exc:
+        raise ParamError(_error_key(exc, "noise.", noise_fields, "noise"), str(exc)) from None
+    if noise == SensorNoise():
+        noise = None
+    return _Flight(vehicle=vehicle, controller=controller, reference=reference, duration=duration,
+                   rate_hz=rate, schedule=schedule, noise=noise, path_length=path_length)
+
+
+def validate_track(params: Mapping) -> None:
+    _track_flight(params, None)
+
+
+def track_stochastic(params: Mapping) -> bool:
+    """Whether the seed can change a track trial: noise, pulse jitter or a planned path."""
+    p = {**TRACK_DEFAULTS, **params}
+    noisy = p["noise"] != "none" or any(float(v) != 0.0 for v in _group(p, "noise").values())
+    return bool(noisy or float(p["pulse_jitter"]) > 0.0 or "path.plan" in p)
+
+
+def run_track(params: Mapping, seed: int) -> dict:
+    from quad_control.closed_loop import fly, tracking_metrics
+    from quad_sim.dynamics import Simulator
+    from quad_sim.state import QuadState
+    from quad_sim.vehicle import hover_rotor_speed
+
+    flight = _track_flight(params, seed)
+    start = flight.reference(0.0)
+    state = QuadState.at_rest(start.position, start.yaw, [hover_rotor_speed(flight.vehicle)] * 4)
+    sim = Simulator(flight.vehicle, disturbances=flight.schedule, initial_state=state)
+    flight.controller.reset()
+    # The noise stream is its own generator (seed, 1): the pulse jitter drew from (seed) already,
+    # and a change of the jitter must not change the noise samples.
+    rng = np.random.default_rng([int(seed), 1]) if flight.noise is not None else None
+    log = fly(sim, flight.controller, flight.reference, flight.duration, flight.rate_hz,
+              noise=flight.noise, rng=rng)
+    pulses = flight.schedule.pulses if flight.schedule is not None else ()
+    m = tracking_metrics(log, pulses)
+    out = {}
+    for name, values in (("mae", m.mae), ("rmse", m.rmse), ("max", m.max_error), ("itae", m.itae)):
+        for axis, v in zip("xyz", values):
+            out[f"{name}_{axis}"] = float(v)
+    out["crashed"] = bool(m.crashed)
+    out["samples"] = int(m.samples)
+    peaks = [float(r.max_error) for r in m.pulses]
+    recoveries = [float(r.recovery_time) for r in m.pulses]
+    for i, (pk, rc) in enumerate(zip(peaks, recoveries), start=1):
+        out[f"pulse{i}_peak"] = pk
+        out[f"pulse{i}_recovery"] = rc
+    finite_peaks = [v for v in peaks if not math.isnan(v)]
+    out["pulse_peak_max"] = max(finite_peaks) if finite_peaks else math.nan
+    out["pulses_unrecovered"] = int(sum(math.isnan(v) for v in recoveries))
+    finite = [v for v in recoveries if not math.isnan(v)]
+    out["pulse_recovery_max"] = max(finite) if finite and len(finite) == len(recoveries) else math.nan
+    out["path_length"] = float(flight.path_length)
+    out["flight_time"] = float(log.t[-1] - log.t[0]) + 1.0 / flight.rate_hz if len(log) else 0.0
+    return out
+
+
+def track_inputs(params: Mapping) -> list:
+    p = {**TRACK_DEFAULTS, **params}
+    files = []
+    try:
+        files.append(resolve_tracking_scenario(p["scenario"]))
+    except ValueError:
+        pass  # validation reports it
+    if isinstance(p.get("path.plan"), Mapping):
+        files += plan_inputs(p["path.plan"])
+    return files
+
+
+# --- registry, code version -------------------------------------------------------------------
+KINDS: dict[str, TrialKind] = {
+    "plan": TrialKind(
+        name="plan", run=run_plan, validate=validate_plan, defaults=PLAN_DEFAULTS,
+        metrics=PLAN_METRICS, num_cpus=1.0, packages=("quad_planner",),
+        inputs=plan_inputs,
+        description="quad_planner.planning.plan() on a map: any algorithm, config field, budget"),
+    "track": TrialKind(
+        name="track", run=run_track, validate=validate_track, defaults=TRACK_DEFAULTS,
+        metrics=TRACK_METRICS, num_cpus=1.0, packages=("quad_control", "quad_sim", "quad_planner"),
+        stochastic=track_stochastic, inputs=track_inputs,
+        metric_patterns=(r"pulse\d+_peak", r"pulse\d+_recovery"),
+        description="closed-loop flight (quad_control.closed_loop.fly on the quad_sim plant core)"),
+}
+
+
+def get_kind(name: str) -> TrialKind:
+    """The trial kind ``name``; ValueError listing the valid ones."""
+    if name not in KINDS:
+        raise ValueError(f"unknown trial kind {name!r}; valid: {', '.join(KINDS)}")
+    return KINDS[name]
+
+
+def _package_files(package: str) -> tuple[Path, list[Path]]:
+    """(root the paths are relative to, source and config files) of an importable package."""
+    import importlib.util
+
+    spec = importlib.util.find_spec(package)
+    if spec is None or not spec.submodule_search_locations:
+        raise ValueError(f"package {package!r} not importable")
+    pkg_dir = Path(list(spec.submodule_search_locations)[0]).resolve()
+    files = sorted(pkg_dir.rglob("*.py"))
+    # Package data that changes results (vehicle defaults, maps, controller defaults): the
+    # source tree's config/ beside the package, or the installed share/<package>/config.
+    config = pkg_dir.parent / "config"
+    if not config.is_dir():
+        for parent in pkg_dir.parents:
+            cand = parent / "share" / package / "config"
+            if cand.is_dir():
+                config = cand
+                break
+    if config.is_dir():
+        files += sorted(p for p in config.rglob("*") if p.is_file() and p.suffix in (".yaml", ".yml"))
+    return pkg_dir.parent, [f for f in files if "__pycache__" not in f.parts]
+
+
+@lru_cache(maxsize=16)
+def code_version(kind: str) -> str:
+    """Hash of the code a trial kind runs: every ``*.py`` file (and ``config/*.yaml``) of its
+    packages plus this module, by path relative to its package and content (16 hex digits).
+
+    Part of every trial key, so ``--resume`` re-runs trials whose code changed.
+    """
+    h = hashlib.sha256()
+    here = Path(__file__).resolve()
+    sources = [_package_files(p) for p in get_kind(kind).packages] + [(here.parents[1], [here])]
+    for base, files in sources:
+        for f in files:
+            try:
+                rel = f.relative_to(base)
+            except ValueError:  # an installed share/<package>/config file
+                rel = Path(f.parent.name) / f.name
+            h.update(str(rel).encode())
+            h.update(b"\0")
+            h.update(f.read_bytes())
+            h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+def inputs_digest(kind: str, params: Mapping) -> str:
+    """Hash of the files a trial reads (map, scenario), so editing one re-runs its trials."""
+    h = hashlib.sha256()
+    for path in get_kind(kind).inputs(params):
+        h.update(str(Path(path).name).encode())
+        h.update(_file_digest(path).encode())
+    return h.hexdigest()[:16]
