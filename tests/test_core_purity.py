@@ -25,11 +25,11 @@ def core_modules(package: str) -> list[str]:
     return names
 
 
-@pytest.mark.parametrize('package', ['quad_sim', 'quad_control', 'quad_planner'])
+@pytest.mark.parametrize('package', ['quad_sim', 'quad_control', 'quad_planner', 'quad_campaign'])
 def test_core_imports_without_ros(package):
     modules = core_modules(package)
     assert len(modules) >= 4
-    paths = [str(SRC / p) for p in ('quad_sim', 'quad_control', 'quad_planner')]
+    paths = [str(SRC / p) for p in ('quad_sim', 'quad_control', 'quad_planner', 'quad_campaign')]
     code = ('import sys, importlib\n'
             f'sys.path[:0] = {paths!r}\n'
             + ''.join(f'sys.modules[{name!r}] = None\n' for name in BLOCKED)

@@ -232,18 +232,29 @@ def embedded_ray_env() -> dict:
 
 def _start_ray(address: str | None, workers: int | None):
     """(started_here, address text, cpus) after connecting to or starting Ray."""
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    embedded = not address and "ray" not in sys.modules
+    if embedded:
+        # Ray reads this when it is imported (ray_constants): set it first. Workers inherit it.
+        os.environ.update(embedded_ray_env())
     import ray
 
-    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     if ray.is_initialized():
         return False, "existing", ray.cluster_resources().get("CPU", 1.0)
     if address:
         ray.init(address=address, log_to_driver=False, logging_level="WARNING")
         return True, address, ray.cluster_resources().get("CPU", 1.0)
-    os.environ.update(embedded_ray_env())
+    if not embedded:
+        # Ray was imported before this call (by the caller): its import-time switch was read
+        # already, so set it for this process too; the workers read the environment.
+        from ray._private import ray_constants
+
+        os.environ.update(embedded_ray_env())
+        ray_constants.ENABLE_RAY_CLUSTER = False
     cpus = int(workers) if workers else (os.cpu_count() or 1)
-    ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False, logging_level="WARNING",
-             object_store_memory=200 * 1024 * 1024)
+    # address="local": always a new instance, never a cluster that `ray start` left running.
+    ray.init(address="local", num_cpus=cpus, include_dashboard=False, log_to_driver=False,
+             logging_level="WARNING", object_store_memory=200 * 1024 * 1024)
     return True, "embedded", float(cpus)
 
 

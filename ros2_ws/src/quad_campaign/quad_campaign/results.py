@@ -250,9 +250,18 @@ def _is_num(x) -> bool:
 
 
 def comparable(table, drop: Iterable[str] = VARYING_COLUMNS) -> list[dict]:
-    """Rows of a table without the columns that may differ between runs (for equality checks)."""
+    """Rows of a table without the columns that may differ between runs, floats as their exact
+    ``float.hex`` text (so NaN equals NaN and equality is bit for bit)."""
     names = [c for c in table.column_names if c not in set(drop)]
-    return table.select(names).to_pylist()
+    return [{k: _exact(v) for k, v in row.items()} for row in table.select(names).to_pylist()]
+
+
+def _exact(value):
+    if isinstance(value, float):
+        return value.hex()
+    if isinstance(value, list):
+        return [_exact(v) for v in value]
+    return value
 
 
 # --- statistics --------------------------------------------------------------------------------

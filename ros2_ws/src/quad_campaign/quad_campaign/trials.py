@@ -143,13 +143,16 @@ def _tupled(value):
     return value
 
 
-def _error_key(exc: Exception, prefix: str, fields: list[str], fallback: str) -> str:
-    """The ``prefix.field`` a config's ValueError is about (its message names it), else ``fallback``."""
+def _error_key(exc: Exception, prefix: str, fields: list[str], fallback: str,
+               given: Mapping | None = None) -> str:
+    """The ``prefix.field`` a config's ValueError is about (its message names it; fields the
+    campaign set come first), else ``fallback``."""
     text = str(exc)
-    for f in sorted(fields, key=len, reverse=True):
-        if re.search(rf"\b{re.escape(f)}\b", text):
-            return f"{prefix}{f}"
-    return fallback
+    named = [f for f in sorted(fields, key=len, reverse=True)
+             if re.search(rf"\b{re.escape(f)}\b", text)]
+    if given:
+        named.sort(key=lambda f: f"{prefix}{f}" not in given and f not in given)
+    return f"{prefix}{named[0]}" if named else fallback
 
 
 def _file_digest(path: str | os.PathLike) -> str:
@@ -259,10 +262,10 @@ def _plan_parts(params: Mapping):
     try:
         config = make_config(algorithm, overrides, **budget)
     except PlanningError as err:
-        raise ParamError(_error_key(ValueError(err.message), "", config_fields, "algorithm"),
+        raise ParamError(_error_key(ValueError(err.message), "", config_fields, "algorithm", params),
                          err.message) from None
     except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "", config_fields, "algorithm"), str(exc)) from None
+        raise ParamError(_error_key(exc, "", config_fields, "algorithm", params), str(exc)) from None
     try:
         options = PlannerOptions(**{k: _tupled(v) for k, v in p.items() if k in option_fields})
     except (ValueError, TypeError) as exc:
@@ -429,7 +432,7 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     try:
         vehicle = scenario.vehicle.replace(**{k: _tupled(v) for k, v in changes.items()})
     except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "vehicle.", vehicle_fields, "vehicle"), str(exc)) from None
+        raise ParamError(_error_key(exc, "vehicle.", vehicle_fields, "vehicle", params), str(exc)) from None
 
     name = p["controller"]
     if name not in CONTROLLERS:
@@ -442,7 +445,7 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     try:
         controller = make_controller(name, vehicle, rate, {k: _tupled(v) for k, v in gains.items()})
     except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "gains.", gain_fields, "gains"), str(exc)) from None
+        raise ParamError(_error_key(exc, "gains.", gain_fields, "gains", params), str(exc)) from None
 
     ref_name = p["reference"]
     if ref_name not in REFERENCES:
@@ -459,7 +462,7 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
         try:
             reference = Spiral(scenario.spiral, **{k: _tupled(v) for k, v in overrides.items()})
         except (ValueError, TypeError) as exc:
-            raise ParamError(_error_key(exc, "spiral.", spiral_fields, "spiral"), str(exc)) from None
+            raise ParamError(_error_key(exc, "spiral.", spiral_fields, "spiral", params), str(exc)) from None
         spiral_duration = reference.duration
         duration = reference.duration
     elif ref_name in ("step", "hover"):
@@ -523,7 +526,7 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     try:
         noise = dataclasses.replace(noise, **noise_changes)
     except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "noise.", noise_fields, "noise"), str(exc)) from None
+        raise ParamError(_error_key(exc, "noise.", noise_fields, "noise", params), str(exc)) from None
     if noise == SensorNoise():
         noise = None
     return _Flight(vehicle=vehicle, controller=controller, reference=reference, duration=duration,
