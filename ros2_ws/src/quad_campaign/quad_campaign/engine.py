@@ -8,7 +8,8 @@ Engine facts (README "Engine" has the user view):
   it Ray binds to the machine's network address even on one node). It is shut down at the end.
 * **Cluster** (``address`` or ``RAY_ADDRESS``): ``ray.init(address=...)`` joins it; ``workers``
   then caps the trials in flight (default: the cluster's CPUs / the kind's ``num_cpus``).
-* Each trial is one Ray task with the kind's ``num_cpus``. Ray's own task retries are off
+* Each trial is one Ray task with the kind's ``num_cpus`` (scheduling strategy SPREAD on a
+  cluster, so every node gets trials). Ray's own task retries are off
   (``max_retries=0``): the driver retries instead, up to ``retries`` more attempts, both for
   application errors (the trial raised; recorded with its traceback) and for lost tasks (the
   worker or its node died: ``WorkerCrashedError``, ``NodeDiedError``, ...), so that every
@@ -328,7 +329,11 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
             started, addr_text, cpus = _start_ray(address, workers)
             slots = max(1, int(cpus // camp.kind.num_cpus)) if cpus else 1
             in_flight = int(workers) if (workers and addr_text != "embedded") else 2 * slots
-            remotes = {k.name: _remote().options(num_cpus=k.num_cpus) for k in camp.kind.kinds}
+            # On a cluster, SPREAD hands the trials to every node instead of packing them onto
+            # the driver's node first.
+            strategy = "DEFAULT" if addr_text == "embedded" else "SPREAD"
+            remotes = {k.name: _remote().options(num_cpus=k.num_cpus, scheduling_strategy=strategy)
+                       for k in camp.kind.kinds}
             queue = list(todo)
             queue.reverse()
             attempts: dict[str, int] = {}
