@@ -503,14 +503,18 @@ def campaign_from_dict(data: Any, source: str = "<campaign>", name: str | None =
             raise CampaignError(source, "kind", f"no kind for the grid point {_describe(labels)}: "
                                                 "give a top-level kind")
         key = canonical([point_kind, params])
-        if key not in checked:
+        if key in checked:
+            raise CampaignError(source, "factors", f"the grid points {_describe(checked[key])} and "
+                                f"{_describe(labels)} have the same parameters: every trial would "
+                                "run twice (drop one level)")
+        else:
             try:
                 get_kind(point_kind).validate(params)
             except ParamError as err:
                 where = _where(err.key, settings, factors, labels)
                 raise CampaignError(source, where, f"{err.message} (trial kind {point_kind}"
                                     + (f", at {_describe(labels)}" if labels else "") + ")") from None
-            checked[key] = True
+            checked[key] = labels
         points.append((point_kind, params, labels))
     if not points:
         raise CampaignError(source, "factors", "empty grid: no trial to run")

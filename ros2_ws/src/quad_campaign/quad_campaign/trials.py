@@ -23,8 +23,9 @@ Kinds
     ``quad_planner.planning.plan`` on a map. Keys: ``map`` (bundled name or YAML path),
     ``algorithm`` (registry name), ``max_iterations`` / ``population_size`` (budget; 0 or absent
     keeps the algorithm's paper budget), every field of that algorithm's ``Config`` (e.g.
-    ``n_subswarms``, ``w_min``; lists become tuples) and the :class:`PlannerOptions` fields
-    (``max_attempts``, ``required_clearance``, ...). Metrics: success, cost, length (m),
+    ``n_subswarms``, ``w_min``; lists become tuples), the :class:`PlannerOptions` fields
+    (``max_attempts``, ``required_clearance``, ...) and ``scale_inertia_prior`` (HAMT-AISL-PSO:
+    move the actor's prior inertia into [w_min, w_max], see :func:`_scaled_inertia_prior`). Metrics: success, cost, length (m),
     min_clearance (m), max_curvature (1/m), nfev, nit, plan_attempts (optimiser runs),
     planning_time (s, wall), error_code (the ErrorCode name) and convergence (best cost per
     iteration, a list).
@@ -33,7 +34,9 @@ Kinds
     ``quad_control.closed_loop.fly`` with the plant core ``quad_sim.dynamics.Simulator``.
     Keys: ``scenario`` (tracking scenario: ``paper_spiral`` or a YAML path; gives the vehicle,
     the spiral, the control rate and the pulses), ``controller`` (pid | lqr | ladrc),
-    ``gains.<field>`` (controller config overrides), ``vehicle.<field>`` (VehicleParams
+    ``gains_preset`` (a named gain set, :func:`gain_presets`: ``full_order_eso`` for LADRC is the
+    paper's third-order LESO with its own tuned gains), ``gains.<field>`` (controller config
+    overrides, applied after the preset), ``vehicle.<field>`` (VehicleParams
     overrides, e.g. ``vehicle.mass_scale``, ``vehicle.motor_time_constant_scale``),
     ``reference`` (spiral | step | hover | path) with ``spiral.<field>`` (SpiralConfig),
     ``step.initial`` / ``step.final`` (m) / ``step.time`` (s), ``hover.position`` (m),
@@ -222,6 +225,8 @@ def _load_tracking_scenario(path: str):
 
 # --- plan ------------------------------------------------------------------------------------
 PLAN_DEFAULTS = {"map": "default", "algorithm": "hamt_aisl_pso"}
+#: Plan parameters that are not config fields (see :func:`_scaled_inertia_prior`).
+PLAN_EXTRAS = ("scale_inertia_prior",)
 PLAN_METRICS = ("success", "cost", "length", "min_clearance", "max_curvature", "nfev", "nit",
                 "plan_attempts", "planning_time", "error_code", "convergence")
 _BUDGET_KEYS = ("max_iterations", "population_size")
@@ -242,7 +247,7 @@ def _plan_parts(params: Mapping):
                                       f"{', '.join(available())}") from None
     config_fields = [f.name for f in dataclasses.fields(config_cls)]
     option_fields = [f.name for f in dataclasses.fields(PlannerOptions)]
-    allowed = set(PLAN_DEFAULTS) | set(config_fields) | set(option_fields)
+    allowed = set(PLAN_DEFAULTS) | set(config_fields) | set(option_fields) | set(PLAN_EXTRAS)
     for key in p:
         if key not in allowed:
             raise ParamError(key, f"not a parameter of plan with algorithm {algorithm}; valid: "
@@ -255,6 +260,10 @@ def _plan_parts(params: Mapping):
     except Exception as exc:  # a broken map file: schema or validation error
         raise ParamError("map", f"{type(exc).__name__}: {exc}") from None
     overrides = {k: _tupled(v) for k, v in p.items() if k in config_fields and k not in _BUDGET_KEYS}
+    if p.get("scale_inertia_prior"):
+        if "parameter_prior_start" not in config_fields:
+            raise ParamError("scale_inertia_prior", f"only for hamt_aisl_pso, not {algorithm}")
+        overrides.update(_scaled_inertia_prior(config_cls, overrides))
     budget = {}
     for key in _BUDGET_KEYS:
         if p.get(key) not in (None, 0):
@@ -271,6 +280,26 @@ def _plan_parts(params: Mapping):
     except (ValueError, TypeError) as exc:
         raise ParamError(_error_key(exc, "", option_fields, "max_attempts"), str(exc)) from None
     return problem, algorithm, config, options
+
+
+def _scaled_inertia_prior(config_cls, overrides: Mapping) -> dict:
+    """HAMT-AISL-PSO's actor prior with its inertia entries moved into the trial's range.
+
+    The prior schedule's w (first entry of ``parameter_prior_start`` / ``_end``) must lie in
+    [w_min, w_max]; a sensitivity grid over inertia ranges keeps it at the same relative place
+    in each range as the default prior has in the default range (0.75 and 0.30 in [0.2, 0.8]:
+    11/12 and 1/6 of the way), the other entries unchanged.
+    """
+    default = config_cls()
+    lo = float(overrides.get("w_min", default.w_min))
+    hi = float(overrides.get("w_max", default.w_max))
+    out = {}
+    for name in ("parameter_prior_start", "parameter_prior_end"):
+        prior = list(overrides.get(name, getattr(default, name)))
+        frac = (prior[0] - default.w_min) / (default.w_max - default.w_min)
+        prior[0] = lo + frac * (hi - lo)
+        out[name] = tuple(prior)
+    return out
 
 
 def validate_plan(params: Mapping) -> None:
@@ -340,7 +369,14 @@ TRACK_DEFAULTS = {
     "scenario": "paper_spiral", "controller": "ladrc", "reference": "spiral", "pulses": "scenario",
     "pulse_scale": 1.0, "pulse_timing": "scaled", "pulse_jitter": 0.0, "noise": "none",
 }
-_TRACK_PLAIN = set(TRACK_DEFAULTS) | {"duration", "step.initial", "step.final", "step.time",
+#: Named gain sets (applied before ``gains.<field>``): controller -> preset -> config overrides.
+def gain_presets() -> dict:
+    from quad_control.ladrc import FULL_ORDER_ESO
+
+    return {"ladrc": {"full_order_eso": dict(FULL_ORDER_ESO)}}
+
+
+_TRACK_PLAIN = set(TRACK_DEFAULTS) | {"gains_preset", "duration", "step.initial", "step.final", "step.time",
                                       "hover.position", "path.waypoints", "path.plan",
                                       "path.max_speed", "path.max_acceleration", "path.settle"}
 _TRACK_GROUPS = ("gains", "vehicle", "spiral", "noise")
@@ -438,7 +474,15 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     if name not in CONTROLLERS:
         raise ParamError("controller", f"unknown controller {name!r}; valid: {', '.join(CONTROLLERS)}")
     gain_fields = [f.name for f in dataclasses.fields(CONFIGS[name])]
-    gains = _group(p, "gains")
+    gains = {}
+    preset = p.get("gains_preset")
+    if preset not in (None, "", "none"):
+        presets = gain_presets().get(name, {})
+        if preset not in presets:
+            raise ParamError("gains_preset", f"unknown preset {preset!r} for {name}; valid: "
+                                             f"{', '.join(presets) or 'none'}")
+        gains.update(presets[preset])
+    gains.update(_group(p, "gains"))
     for k in gains:
         if k not in gain_fields:
             raise ParamError(f"gains.{k}", f"not a {name} gain; valid: {', '.join(gain_fields)}")

@@ -1,0 +1,61 @@
+description: Does LADRC still win? Five controllers x spiral 40/25/21 s x odometry noise x motor lag mismatch x mass/inertia x pulse size x 10 seeds.
+differs_from_paper: >-
+  Beyond the paper, which flies one 40 s spiral with ideal sensors. Spiral durations 40 s (the
+  paper's), 25 s and 21 s: 21 s is the fastest the vehicle still follows on the nominal plant
+  (every controller's MAE below 2 cm there; at 20 s the needed 6.9 m/s^2 centripetal
+  acceleration exceeds the cascade's 6 m/s^2 limit and all three drift off the spiral by about
+  4 m, at 19 s PID crashes). Pulse times scale with the duration (the scenario's 8/16/24/32 s
+  of 40 s) and each pulse start is jittered by up to +-1 s per seed, so every seed meets the
+  pulses at other points of the spiral. Noise levels: none, mocap (rotorpy's motion-capture
+  densities: 5.6 mm, 5.6 cm/s, 0.32 deg, 0.0056 rad/s per sample at 250 Hz) and gps_imu
+  (an RTK-GNSS + MEMS-IMU estimate: 2 cm, 5 cm/s, 0.5 deg, 0.005 rad/s), white per sample
+  (quad_campaign.trials.noise_level has the sources). Motor lag: the plant's time constant x1
+  or x1.5 of the 30 ms the controllers model. Plants (true mass / inertia vs the nominal
+  model): nominal 1.0 / 1.0, the paper scenario's 1.1 / 1.15, heavy 1.2 / 1.25.
+kind: track
+settings:
+  scenario: paper_spiral
+  pulse_jitter: 1.0
+factors:
+  controller:
+    cases:
+      PID: {controller: pid}
+      LQR: {controller: lqr}
+      LADRC: {controller: ladrc}
+      LADRC full LESO: {controller: ladrc, gains_preset: full_order_eso}
+      LADRC no-lag: {controller: ladrc, gains: {eso_actuator_lag: false}}
+  spiral.duration: [40.0, 25.0, 21.0]
+  noise: [none, mocap, gps_imu]
+  vehicle.motor_time_constant_scale: [1.0, 1.5]
+  plant:
+    zip:
+      vehicle.mass_scale: [1.0, 1.1, 1.2]
+      vehicle.inertia_scale: [1.0, 1.15, 1.25]
+    labels: [nominal, paper, heavy]
+  pulse_scale: [0.5, 1.0, 1.5]
+seeds: {count: 10, base: 0}
+metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]
+tables:
+  - {name: "By spiral duration (s)", rows: [controller], cols: [spiral.duration],
+     metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
+  - {name: "By odometry noise", rows: [controller], cols: [noise],
+     metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
+  - {name: "By motor time-constant mismatch (plant / model)", rows: [controller],
+     cols: [vehicle.motor_time_constant_scale],
+     metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
+  - {name: "By plant mass / inertia", rows: [controller], cols: [plant],
+     metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
+  - {name: "By pulse magnitude (x the scenario's)", rows: [controller], cols: [pulse_scale],
+     metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
+ratios:
+  - {name: "LADRC / PID MAE x", metric: mae_x, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [noise]}
+  - {name: "LADRC / PID MAE x", metric: mae_x, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [spiral.duration]}
+  - {name: "LADRC / PID peak pulse error", metric: pulse_peak_max, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [pulse_scale]}
+tests:
+  - {name: "MAE x against LADRC, per noise level", metric: mae_x, factor: controller, baseline: LADRC, by: [noise]}
+  - {name: "MAE x against LADRC, per spiral duration", metric: mae_x, factor: controller, baseline: LADRC, by: [spiral.duration]}
+  - {name: "Peak pulse error against LADRC, per motor mismatch", metric: pulse_peak_max, factor: controller, baseline: LADRC, by: [vehicle.motor_time_constant_scale]}
+figures:
+  - {type: factor, name: mae_x, metric: mae_x, group: controller}
+  - {type: factor, name: pulse_peak, metric: pulse_peak_max, group: controller}
+  - {type: factor, name: itae_x, metric: itae_x, group: controller}
