@@ -46,6 +46,13 @@ stages (TUNING_STAGES): first with one horizontal step on the nominal plant, the
 result, with all four STEP_CASES (climbs and a descent on a plant heavier than the
 benchmark's too).
 
+Every flight is a ``track`` trial of quad_campaign (the campaign engine): the benchmark rows and
+the transient table run as campaigns on an embedded Ray instance (``--workers``, default all
+cores), and the tuning search calls the same trial function in this process (each step of a
+compass search depends on the last). The odometry noise of a trial is drawn from
+``numpy.random.default_rng([seed, 1])``. The SE3 row's controller is ``bench_tracking:RotorpySE3``
+(the engine loads controllers outside quad_control by ``module:Factory``).
+
 Run (after ``scripts/setup.sh --bench`` and ``source scripts/env.sh``):
       python bench/bench_tracking.py            (under a minute)
       python bench/bench_tracking.py --tune     (about 5-20 CPU-minutes per controller)
@@ -57,26 +64,26 @@ import argparse
 import math
 import os
 import sys
-import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-for pkg in ("quad_control", "quad_sim"):
+for pkg in ("quad_control", "quad_sim", "quad_planner", "quad_campaign"):
     path = os.path.join(ROOT, "ros2_ws", "src", pkg)
     if path not in sys.path:
         sys.path.insert(0, path)
+# Ray workers import the SE3 adapter as bench_tracking:RotorpySE3 from this folder.
+os.environ["PYTHONPATH"] = os.pathsep.join([HERE] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
 
 import numpy as np  # noqa: E402
 
-from quad_control.closed_loop import SensorNoise, fly, tracking_metrics  # noqa: E402
+from quad_campaign.engine import execute  # noqa: E402
+from quad_campaign.spec import campaign_from_dict  # noqa: E402
+from quad_campaign.trials import get_kind, noise_level  # noqa: E402
 from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO  # noqa: E402
-from quad_control.references import Hover  # noqa: E402
-from quad_control.registry import make_controller  # noqa: E402
-from quad_control.scenario import load_scenario, scenario_from_dict  # noqa: E402
-from quad_sim.disturbance import schedule_from_dict  # noqa: E402
-from quad_sim.dynamics import Simulator  # noqa: E402
-from quad_sim.state import QuadState, WrenchCommand  # noqa: E402
-from quad_sim.vehicle import ROTOR_SPIN, hover_rotor_speed, rotor_positions  # noqa: E402
+from quad_control.registry import CONFIGS  # noqa: E402
+from quad_control.scenario import load_scenario  # noqa: E402
+from quad_sim.state import WrenchCommand  # noqa: E402
+from quad_sim.vehicle import ROTOR_SPIN, rotor_positions  # noqa: E402
 
 DEFAULT_SCENARIO = os.path.join(HERE, "scenarios", "paper_spiral.yaml")
 
@@ -127,20 +134,19 @@ class RotorpySE3:
         return WrenchCommand(thrust=float(out["cmd_thrust"]), torque=out["cmd_moment"])
 
 
-def build(name, vehicle, rate_hz, overrides=None):
+def trial_params(name, overrides=None):
+    """``track`` trial parameters of controller ``name`` with config ``overrides``."""
     if name == "se3":
-        return RotorpySE3(vehicle, rate_hz)
-    return make_controller(name, vehicle, rate_hz, overrides)
+        return {"controller": "bench_tracking:RotorpySE3"}
+    params = {"controller": name}
+    params.update({f"gains.{k}": v for k, v in (overrides or {}).items()})
+    return params
 
 
-def evaluate(scenario, name, overrides=None, duration=None, noise=None, seed=None):
-    controller = build(name, scenario.vehicle, scenario.control_rate_hz, overrides)
-    reference = scenario.reference() if duration is None else scenario.reference(duration=duration)
-    rng = np.random.default_rng(seed) if noise is not None else None
-    t0 = time.perf_counter()
-    log = scenario.fly(controller, reference, noise=noise, rng=rng)
-    wall = time.perf_counter() - t0
-    return tracking_metrics(log, scenario.pulses), log, wall
+def run_campaign(spec, workers):
+    """Rows (flat dicts, trial order) of a campaign mapping run on the engine."""
+    camp = campaign_from_dict(spec, source="bench_tracking")
+    return execute(camp, workers=workers, progress=sys.stderr.isatty(), figures=False).table.to_pylist()
 
 
 # --- tuning -------------------------------------------------------------------------------
@@ -182,17 +188,16 @@ TUNING_PULSES = {"pulses": [
 ]}
 
 
-def tuning_scenarios(benchmark):
-    """Two tuning plants: nominal, and 10 % lighter / 15 % less inertia (the benchmark's plant
-    is heavier), other pulses, and 1.5 spiral turns in 20 s (about the benchmark's speed)."""
+def tuning_flights(scenario_file):
+    """Parameters of the two tuning flights: nominal, and 10 % lighter / 15 % less inertia (the
+    benchmark's plant is heavier), other pulses, and 1.5 spiral turns in 20 s (about the
+    benchmark's speed), with odometry noise."""
     out = []
     for mass_scale, inertia_scale in ((1.0, 1.0), (0.9, 0.85)):
-        base = benchmark.vehicle.replace(mass_scale=mass_scale, inertia_scale=inertia_scale)
-        out.append(type(benchmark)(vehicle=base, spiral=benchmark.spiral.__class__(
-            **{**benchmark.spiral.__dict__, "turns": 1.5, "z_end": 6.5, "duration": 20.0,
-               "ramp_time": 3.0}),
-            control_rate_hz=benchmark.control_rate_hz,
-            schedule=schedule_from_dict(TUNING_PULSES), source="tuning"))
+        out.append({"scenario": scenario_file, "vehicle.mass_scale": mass_scale,
+                    "vehicle.inertia_scale": inertia_scale, "spiral.turns": 1.5,
+                    "spiral.z_end": 6.5, "spiral.duration": 20.0, "spiral.ramp_time": 3.0,
+                    "pulses": TUNING_PULSES["pulses"], "noise": "mocap"})
     return out
 
 
@@ -221,50 +226,48 @@ STEP_SETTLED = 0.02   # m
 STEP_TARGET = (0.0, 0.0, 3.0)
 
 
-def fly_step(scenario, name, overrides, plant_scales, offset, duration):
-    """(log, controller) of a step from hover ``offset`` m away from STEP_TARGET on the
+def step_params(scenario_file, plant_scales, offset, duration):
+    """``track`` parameters of a step from hover ``offset`` m away from STEP_TARGET on the
     scenario's vehicle with (mass, inertia) ``plant_scales``; the controller's model is the
     nominal vehicle whatever the scales (controllers ignore them)."""
-    vehicle = scenario.vehicle.replace(mass_scale=plant_scales[0], inertia_scale=plant_scales[1])
     target = np.array(STEP_TARGET)
-    start = QuadState.at_rest(target + np.array(offset), 0.0, [hover_rotor_speed(vehicle)] * 4)
-    controller = build(name, vehicle, scenario.control_rate_hz, overrides)
-    log = fly(Simulator(vehicle, initial_state=start), controller, Hover(target), duration,
-              scenario.control_rate_hz)
-    return log, controller
+    return {"scenario": scenario_file, "reference": "step", "step.initial": list(target + np.array(offset)),
+            "step.final": list(STEP_TARGET), "step.time": 0.0, "duration": duration, "pulses": "none",
+            "vehicle.mass_scale": plant_scales[0], "vehicle.inertia_scale": plant_scales[1]}
 
 
-def step_penalty(scenario, name, overrides, cases=STEP_CASES):
+def step_penalty(scenario_file, name, overrides, cases=STEP_CASES):
     """0 when every step response of ``cases`` is clean, else the summed size of the
     violations (a crash counts 1)."""
+    track = get_kind("track")
+    max_tilt = CONFIGS[name](**(overrides or {})).max_tilt
     penalty = 0.0
     for plant_scales, offset in cases:
-        log, controller = fly_step(scenario, name, overrides, plant_scales, offset, STEP_DURATION)
-        if log.crashed:
+        m = track.run({**trial_params(name, overrides),
+                       **step_params(scenario_file, plant_scales, offset, STEP_DURATION)}, 0)
+        if m["crashed"]:
             penalty += 1.0
             continue
-        tilt = float(np.abs(log.euler[:, :2]).max())
-        final = float(np.linalg.norm(log.error[-1]))
-        penalty += max(0.0, tilt - controller.config.max_tilt) + max(0.0, final - STEP_SETTLED)
+        penalty += max(0.0, m["max_tilt"] - max_tilt) + max(0.0, m["final_error"] - STEP_SETTLED)
     return penalty
 
 
-def tuning_cost(scenarios, name, overrides, cases=STEP_CASES):
+def tuning_cost(flights, name, overrides, cases=STEP_CASES):
     """Mean over the tuning flights of the summed per-axis MAE of the *true* position, with
     odometry noise (rotorpy mocap densities) so that gains cannot grow without bound; a
     crash adds 10 m; plus the 1 m step-response penalty (``step_penalty`` over ``cases``)."""
+    track = get_kind("track")
     total = 0.0
-    noise = SensorNoise.from_density(scenarios[0].control_rate_hz)
-    for sc, seed in zip(scenarios, TUNING_SEEDS):
+    for flight, seed in zip(flights, TUNING_SEEDS):
         try:
-            m, log, _ = evaluate(sc, name, overrides, noise=noise, seed=seed)
+            m = track.run({**flight, **trial_params(name, overrides)}, seed)
         except ValueError:
             return math.inf
-        total += float(np.sum(m.mae)) + (10.0 if log.crashed else 0.0)
-    return total / len(scenarios) + step_penalty(scenarios[0], name, overrides, cases)
+        total += m["mae_x"] + m["mae_y"] + m["mae_z"] + (10.0 if m["crashed"] else 0.0)
+    return total / len(flights) + step_penalty(flights[0]["scenario"], name, overrides, cases)
 
 
-def compass_search(name, scenarios, budget, start=None, log_every=True, cases=STEP_CASES):
+def compass_search(name, flights, budget, start=None, log_every=True, cases=STEP_CASES):
     """Multiplicative compass search over TUNE_KNOBS[name] from ``start`` (TUNE_START).
 
     Each knob in turn is multiplied by f and by 1/f; a step that lowers the cost by at least
@@ -272,7 +275,7 @@ def compass_search(name, scenarios, budget, start=None, log_every=True, cases=ST
     Stops after ``budget`` evaluations (pairs of tuning flights) or when f < 1.05.
     """
     x = dict(TUNE_START[name] if start is None else start)
-    best = tuning_cost(scenarios, name, x, cases)
+    best = tuning_cost(flights, name, x, cases)
     evals = 1
     factor = 1.6
     print(f"[{name}] start cost {best:.5f}", flush=True)
@@ -284,7 +287,7 @@ def compass_search(name, scenarios, budget, start=None, log_every=True, cases=ST
                     break
                 trial = dict(x)
                 trial[k] = x[k] * f
-                cost = tuning_cost(scenarios, name, trial, cases)
+                cost = tuning_cost(flights, name, trial, cases)
                 evals += 1
                 if cost < best * (1.0 - TUNE_MIN_IMPROVEMENT):
                     best, x, improved = cost, trial, True
@@ -304,17 +307,17 @@ def compass_search(name, scenarios, budget, start=None, log_every=True, cases=ST
 TUNING_STAGES = (STEP_CASES[:1], STEP_CASES)
 
 
-def run_tuning(benchmark, names, budget, ladrc_options=None):
+def run_tuning(scenario_file, names, budget, ladrc_options=None):
     """Two-stage compass search per controller; ``ladrc_options`` (fixed, not searched)
     select the LADRC variant, e.g. {"eso_order": "full"}."""
-    scenarios = tuning_scenarios(benchmark)
+    flights = tuning_flights(scenario_file)
     for name in names:
         x = dict(TUNE_START[name])
         if name == "ladrc":
             x.update(ladrc_options or {})
         for stage, cases in enumerate(TUNING_STAGES, start=1):
             print(f"[{name}] stage {stage}: {len(cases)} step case(s)", flush=True)
-            x, cost, evals = compass_search(name, scenarios, budget, start=x, cases=cases)
+            x, cost, evals = compass_search(name, flights, budget, start=x, cases=cases)
             print(f"[{name}] stage {stage}: best tuning cost {cost:.5f} after {evals} evaluations",
                   flush=True)
         print(f"\n[{name}] gains:")
@@ -345,6 +348,10 @@ def fmt(v, width=8, digits=4):
     return f"{v:{width}.{digits}f}"
 
 
+def mae(r):
+    return [r["mae_x"], r["mae_y"], r["mae_z"]]
+
+
 def pulse_table(scenario, results, condition):
     header = f"  {'controller':<15}"
     for p in scenario.pulses:
@@ -352,11 +359,12 @@ def pulse_table(scenario, results, condition):
         header += f"{f't={p.start:g}s tau_{axes}':>19}"
     print(header)
     for row, res in results.items():
-        m = res[condition][0]
+        r = res[condition]
         line = f"  {LABELS[row]:<15}"
-        for pr in m.pulses:
-            rec = "never" if math.isnan(pr.recovery_time) else f"{pr.recovery_time:.2f}"
-            line += f"{pr.max_error:>11.3f} /{rec:>6}"
+        for i in range(1, len(scenario.pulses) + 1):
+            peak, rec = r.get(f"pulse{i}_peak"), r.get(f"pulse{i}_recovery")
+            rec = "never" if rec is None or math.isnan(rec) else f"{rec:.2f}"
+            line += f"{peak:>11.3f} /{rec:>6}" if peak is not None else f"{'n/a':>11} /{'':>6}"
         print(line)
 
 
@@ -365,21 +373,21 @@ def goals(results, condition):
     lad = results.get("ladrc")
     if not lad:
         return ok_all
-    mae = lad[condition][0].mae
+    lad_mae = mae(lad[condition])
     for i, axis in enumerate("xyz"):
         goal = 0.5 * PAPER_MAE["ladrc"][i]
-        ratio = mae[i] / goal
+        ratio = lad_mae[i] / goal
         ok = ratio <= 1.0
         ok_all &= ok
-        print(f"  [{condition}] LADRC MAE {axis} <= 0.5 x paper LADRC: {mae[i]:.4f} vs {goal:.4f}  "
+        print(f"  [{condition}] LADRC MAE {axis} <= 0.5 x paper LADRC: {lad_mae[i]:.4f} vs {goal:.4f}  "
               f"ratio {ratio:5.2f}  {'PASS' if ok else 'FAIL'}")
     if "se3" in results:
         for i, axis in enumerate("xyz"):
-            se3 = results["se3"][condition][0].mae[i]
-            ratio = mae[i] / se3
+            se3 = mae(results["se3"][condition])[i]
+            ratio = lad_mae[i] / se3
             ok = ratio < 1.0
             ok_all &= ok
-            print(f"  [{condition}] LADRC MAE {axis} <  SE3 (rotorpy) MAE:    {mae[i]:.4f} vs {se3:.4f}  "
+            print(f"  [{condition}] LADRC MAE {axis} <  SE3 (rotorpy) MAE:    {lad_mae[i]:.4f} vs {se3:.4f}  "
                   f"ratio {ratio:5.2f}  {'PASS' if ok else 'FAIL'}")
     return ok_all
 
@@ -401,14 +409,14 @@ def report(scenario, results, noise):
     print(f"{'controller':<15}|{'ideal x':>8}{'y':>8}{'z':>8} |{'noisy x':>8}{'y':>8}{'z':>8} |"
           f"{'paper x':>8}{'y':>8}{'z':>8} | max|e| ideal x    y      z | crashed | wall s")
     for row, res in results.items():
-        mi, mn = res["ideal"][0], res["noisy"][0]
+        mi, mn = res["ideal"], res["noisy"]
         paper = PAPER_MAE.get(row)
         pp = "".join(fmt(p) for p in paper) if paper else " " * 24
-        crashed = ",".join(c for c in CONDITIONS if res[c][1].crashed) or "no"
-        wall = res["ideal"][2] + res["noisy"][2]
-        print(f"{LABELS[row]:<15}|{fmt(mi.mae[0])}{fmt(mi.mae[1])}{fmt(mi.mae[2])} |"
-              f"{fmt(mn.mae[0])}{fmt(mn.mae[1])}{fmt(mn.mae[2])} |{pp} | "
-              f"{mi.max_error[0]:11.4f}{mi.max_error[1]:7.4f}{mi.max_error[2]:7.4f} | {crashed:>7} | {wall:6.1f}")
+        crashed = ",".join(c for c in CONDITIONS if res[c]["crashed"]) or "no"
+        wall = res["ideal"]["wall_time"] + res["noisy"]["wall_time"]
+        print(f"{LABELS[row]:<15}|{''.join(fmt(v) for v in mae(mi))} |"
+              f"{''.join(fmt(v) for v in mae(mn))} |{pp} | "
+              f"{mi['max_x']:11.4f}{mi['max_y']:7.4f}{mi['max_z']:7.4f} | {crashed:>7} | {wall:6.1f}")
     print()
     lad = results.get("ladrc")
     if lad:
@@ -418,7 +426,7 @@ def report(scenario, results, noise):
                 continue
             line = f"  vs {LABELS[other]:<13}"
             for c in CONDITIONS:
-                line += "".join(f"{100.0 * (1.0 - lad[c][0].mae[i] / results[other][c][0].mae[i]):7.1f}%"
+                line += "".join(f"{100.0 * (1.0 - mae(lad[c])[i] / mae(results[other][c])[i]):7.1f}%"
                                 for i in range(3)) + " |"
             if other in PAPER_MAE:
                 line += "".join(f"{100.0 * (1.0 - PAPER_MAE['ladrc'][i] / PAPER_MAE[other][i]):7.1f}%"
@@ -455,32 +463,41 @@ def transient_offsets():
     return out + [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0)]
 
 
-def transient_table(scenario, names):
+def transient_table(scenario_file, names, workers):
     """Failures of 1 m steps from hover (every transient_offsets() on every TRANSIENT_PLANTS)."""
     offsets = transient_offsets()
     print(f"Large transients: 1 m steps from hover in {len(offsets)} directions on "
           f"{len(TRANSIENT_PLANTS)} plants (mass x, inertia x), {TRANSIENT_DURATION:g} s each; a "
           f"failure is a crash, a tilt above {TRANSIENT_TILT:g} rad or an error above "
           f"{TRANSIENT_SETTLED * 100:g} cm at the end")
+    base = step_params(scenario_file, (1.0, 1.0), (0.0, 0.0, 0.0), TRANSIENT_DURATION)
+    for k in ("step.initial", "vehicle.mass_scale", "vehicle.inertia_scale"):
+        base.pop(k)
+    rows = run_campaign({
+        "kind": "track", "settings": base,
+        "factors": {
+            "row": {"cases": {row: trial_params(*ROWS[row]) for row in names}},
+            "plant": {"zip": {"vehicle.mass_scale": [m for m, _ in TRANSIENT_PLANTS],
+                              "vehicle.inertia_scale": [j for _, j in TRANSIENT_PLANTS]},
+                      "labels": [f"{m:g} / {j:g}" for m, j in TRANSIENT_PLANTS]},
+            "offset": {"zip": {"step.initial": [list(np.array(STEP_TARGET) + np.array(o)) for o in offsets]},
+                       "labels": [f"{i}" for i in range(len(offsets))]},
+        }}, workers)
     header = f"{'controller':<15}|" + "".join(f"{f'{m:g} / {j:g}':>12}" for m, j in TRANSIENT_PLANTS)
     print(header + f" | {'failures':>8} | worst tilt rad | wall s")
     for row in names:
-        name, overrides = ROWS[row]
-        t0 = time.perf_counter()
-        fails, worst = [], 0.0
-        for plant_scales in TRANSIENT_PLANTS:
-            n = 0
-            for offset in offsets:
-                log, _ = fly_step(scenario, name, overrides, plant_scales, offset, TRANSIENT_DURATION)
-                tilt = float(np.abs(log.euler[:, :2]).max())
-                worst = max(worst, tilt)
-                n += bool(log.crashed or tilt > TRANSIENT_TILT
-                          or np.linalg.norm(log.error[-1]) > TRANSIENT_SETTLED)
-            fails.append(n)
+        mine = [r for r in rows if r["row"] == row]
+        fails = []
+        for m, j in TRANSIENT_PLANTS:
+            label = f"{m:g} / {j:g}"
+            fails.append(sum(bool(r["crashed"] or r["max_tilt"] > TRANSIENT_TILT
+                                  or r["final_error"] > TRANSIENT_SETTLED)
+                             for r in mine if r["plant"] == label))
+        worst = max(r["max_tilt"] for r in mine)
+        wall = sum(r["wall_time"] for r in mine)
         total = len(offsets) * len(TRANSIENT_PLANTS)
         print(f"{LABELS[row]:<15}|" + "".join(f"{f'{n}/{len(offsets)}':>12}" for n in fails)
-              + f" | {f'{sum(fails)}/{total}':>8} | {worst:14.3f} | {time.perf_counter() - t0:6.1f}",
-              flush=True)
+              + f" | {f'{sum(fails)}/{total}':>8} | {worst:14.3f} | {wall:6.1f}", flush=True)
 
 
 def main(argv=None):
@@ -492,6 +509,8 @@ def main(argv=None):
                         help=f"comma-separated subset of {','.join(ROWS)} (default: all)")
     parser.add_argument("--duration", type=float, default=None,
                         help="override the spiral duration, s (default: the scenario's)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="parallel flights (the engine's embedded Ray CPUs; default: all cores)")
     parser.add_argument("--tune", action="store_true", help="rerun the gain search instead of the benchmark")
     parser.add_argument("--transients", action="store_true",
                         help="also fly 1 m steps from hover in 26 directions on 4 plants "
@@ -507,39 +526,39 @@ def main(argv=None):
     bad = [n for n in names if n not in ROWS]
     if bad:
         parser.error(f"unknown controller(s) {bad}; valid: {list(ROWS)}")
-    scenario = load_scenario(args.scenario)
+    scenario_file = os.path.abspath(args.scenario)
+    scenario = load_scenario(scenario_file)
     if args.tune:
         options = {k: v for k, v in (("eso_order", args.eso_order),
                                      ("eso_position_input", args.eso_position_input)) if v is not None}
-        run_tuning(scenario, [n for n in names if n in TUNE_KNOBS], args.budget, options)
+        run_tuning(scenario_file, [n for n in names if n in TUNE_KNOBS], args.budget, options)
         return 0
+    # Pulses stay at the scenario's times when --duration changes the spiral.
+    settings = {"scenario": scenario_file, "pulse_timing": "absolute"}
     if args.duration is not None:
-        scenario = scenario_from_dict({
-            "vehicle": scenario.vehicle.to_dict(),
-            "spiral": {**scenario.spiral.__dict__, "duration": args.duration},
-            "control_rate_hz": scenario.control_rate_hz,
-            "disturbances": {"pulses": [{"start": p.start, "duration": p.duration,
-                                         "force": list(p.force), "torque": list(p.torque)}
-                                        for p in scenario.pulses]}}, source=scenario.source)
-    noise = SensorNoise.from_density(scenario.control_rate_hz)
+        settings["spiral.duration"] = args.duration
+        scenario = type(scenario)(vehicle=scenario.vehicle,
+                                  spiral=scenario.reference(duration=args.duration).config,
+                                  control_rate_hz=scenario.control_rate_hz,
+                                  schedule=scenario.schedule, source=scenario.source)
+    noise = noise_level("mocap", scenario.control_rate_hz)
     if "se3" in names:
         try:
             import rotorpy.controllers.quadrotor_control  # noqa: F401
         except ImportError:
             print("rotorpy not installed (pip install -r requirements-bench.txt): SE3 row skipped")
             names.remove("se3")
-    results = {}
-    for row in names:
-        name, overrides = ROWS[row]
-        results[row] = {}
-        for c in CONDITIONS:
-            m, log, wall = evaluate(scenario, name, overrides, noise=noise if c == "noisy" else None,
-                                    seed=BENCH_SEED)
-            results[row][c] = (m, log, wall)
+    rows = run_campaign({
+        "kind": "track", "settings": settings,
+        "factors": {"row": {"cases": {row: trial_params(*ROWS[row]) for row in names}},
+                    "noise": ["none", "mocap"]},
+        "seeds": {"count": 1, "base": BENCH_SEED}}, args.workers)
+    results = {row: {c: next(r for r in rows if r["row"] == row and r["noise"] == level)
+                     for c, level in zip(CONDITIONS, ("none", "mocap"))} for row in names}
     report(scenario, results, noise)
     if args.transients:
         print()
-        transient_table(scenario, names)
+        transient_table(scenario_file, names, args.workers)
     return 0
 
 

@@ -7,7 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from campaign_support import (CLI, group_gone, journal_rows, non_loopback_listeners,  # noqa: E402

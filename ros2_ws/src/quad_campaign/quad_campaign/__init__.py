@@ -7,9 +7,9 @@
 Core modules (no rclpy): ``spec`` (campaign files), ``trials`` (trial kinds), ``engine`` (Ray),
 ``results`` (table, summary), ``figures``; ``cli`` is the ``campaign`` command.
 """
-from .engine import CampaignInterrupted, CampaignRun, execute, run
+from .engine import CampaignInterrupted, CampaignRun, execute, run, session
 from .spec import Campaign, CampaignError, available_campaigns, load_campaign
 from .trials import KINDS
 
-__all__ = ["run", "execute", "load_campaign", "available_campaigns", "Campaign", "CampaignError",
+__all__ = ["run", "execute", "session", "load_campaign", "available_campaigns", "Campaign", "CampaignError",
            "CampaignRun", "CampaignInterrupted", "KINDS"]

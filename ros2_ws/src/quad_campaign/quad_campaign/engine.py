@@ -41,7 +41,7 @@ from typing import Any
 from .spec import Campaign, Trial, load_campaign
 from .trials import get_kind
 
-__all__ = ["run", "execute", "CampaignRun", "CampaignInterrupted", "OutputExists", "Progress",
+__all__ = ["run", "execute", "session", "CampaignRun", "CampaignInterrupted", "OutputExists", "Progress",
            "JOURNAL", "read_journal", "embedded_ray_env"]
 
 JOURNAL = "trials.jsonl"
@@ -415,6 +415,28 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
     if interrupted:
         raise CampaignInterrupted(run_info)
     return run_info
+
+
+class session:
+    """Keep one Ray instance for several :func:`execute` calls (a tuning loop that runs many
+    small campaigns): ``with session(workers=2): execute(a); execute(b)``. Starts the embedded
+    instance (or joins ``address`` / ``RAY_ADDRESS``) unless Ray is already initialised, and shuts
+    down only what it started."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None) -> None:
+        self.workers = workers
+        self.address = address or os.environ.get("RAY_ADDRESS") or None
+        self.started = False
+
+    def __enter__(self) -> "session":
+        self.started, self.kind, self.cpus = _start_ray(self.address, self.workers)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.started:
+            import ray
+
+            ray.shutdown()
 
 
 def threading_main() -> bool:

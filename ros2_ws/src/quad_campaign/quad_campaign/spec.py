@@ -45,7 +45,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from .trials import KINDS, ParamError, TrialKind, code_version, get_kind, inputs_digest
+from .trials import KINDS, ParamError, code_version, get_kind, inputs_digest
 
 __all__ = ["CampaignError", "Campaign", "Trial", "Factor", "load_campaign", "campaign_from_dict",
            "campaigns_dir", "available_campaigns", "resolve_campaign", "BOOKKEEPING_COLUMNS"]

@@ -52,7 +52,10 @@ Kinds
     Metrics: mae_x/y/z, rmse_x/y/z, max_x/y/z, itae_x/y/z (m, m, m, m*s^2), crashed,
     samples, pulse<i>_peak (m, largest error norm in pulse i's window), pulse<i>_recovery (s,
     NaN = not recovered before the next pulse), pulse_peak_max, pulse_recovery_max,
-    pulses_unrecovered, path_length (m, path references) and flight_time (s, simulated).
+    pulses_unrecovered, max_tilt (rad, largest |roll| or |pitch|), final_error (m, error norm at
+    the last sample), path_length (m, path references) and flight_time (s, simulated).
+    The vehicle starts at rest, hovering, on the reference's first point (``reference.start``:
+    a step's initial set-point).
 """
 from __future__ import annotations
 
@@ -382,7 +385,7 @@ _TRACK_PLAIN = set(TRACK_DEFAULTS) | {"gains_preset", "duration", "step.initial"
 _TRACK_GROUPS = ("gains", "vehicle", "spiral", "noise")
 TRACK_METRICS = tuple(f"{m}_{a}" for m in ("mae", "rmse", "max", "itae") for a in "xyz") + (
     "crashed", "samples", "pulse_peak_max", "pulse_recovery_max", "pulses_unrecovered",
-    "path_length", "flight_time")
+    "max_tilt", "final_error", "path_length", "flight_time")
 
 
 @dataclass
@@ -442,8 +445,6 @@ def _pulses(p: Mapping, scenario, spiral_duration: float | None, rng) -> Any:
 
 def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     """Build the flight of track parameters (``seed`` None: validation only, no planning)."""
-    from quad_control.closed_loop import SensorNoise
-    from quad_control.references import Hover, PathReference, Spiral, SpiralConfig, Step
     from quad_control.registry import CONFIGS, CONTROLLERS, make_controller
     from quad_sim.vehicle import VehicleParams
 
@@ -471,8 +472,11 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
         raise ParamError(_error_key(exc, "vehicle.", vehicle_fields, "vehicle", params), str(exc)) from None
 
     name = p["controller"]
+    if isinstance(name, str) and ":" in name:
+        return _external_flight(p, scenario, vehicle, rate, seed)
     if name not in CONTROLLERS:
-        raise ParamError("controller", f"unknown controller {name!r}; valid: {', '.join(CONTROLLERS)}")
+        raise ParamError("controller", f"unknown controller {name!r}; valid: {', '.join(CONTROLLERS)}"
+                                       " or 'package.module:Factory'")
     gain_fields = [f.name for f in dataclasses.fields(CONFIGS[name])]
     gains = {}
     preset = p.get("gains_preset")
@@ -491,6 +495,14 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     except (ValueError, TypeError) as exc:
         raise ParamError(_error_key(exc, "gains.", gain_fields, "gains", params), str(exc)) from None
 
+    return _reference_flight(p, scenario, vehicle, controller, rate, seed)
+
+
+def _reference_flight(p: Mapping, scenario, vehicle, controller, rate: float, seed) -> _Flight:
+    """The rest of a flight once vehicle and controller are built: reference, pulses, noise."""
+    from quad_control.closed_loop import SensorNoise
+    from quad_control.references import Hover, PathReference, Spiral, SpiralConfig, Step
+
     ref_name = p["reference"]
     if ref_name not in REFERENCES:
         raise ParamError("reference", f"unknown reference {ref_name!r}; valid: {', '.join(REFERENCES)}")
@@ -506,7 +518,7 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
         try:
             reference = Spiral(scenario.spiral, **{k: _tupled(v) for k, v in overrides.items()})
         except (ValueError, TypeError) as exc:
-            raise ParamError(_error_key(exc, "spiral.", spiral_fields, "spiral", params), str(exc)) from None
+            raise ParamError(_error_key(exc, "spiral.", spiral_fields, "spiral", p), str(exc)) from None
         spiral_duration = reference.duration
         duration = reference.duration
     elif ref_name in ("step", "hover"):
@@ -570,11 +582,32 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     try:
         noise = dataclasses.replace(noise, **noise_changes)
     except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "noise.", noise_fields, "noise", params), str(exc)) from None
+        raise ParamError(_error_key(exc, "noise.", noise_fields, "noise", p), str(exc)) from None
     if noise == SensorNoise():
         noise = None
     return _Flight(vehicle=vehicle, controller=controller, reference=reference, duration=duration,
                    rate_hz=rate, schedule=schedule, noise=noise, path_length=path_length)
+
+
+def _external_flight(p: Mapping, scenario, vehicle, rate: float, seed):
+    """A flight with a controller from outside quad_control: ``controller`` is
+    ``package.module:Factory`` (importable where the trial runs), called as
+    ``Factory(vehicle, rate_hz, **gains)`` and returning an object with ``reset()`` and
+    ``update(t, state, reference) -> WrenchCommand`` (quad_control's controller interface)."""
+    import importlib
+
+    module_name, _, attr = str(p["controller"]).partition(":")
+    try:
+        factory = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as exc:
+        raise ParamError("controller", f"cannot load {p['controller']!r}: {exc}") from None
+    if "gains_preset" in p:
+        raise ParamError("gains_preset", "presets are for quad_control's controllers only")
+    try:
+        controller = factory(vehicle, rate, **_group(p, "gains"))
+    except (TypeError, ValueError) as exc:
+        raise ParamError("gains", f"{p['controller']}: {exc}") from None
+    return _reference_flight(p, scenario, vehicle, controller, rate, seed)
 
 
 def validate_track(params: Mapping) -> None:
@@ -595,8 +628,9 @@ def run_track(params: Mapping, seed: int) -> dict:
     from quad_sim.vehicle import hover_rotor_speed
 
     flight = _track_flight(params, seed)
-    start = flight.reference(0.0)
-    state = QuadState.at_rest(start.position, start.yaw, [hover_rotor_speed(flight.vehicle)] * 4)
+    # At rest on the reference's first point (a step's initial set-point), at its yaw.
+    state = QuadState.at_rest(flight.reference.start, flight.reference(0.0).yaw,
+                              [hover_rotor_speed(flight.vehicle)] * 4)
     sim = Simulator(flight.vehicle, disturbances=flight.schedule, initial_state=state)
     flight.controller.reset()
     # The noise stream is its own generator (seed, 1): the pulse jitter drew from (seed) already,
@@ -622,6 +656,8 @@ def run_track(params: Mapping, seed: int) -> dict:
     out["pulses_unrecovered"] = int(sum(math.isnan(v) for v in recoveries))
     finite = [v for v in recoveries if not math.isnan(v)]
     out["pulse_recovery_max"] = max(finite) if finite and len(finite) == len(recoveries) else math.nan
+    out["max_tilt"] = float(np.abs(log.euler[:, :2]).max())
+    out["final_error"] = float(np.linalg.norm(log.error[-1]))
     out["path_length"] = float(flight.path_length)
     out["flight_time"] = float(log.t[-1] - log.t[0]) + 1.0 / flight.rate_hz if len(log) else 0.0
     return out
