@@ -77,6 +77,9 @@ class CampaignRun:
     address: str = ""
     output: Path | None = None
     files: list = field(default_factory=list)
+    #: s spent starting (or joining) Ray and shutting it down, inside ``wall_time``.
+    startup_time: float = 0.0
+    shutdown_time: float = 0.0
 
 
 # --- the task ----------------------------------------------------------------------------------
@@ -311,6 +314,7 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
     finished: dict[str, dict] = {}
     interrupted = False
     started = False
+    startup = shutdown = 0.0
     cpus = 0.0
     addr_text = ""
     journal = _Journal(out)
@@ -326,7 +330,9 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
         if todo:
             import ray
 
+            t_start = time.perf_counter()
             started, addr_text, cpus = _start_ray(address, workers)
+            startup = time.perf_counter() - t_start
             slots = max(1, int(cpus // camp.kind.num_cpus)) if cpus else 1
             in_flight = int(workers) if (workers and addr_text != "embedded") else 2 * slots
             # On a cluster, SPREAD hands the trials to every node instead of packing them onto
@@ -397,10 +403,12 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
             signal.signal(signal.SIGTERM, old_term)
         journal.close()
         bar.close()
+        t_stop = time.perf_counter()
         if started:
             import ray
 
             ray.shutdown()
+        shutdown = time.perf_counter() - t_stop
     wall = time.perf_counter() - t0
     rows = list(kept.values()) + list(finished.values())
     table = rows_to_table(camp, rows)
@@ -408,7 +416,8 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
     run_info = CampaignRun(campaign=camp, table=table, rows=rows, wall_time=wall,
                            ran=len(finished), skipped=len(kept),
                            failed=sum(1 for r in finished.values() if r["status"] != "ok"),
-                           interrupted=interrupted, workers=n_workers, address=addr_text, output=out)
+                           interrupted=interrupted, workers=n_workers, address=addr_text, output=out,
+                           startup_time=startup, shutdown_time=shutdown)
     if out is not None:
         run_info.files = write_outputs(camp, table, out, wall_time=wall, workers=n_workers,
                                        figures=figures and not interrupted)
