@@ -1,9 +1,9 @@
 """``campaign``: run an experiment campaign (``ros2 run quad_campaign campaign``, or
 ``scripts/run_campaign.sh``).
 
-Exit codes: 0 done (failed trials are in the table and summary, listed on stderr), 1 some
-trials failed after their retries, 2 bad command line or campaign file (nothing ran), 130
-interrupted (finished trials kept; ``--resume`` continues).
+Exit codes: 0 every trial ok; 1 some trials failed after their retries (they are in the table
+and the summary, and listed on stderr); 2 bad command line, campaign file or output folder
+(nothing ran); 130 interrupted (finished trials kept; ``--resume`` continues).
 """
 from __future__ import annotations
 
@@ -38,7 +38,9 @@ def _default_output(name: str) -> Path:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="campaign", description=__doc__.split("\n\n")[0].replace("\n", " "),
+    p = argparse.ArgumentParser(prog="campaign",
+                                description="Run an experiment campaign (quad_campaign) on Ray: an "
+                                            "embedded instance on this machine's cores, or a cluster.",
                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("campaign", nargs="?", help="a bundled campaign name (see --list) or a campaign YAML path")
     p.add_argument("--list", action="store_true", help="list the bundled campaigns and exit")

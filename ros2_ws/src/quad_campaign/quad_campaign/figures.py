@@ -7,7 +7,7 @@ draws one figure per level of that factor; only trials with status ok are drawn)
   (whiskers at 1.5 IQR, every trial's value as a dot).
 * ``{type: curve, metric: convergence, group: factor, by, where}``: a list metric against its
   index (iterations): the mean per ``group`` level as a line and mean +- one sample std as a
-  band (Fig. 8 of the paper).
+  band (Fig. 8 of the paper); a log axis when the values span more than 50x.
 * ``{type: heatmap, metric, x: factor, y: factor, by, where, stat: mean|std}``: the mean (or
   std) of the metric on the x-y grid with the numbers written in the cells (Fig. 11).
 * ``{type: factor, metric, factors: [..] (default: every factor), group: factor, where}``:
@@ -143,6 +143,8 @@ def _curve(camp, spec, rows, plt):
     levels = _levels(camp, rows, group) if group else [None]
     fig, ax = plt.subplots(figsize=(6.0, 3.8))
     drawn = False
+    floor = math.inf
+    span = []
     for i, lv in enumerate(levels):
         sub = rows if lv is None else [r for r in rows if _same(r.get(group), lv)]
         curves = [np.asarray(r[spec["metric"]], dtype=float) for r in sub
@@ -155,12 +157,19 @@ def _curve(camp, spec, rows, plt):
         mean = stack.mean(axis=0)
         std = stack.std(axis=0, ddof=1) if len(curves) > 1 else np.zeros(length)
         k = np.arange(length)
+        floor = min(floor, float(stack.min()))
+        span += [float(stack.min()), float(stack.max())]
         ax.plot(k, mean, color=f"C{i}", label=f"{lv} (n={len(curves)})" if lv is not None else f"n={len(curves)}")
-        ax.fill_between(k, mean - std, mean + std, color=f"C{i}", alpha=0.2)
+        # On a log axis the band is cut at the smallest value seen (mean - std may be <= 0).
+        ax.fill_between(k, np.maximum(mean - std, floor) if floor > 0 else mean - std, mean + std,
+                        color=f"C{i}", alpha=0.2)
         drawn = True
     if not drawn:
         plt.close(fig)
         return
+    # Penalised infeasible starts can sit orders of magnitude above the final costs.
+    if floor > 0 and max(span) / floor > 50:
+        ax.set_yscale("log")
     ax.set_xlabel("iteration")
     ax.set_ylabel(f"{spec['metric']} (mean ± std)")
     ax.grid(alpha=0.3)
