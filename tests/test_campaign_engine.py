@@ -21,6 +21,13 @@ def run_cli(*args, timeout=240):
     return subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True, timeout=timeout)
 
 
+def start_smoke(workers, output):
+    """The smoke campaign as a background command in its own process group."""
+    return subprocess.Popen(CLI + ["smoke", "--workers", str(workers), "--output", str(output), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
 def test_a_bad_campaign_is_refused_before_anything_runs(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("kind: plan\nfactors:\n  algorithm: [pso]\n  n_subswarms: [3, 0]\n")
@@ -34,9 +41,7 @@ def test_a_bad_campaign_is_refused_before_anything_runs(tmp_path):
 
 def test_same_table_with_one_and_two_workers_and_ray_listens_on_loopback_only(tmp_path):
     two = tmp_path / "two"
-    proc = subprocess.Popen(CLI + ["smoke", "--workers", "2", "--output", str(two), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    proc = start_smoke(2, two)
     try:
         wait_for_rows(two, 1, proc, timeout=180)   # Ray is up and working
         bad, seen = non_loopback_listeners(proc.pid)
@@ -63,9 +68,7 @@ def test_same_table_with_one_and_two_workers_and_ray_listens_on_loopback_only(tm
 
 def test_resume_after_sigint_runs_only_the_missing_trials(tmp_path):
     out = tmp_path / "run"
-    proc = subprocess.Popen(CLI + ["smoke", "--workers", "1", "--output", str(out), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    proc = start_smoke(1, out)
     try:
         wait_for_rows(out, 3, proc, timeout=180)
         proc.send_signal(signal.SIGINT)            # the command alone, as `kill -INT` would

@@ -142,6 +142,21 @@ def _group(params: Mapping, prefix: str) -> dict:
     return {k[len(p):]: v for k, v in params.items() if k.startswith(p)}
 
 
+def _build_group(p: Mapping, prefix: str, fields: list[str], what: str, build: Callable,
+                 base: Mapping | None = None):
+    """``build(values)`` of the ``<prefix>.<field>`` parameters (over ``base``); ParamError
+    naming the parameter when a field is unknown or ``build`` refuses a value."""
+    values = dict(base or {})
+    values.update(_group(p, prefix))
+    for k in values:
+        if k not in fields:
+            raise ParamError(f"{prefix}.{k}", f"not a {what} field; valid: {', '.join(fields)}")
+    try:
+        return build({k: _tupled(v) for k, v in values.items()})
+    except (ValueError, TypeError) as exc:
+        raise ParamError(_error_key(exc, f"{prefix}.", fields, prefix, p), str(exc)) from None
+
+
 def _tupled(value):
     """YAML lists as tuples (the config dataclasses are frozen and hashable)."""
     if isinstance(value, list):
@@ -461,15 +476,8 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
         raise ParamError("scenario", str(exc)) from None
     rate = scenario.control_rate_hz
 
-    vehicle_fields = [f.name for f in dataclasses.fields(VehicleParams)]
-    changes = _group(p, "vehicle")
-    for k in changes:
-        if k not in vehicle_fields:
-            raise ParamError(f"vehicle.{k}", f"not a vehicle field; valid: {', '.join(vehicle_fields)}")
-    try:
-        vehicle = scenario.vehicle.replace(**{k: _tupled(v) for k, v in changes.items()})
-    except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "vehicle.", vehicle_fields, "vehicle", params), str(exc)) from None
+    vehicle = _build_group(p, "vehicle", [f.name for f in dataclasses.fields(VehicleParams)],
+                           "vehicle", lambda v: scenario.vehicle.replace(**v))
 
     name = p["controller"]
     if isinstance(name, str) and ":" in name:
@@ -477,23 +485,16 @@ def _track_flight(params: Mapping, seed: int | None) -> _Flight:
     if name not in CONTROLLERS:
         raise ParamError("controller", f"unknown controller {name!r}; valid: {', '.join(CONTROLLERS)}"
                                        " or 'package.module:Factory'")
-    gain_fields = [f.name for f in dataclasses.fields(CONFIGS[name])]
-    gains = {}
     preset = p.get("gains_preset")
+    base = {}
     if preset not in (None, "", "none"):
         presets = gain_presets().get(name, {})
         if preset not in presets:
             raise ParamError("gains_preset", f"unknown preset {preset!r} for {name}; valid: "
                                              f"{', '.join(presets) or 'none'}")
-        gains.update(presets[preset])
-    gains.update(_group(p, "gains"))
-    for k in gains:
-        if k not in gain_fields:
-            raise ParamError(f"gains.{k}", f"not a {name} gain; valid: {', '.join(gain_fields)}")
-    try:
-        controller = make_controller(name, vehicle, rate, {k: _tupled(v) for k, v in gains.items()})
-    except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "gains.", gain_fields, "gains", params), str(exc)) from None
+        base = presets[preset]
+    controller = _build_group(p, "gains", [f.name for f in dataclasses.fields(CONFIGS[name])],
+                              f"{name} gain", lambda g: make_controller(name, vehicle, rate, g), base)
 
     return _reference_flight(p, scenario, vehicle, controller, rate, seed)
 
@@ -510,15 +511,8 @@ def _reference_flight(p: Mapping, scenario, vehicle, controller, rate: float, se
     spiral_duration = None
     path_length = math.nan
     if ref_name == "spiral":
-        spiral_fields = [f.name for f in dataclasses.fields(SpiralConfig)]
-        overrides = _group(p, "spiral")
-        for k in overrides:
-            if k not in spiral_fields:
-                raise ParamError(f"spiral.{k}", f"not a spiral field; valid: {', '.join(spiral_fields)}")
-        try:
-            reference = Spiral(scenario.spiral, **{k: _tupled(v) for k, v in overrides.items()})
-        except (ValueError, TypeError) as exc:
-            raise ParamError(_error_key(exc, "spiral.", spiral_fields, "spiral", p), str(exc)) from None
+        reference = _build_group(p, "spiral", [f.name for f in dataclasses.fields(SpiralConfig)],
+                                 "spiral", lambda o: Spiral(scenario.spiral, **o))
         spiral_duration = reference.duration
         duration = reference.duration
     elif ref_name in ("step", "hover"):
@@ -573,16 +567,8 @@ def _reference_flight(p: Mapping, scenario, vehicle, controller, rate: float, se
     level = p["noise"]
     if level not in NOISE_LEVELS:
         raise ParamError("noise", f"unknown noise level {level!r}; valid: {', '.join(NOISE_LEVELS)}")
-    noise = noise_level(level, rate)
-    noise_fields = [f.name for f in dataclasses.fields(SensorNoise)]
-    noise_changes = _group(p, "noise")
-    for k in noise_changes:
-        if k not in noise_fields:
-            raise ParamError(f"noise.{k}", f"not a noise field; valid: {', '.join(noise_fields)}")
-    try:
-        noise = dataclasses.replace(noise, **noise_changes)
-    except (ValueError, TypeError) as exc:
-        raise ParamError(_error_key(exc, "noise.", noise_fields, "noise", p), str(exc)) from None
+    noise = _build_group(p, "noise", [f.name for f in dataclasses.fields(SensorNoise)], "noise",
+                         lambda n: dataclasses.replace(noise_level(level, rate), **n))
     if noise == SensorNoise():
         noise = None
     return _Flight(vehicle=vehicle, controller=controller, reference=reference, duration=duration,
