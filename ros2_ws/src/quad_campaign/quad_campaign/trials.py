@@ -578,7 +578,7 @@ def _reference_flight(p: Mapping, scenario, vehicle, controller, rate: float, se
 def _external_flight(p: Mapping, scenario, vehicle, rate: float, seed):
     """A flight with a controller from outside quad_control: ``controller`` is
     ``package.module:Factory`` (importable where the trial runs), called as
-    ``Factory(vehicle, rate_hz, **gains)`` and returning an object with ``reset()`` and
+    ``Factory(vehicle, rate_hz=..., **gains)`` and returning an object with ``reset()`` and
     ``update(t, state, reference) -> WrenchCommand`` (quad_control's controller interface)."""
     import importlib
 
@@ -590,7 +590,7 @@ def _external_flight(p: Mapping, scenario, vehicle, rate: float, seed):
     if "gains_preset" in p:
         raise ParamError("gains_preset", "presets are for quad_control's controllers only")
     try:
-        controller = factory(vehicle, rate, **_group(p, "gains"))
+        controller = factory(vehicle, rate_hz=rate, **_group(p, "gains"))
     except (TypeError, ValueError) as exc:
         raise ParamError("gains", f"{p['controller']}: {exc}") from None
     return _reference_flight(p, scenario, vehicle, controller, rate, seed)
