@@ -64,28 +64,26 @@ import argparse
 import math
 import os
 import sys
+from pathlib import Path
+
+import numpy as np
+
+from quad_bringup.paths import share_directory, tracking_scenario
+from quad_campaign.engine import execute
+from quad_campaign.spec import campaign_from_dict
+from quad_campaign.trials import get_kind, noise_level
+from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO
+from quad_control.registry import CONFIGS
+from quad_control.scenario import load_scenario
+from quad_sim.state import WrenchCommand
+from quad_sim.vehicle import ROTOR_SPIN, rotor_positions
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-for pkg in ("quad_control", "quad_sim", "quad_planner", "quad_campaign"):
-    path = os.path.join(ROOT, "ros2_ws", "src", pkg)
-    if path not in sys.path:
-        sys.path.insert(0, path)
+DEFAULT_SCENARIO = str(tracking_scenario("paper_spiral"))
 # Ray workers import the SE3 adapter as bench_tracking:RotorpySE3 from this folder.
-os.environ["PYTHONPATH"] = os.pathsep.join([HERE] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
-
-import numpy as np  # noqa: E402
-
-from quad_campaign.engine import execute  # noqa: E402
-from quad_campaign.spec import campaign_from_dict  # noqa: E402
-from quad_campaign.trials import get_kind, noise_level  # noqa: E402
-from quad_control.ladrc import ESO_ORDERS, ESO_POSITION_INPUTS, FULL_ORDER_ESO  # noqa: E402
-from quad_control.registry import CONFIGS  # noqa: E402
-from quad_control.scenario import load_scenario  # noqa: E402
-from quad_sim.state import WrenchCommand  # noqa: E402
-from quad_sim.vehicle import ROTOR_SPIN, rotor_positions  # noqa: E402
-
-DEFAULT_SCENARIO = os.path.join(HERE, "scenarios", "paper_spiral.yaml")
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [HERE] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
 
 #: Paper Table 4, MAE in m for x, y, z.
 PAPER_MAE = {"pid": (0.1551, 0.1065, 0.0255), "lqr": (0.1126, 0.0830, 0.0210),
@@ -392,10 +390,20 @@ def goals(results, condition):
     return ok_all
 
 
+def scenario_label(source: str) -> str:
+    """The scenario file as a reader finds it: share/quad_bringup/... for a shipped one."""
+    if not source:
+        return ''
+    share = share_directory()
+    if Path(source).is_relative_to(share):
+        return f"share/quad_bringup/{Path(source).relative_to(share)}"
+    return os.path.relpath(source, ROOT)
+
+
 def report(scenario, results, noise):
     sp = scenario.spiral
     v = scenario.vehicle
-    print(f"Scenario {os.path.relpath(scenario.source, ROOT) if scenario.source else ''}: spiral "
+    print(f"Scenario {scenario_label(scenario.source)}: spiral "
           f"{sp.turns:g} turns, R {sp.radius:g} m, z {sp.z_start:g}->{sp.z_end:g} m, {sp.duration:g} s; "
           f"{len(scenario.pulses)} torque pulses; true mass x{v.mass_scale:g}, inertia "
           f"x{v.inertia_scale:g} (unknown to the controllers); control {scenario.control_rate_hz:g} Hz; "

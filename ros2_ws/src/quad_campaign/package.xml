@@ -10,6 +10,7 @@
   <exec_depend>quad_planner</exec_depend>
   <exec_depend>quad_control</exec_depend>
   <exec_depend>quad_sim</exec_depend>
+  <exec_depend>quad_bringup</exec_depend>  <!-- shipped tracking scenarios; mission trials -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

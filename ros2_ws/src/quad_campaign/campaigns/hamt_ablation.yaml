@@ -5,13 +5,15 @@ differs_from_paper: >-
   no_actor_critic holds the actor at its prior schedule (adapt_parameters false);
   no_q_topology keeps each subswarm's topology except for Alg. 1's diversity / stagnation
   rules (learn_topology false); fixed_ring uses the RING topology throughout (both rules
-  silenced: the diversity rule also picks RING, the stagnation rule never fires). The empty
-  map is left out: its optimum is the straight line for every variant.
+  silenced: the diversity rule also picks RING, the stagnation rule never fires). Maps: default,
+  hills, small and the held-out test maps baffles, decoy, ridge (quad_planner's test split,
+  never tuned on); the empty map is left out (its optimum is the straight line for every
+  variant). For the generated test maps too: map: {map_split: test}.
 kind: plan
 settings:
   algorithm: hamt_aisl_pso
 factors:
-  map: [default, hills, small]
+  map: [default, hills, small, baffles, decoy, ridge]
   variant:
     cases:
       full: {}

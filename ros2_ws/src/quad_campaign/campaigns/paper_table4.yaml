@@ -1,7 +1,7 @@
 description: Paper Table 4 - PID / LQR / LADRC (and LADRC's observer variants) on the paper spiral with its four torque pulses; exact and noisy odometry.
 differs_from_paper: >-
-  The paper's vehicle, spiral speed and pulse set are unpublished; this flies bench/scenarios/
-  paper_spiral.yaml (3 turns, R 5 m, z 3 -> 10 m in 40 s, four torque pulses, true mass x1.1 and
+  The paper's vehicle, spiral speed and pulse set are unpublished; this flies quad_bringup's
+  scenarios/tracking/paper_spiral.yaml (3 turns, R 5 m, z 3 -> 10 m in 40 s, four torque pulses, true mass x1.1 and
   inertia x1.15 unknown to the controllers) on quadstack's plant, with the gains from
   bench_tracking.py --tune. noise none is the paper's ideal sensing (deterministic: one flight
   per controller, n = 1); mocap adds white odometry noise (rotorpy's motion-capture densities)

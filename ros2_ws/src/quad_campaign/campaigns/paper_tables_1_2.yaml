@@ -1,7 +1,8 @@
 description: Paper Tables 1-2 and Fig. 8 - six planners x 100 seeds at the paper's budgets plus an equal-budget row each, on every bundled map.
 differs_from_paper: >-
   The paper plans on one MATLAB environment with its own cost scale; here every bundled map
-  (default, hills, small, empty) and quadstack's cost (eq. 18 normalised: 1.0 is the straight
+  (default, hills, small, empty, and the held-out test maps baffles, decoy, ridge that no
+  setting was tuned on) and quadstack's cost (eq. 18 normalised: 1.0 is the straight
   line's length), so compare ratios (HAMT / PSO), not absolute costs. Budgets are Table 3's
   (MaxIt 50; nPop 120 PSO / DAMT-PSO / GA, 150 AISL-PSO, 180 HAMT-AISL-PSO, 80 ants ACO);
   the "@9000" rows give every other algorithm HAMT-AISL-PSO's population (180 x 50 = 9000
@@ -10,7 +11,7 @@ differs_from_paper: >-
   counts the failures.
 kind: plan
 factors:
-  map: [default, hills, small, empty]
+  map: [default, hills, small, empty, baffles, decoy, ridge]
   row:
     cases:
       hamt_aisl_pso: {algorithm: hamt_aisl_pso}

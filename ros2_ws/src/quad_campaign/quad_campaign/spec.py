@@ -12,6 +12,7 @@ Format (every key but ``kind`` is optional; the README has the full reference)::
       algorithm: [pso, ga]          # a list of values
       n_subswarms: {start: 2, stop: 8, step: 1}     # a range, stop included
       w_max: {linspace: [0.6, 0.9, 4]}              # n evenly spaced values, ends included
+      map: {map_split: test}        # the map specs of a quad_planner.maps split
       budget:                       # cases: labelled parameter sets (the column holds the label)
         cases:
           paper: {}
@@ -339,6 +340,18 @@ def _parse_factor(name: str, spec, source: str) -> Factor:
         return Factor(name, tuple(spec), tuple({name: v} for v in spec), (name,))
     if isinstance(spec, Mapping) and ("linspace" in spec or "start" in spec or "stop" in spec):
         values = _range_values(spec, source, where)
+        return Factor(name, tuple(values), tuple({name: v} for v in values), (name,))
+    if isinstance(spec, Mapping) and "map_split" in spec:
+        extra = sorted(set(spec) - {"map_split"})
+        if extra:
+            raise CampaignError(source, where, f"unknown key(s) {extra} beside map_split")
+        from quad_planner.maps import available_splits, list_maps
+
+        split = str(spec["map_split"])
+        if split not in available_splits():
+            raise CampaignError(source, f"{where}.map_split", f"unknown split {split!r}; valid: "
+                                                              f"{', '.join(available_splits())}")
+        values = list(list_maps(split))
         return Factor(name, tuple(values), tuple({name: v} for v in values), (name,))
     if isinstance(spec, Mapping) and "cases" in spec:
         extra = sorted(set(spec) - {"cases"})

@@ -32,7 +32,8 @@ Kinds
 
 ``track``
     ``quad_control.closed_loop.fly`` with the plant core ``quad_sim.dynamics.Simulator``.
-    Keys: ``scenario`` (tracking scenario: ``paper_spiral`` or a YAML path; gives the vehicle,
+    Keys: ``scenario`` (tracking scenario: a name quad_bringup ships, ``paper_spiral``, or a YAML
+    path; gives the vehicle,
     the spiral, the control rate and the pulses), ``controller`` (pid | lqr | ladrc),
     ``gains_preset`` (a named gain set, :func:`gain_presets`: ``full_order_eso`` for LADRC is the
     paper's third-order LESO with its own tuned gains), ``gains.<field>`` (controller config
@@ -183,55 +184,37 @@ def _file_digest(path: str | os.PathLike) -> str:
 
 # --- maps and scenarios ----------------------------------------------------------------------
 def resolve_map(spec: str):
-    """The :class:`quad_planner.problem.PlanningProblem` of a map spec, and its file.
+    """The :class:`quad_planner.problem.PlanningProblem` of a map spec, and the file it came
+    from (None for a generated map: the generator and its settings are part of the code
+    version). ``spec``: whatever ``quad_planner.maps.resolve_map`` takes (bundled name,
+    ``generated/<split>/<i>``, ``gen:<seed>``, YAML path). Raises ValueError."""
+    from quad_planner.maps import resolve_map as resolve
+    from quad_planner.problem import available_maps, maps_dir
 
-    ``spec``: a bundled map name (``quad_planner.problem.available_maps()``) or a YAML path.
-    The one place campaigns turn a map spec into a problem (quad_planner.maps.resolve_map,
-    once it exists, takes over here). Raises ValueError naming the valid maps.
-    """
-    from quad_planner.problem import available_maps, load_map, load_scenario, maps_dir
-
-    spec = str(spec)
-    if spec.endswith((".yaml", ".yml")) or os.sep in spec:
-        if not os.path.isfile(spec):
-            raise ValueError(f"map file {spec!r} not found")
-        return load_scenario(spec), spec
-    if spec not in available_maps():
-        raise ValueError(f"unknown map {spec!r}; bundled maps: {', '.join(available_maps())} "
-                         "(or give a map YAML path)")
-    return load_map(spec), str(maps_dir() / f"{spec}.yaml")
-
-
-def _tracking_scenario_dirs() -> list[Path]:
-    dirs = []
-    root = os.environ.get("QUADSTACK_ROOT")
-    if root:
-        dirs.append(Path(root) / "bench" / "scenarios")
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        if (parent / "bench" / "scenarios").is_dir():
-            dirs.append(parent / "bench" / "scenarios")
-            break
-    return dirs
+    text = str(spec).strip()
+    problem = resolve(text)
+    if text in available_maps():
+        return problem, str(maps_dir() / f"{text}.yaml")
+    return problem, (text if os.path.isfile(text) else None)
 
 
 def resolve_tracking_scenario(spec: str) -> str:
-    """Path of a tracking scenario (``quad_control.scenario`` format): a path, or the name of a
-    file in the repository's ``bench/scenarios`` (``paper_spiral``). Raises ValueError."""
+    """Path of a tracking scenario (``quad_control.scenario`` format): a path, or the name of
+    one that quad_bringup ships (``paper_spiral``: share/quad_bringup/scenarios/tracking/).
+    Raises ValueError."""
+    from quad_bringup.paths import share_directory, tracking_scenario
+
     spec = str(spec)
     if spec.endswith((".yaml", ".yml")) or os.sep in spec:
         if not os.path.isfile(spec):
             raise ValueError(f"scenario file {spec!r} not found")
         return spec
-    searched = []
-    for d in _tracking_scenario_dirs():
-        cand = d / f"{spec}.yaml"
-        searched.append(str(d))
-        if cand.is_file():
-            return str(cand)
-    names = sorted({p.stem for d in _tracking_scenario_dirs() for p in d.glob("*.yaml")})
-    raise ValueError(f"unknown tracking scenario {spec!r}; known: {', '.join(names) or 'none'} "
-                     f"(searched {', '.join(searched) or 'nothing: set QUADSTACK_ROOT'}), or give a path")
+    try:
+        return str(tracking_scenario(spec))
+    except FileNotFoundError:
+        names = sorted(p.stem for p in (share_directory() / "scenarios" / "tracking").glob("*.yaml"))
+        raise ValueError(f"unknown tracking scenario {spec!r}; shipped: {', '.join(names)}, "
+                         "or give a path") from None
 
 
 @lru_cache(maxsize=32)
@@ -343,9 +326,10 @@ def run_plan(params: Mapping, seed: int) -> dict:
 
 def plan_inputs(params: Mapping) -> list:
     try:
-        return [resolve_map({**PLAN_DEFAULTS, **params}["map"])[1]]
-    except Exception:
+        path = resolve_map({**PLAN_DEFAULTS, **params}["map"])[1]
+    except Exception:  # validation reports a bad map
         return []
+    return [path] if path else []
 
 
 # --- track -----------------------------------------------------------------------------------
