@@ -3,7 +3,7 @@
 
 Run by tests/test_campaign_cluster.py as ``unshare --net python tests/campaign_cluster.py ...``:
 inside the namespace only loopback exists, so Ray's node address is 127.0.0.1 and nothing
-reaches another host. Starts a head and a second node as separate ``ray start --block``
+reaches another host. Starts a head and a second node (2 CPUs each: a mission trial needs 2) as separate ``ray start --block``
 processes (each in its own process group, token authentication off: RAY_AUTH_MODE=disabled,
 allowed only because nothing outside the namespace can connect), runs the ``campaign`` command
 against the cluster with ``--address`` (optionally SIGKILLing the second node's whole process
@@ -114,14 +114,14 @@ def main() -> int:
     try:
         head = subprocess.Popen(
             ["ray", "start", "--head", "--block", f"--port={PORT}", "--node-manager-port=6380",
-             "--num-cpus=1", "--include-dashboard=false", "--disable-usage-stats",
+             "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
              f"--temp-dir={temp / 'ray'}"],
             env=env, stdout=open(logs / "head.log", "w"), stderr=subprocess.STDOUT,
             start_new_session=True)
         wait_port(PORT, 60)
         worker = subprocess.Popen(
             ["ray", "start", "--block", f"--address=127.0.0.1:{PORT}", "--node-manager-port=6381",
-             "--num-cpus=1", "--disable-usage-stats"],
+             "--num-cpus=2", "--disable-usage-stats"],
             env=env, stdout=open(logs / "worker.log", "w"), stderr=subprocess.STDOUT,
             start_new_session=True)
         report["nodes"] = wait_nodes(2, 60)

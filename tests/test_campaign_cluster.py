@@ -15,7 +15,7 @@ from campaign_support import journal_rows, read_table  # noqa: E402
 from quad_campaign.results import comparable  # noqa: E402
 
 HELPER = Path(__file__).resolve().parent / "campaign_cluster.py"
-SMOKE_TRIALS = 16
+SMOKE_TRIALS = 17  # 4 jobs x 4 seeds + 1 mission
 
 
 def _unshare_allowed() -> str:

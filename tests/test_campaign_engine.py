@@ -14,7 +14,7 @@ from campaign_support import (CLI, group_gone, journal_rows, non_loopback_listen
 
 from quad_campaign.results import comparable  # noqa: E402
 
-SMOKE_TRIALS = 16  # 4 jobs x 4 seeds
+SMOKE_TRIALS = 17  # 4 jobs x 4 seeds + 1 mission (deterministic: one seed)
 
 
 def run_cli(*args, timeout=240):

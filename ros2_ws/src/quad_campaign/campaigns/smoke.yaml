@@ -1,8 +1,9 @@
-description: A few trials of each kind (plan, track) in well under a minute on 2 cores; the tests run it.
+description: A few trials of each kind (plan, track, mission) in under a minute on 2 cores; the tests run it.
 differs_from_paper: >-
   Not a paper experiment: tiny planner budgets (10 iterations x 30 particles) on the small map,
-  and 10 s spirals, so that every part of the engine (both kinds, seeds, tables, ratios, tests,
-  figures) is exercised quickly.
+  10 s spirals, and one 4 s mission of the whole ROS graph (quad_bringup's smoke scenario), so
+  that every part of the engine (all kinds, seeds, tables, ratios, tests, figures) is exercised
+  quickly.
 factors:
   job:                  # one factor sets the kind and its parameters per case
     cases:
@@ -13,6 +14,7 @@ factors:
             spiral: {duration: 10.0, ramp_time: 2.0, turns: 1.0}}
       ladrc: {kind: track, controller: ladrc, noise: mocap,
               spiral: {duration: 10.0, ramp_time: 2.0, turns: 1.0}}
+      mission: {kind: mission, scenario: smoke, controller: ladrc}
 seeds: {count: 4, base: 0}
 metrics: [cost, length, mae_x, mae_y, rmse_z, itae_x]
 tables:
@@ -24,6 +26,10 @@ tables:
     rows: [job]
     metrics: [mae_x, mae_y, mae_z, itae_x, pulse_peak_max]
     where: {kind: track}
+  - name: Whole graph
+    rows: [job]
+    metrics: [mae_x, mae_y, mae_z, sim_time, real_time_factor]
+    where: {kind: mission}
 ratios:
   - name: HAMT-AISL-PSO / PSO mean cost
     metric: cost

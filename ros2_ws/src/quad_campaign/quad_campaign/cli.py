@@ -98,7 +98,7 @@ def main(argv=None) -> int:
         run = execute(camp, workers=args.workers, output=output, address=args.address,
                       resume=args.resume, retries=args.retries, progress=not args.quiet,
                       force=args.force, figures=not args.no_figures)
-    except OutputExists as err:
+    except (OutputExists, ValueError) as err:
         print(f"campaign: error: {err}", file=sys.stderr)
         return 2
     except CampaignInterrupted as stop:

@@ -3,11 +3,13 @@
 Engine facts (README "Engine" has the user view):
 
 * **Embedded instance** (no ``address``, no ``RAY_ADDRESS``): ``ray.init`` with ``workers``
-  CPUs (default: this machine's cores), no dashboard, usage stats off, and
+  CPUs (default: this machine's cores; at least the CPUs of the largest trial, 2 for a
+  mission, while ``workers`` still caps the trials run at once), no dashboard, usage stats off, and
   ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` so that every Ray process binds to 127.0.0.1 (without
   it Ray binds to the machine's network address even on one node). It is shut down at the end.
 * **Cluster** (``address`` or ``RAY_ADDRESS``): ``ray.init(address=...)`` joins it; ``workers``
-  then caps the trials in flight (default: the cluster's CPUs / the kind's ``num_cpus``).
+  caps the trials in flight (default: the cluster's CPUs / the kind's ``num_cpus``). A trial
+  that needs more CPUs than the largest node has is refused before anything is submitted.
 * Each trial is one Ray task with the kind's ``num_cpus`` (scheduling strategy SPREAD on a
   cluster, so every node gets trials). Ray's own task retries are off
   (``max_retries=0``): the driver retries instead, up to ``retries`` more attempts, both for
@@ -234,7 +236,7 @@ def embedded_ray_env() -> dict:
     return env
 
 
-def _start_ray(address: str | None, workers: int | None):
+def _start_ray(address: str | None, workers: int | None, min_cpus: float = 1.0):
     """(started_here, address text, cpus) after connecting to or starting Ray."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     embedded = not address and "ray" not in sys.modules
@@ -255,10 +257,21 @@ def _start_ray(address: str | None, workers: int | None):
 
         os.environ.update(embedded_ray_env())
         ray_constants.ENABLE_RAY_CLUSTER = False
-    cpus = int(workers) if workers else (os.cpu_count() or 1)
-    # address="local": always a new instance, never a cluster that `ray start` left running.
-    ray.init(address="local", num_cpus=cpus, include_dashboard=False, log_to_driver=False,
-             logging_level="WARNING", object_store_memory=200 * 1024 * 1024)
+    # A trial that needs more CPUs than --workers (a mission: 2) still fits; --workers then
+    # only limits how many trials run at once.
+    cpus = max(int(workers) if workers else (os.cpu_count() or 1), math.ceil(min_cpus))
+    # Ray's processes (GCS, raylet, and the workers the raylet starts) inherit the signal mask
+    # of the thread that starts them: with SIGINT blocked a Ctrl-C in the terminal, which
+    # signals the whole foreground process group, reaches only this driver, which then shuts
+    # the instance down in order (a raylet killed by the same Ctrl-C crashed the driver's exit).
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if threading_main() else None
+    try:
+        # address="local": always a new instance, never a cluster `ray start` left running.
+        ray.init(address="local", num_cpus=cpus, include_dashboard=False, log_to_driver=False,
+                 logging_level="WARNING", object_store_memory=200 * 1024 * 1024)
+    finally:
+        if blocked is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
     return True, "embedded", float(cpus)
 
 
@@ -319,22 +332,33 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
     addr_text = ""
     journal = _Journal(out)
     pending = {}
-    old_term = signal.getsignal(signal.SIGTERM)
+    stop_signals = (signal.SIGINT, signal.SIGTERM)
+    old_handlers = {sig: signal.getsignal(sig) for sig in stop_signals}
 
-    def _on_term(signum, frame):
+    def _on_stop(signum, frame):
         raise KeyboardInterrupt
 
     try:
         if threading_main():
-            signal.signal(signal.SIGTERM, _on_term)
+            # Also when started with SIGINT ignored (a background job of a script, a test
+            # runner's worker): a stop request must stop the run.
+            for sig in stop_signals:
+                signal.signal(sig, _on_stop)
         if todo:
             import ray
 
             t_start = time.perf_counter()
-            started, addr_text, cpus = _start_ray(address, workers)
+            started, addr_text, cpus = _start_ray(address, workers, camp.kind.num_cpus)
             startup = time.perf_counter() - t_start
+            largest = max((n.get("Resources", {}).get("CPU", 0.0) for n in ray.nodes() if n.get("Alive")),
+                          default=0.0)
+            if largest < camp.kind.num_cpus:
+                raise ValueError(f"trials of kind {camp.kind.name} need {camp.kind.num_cpus:g} CPUs; the "
+                                 f"largest Ray node has {largest:g}: Ray would wait for ever")
             slots = max(1, int(cpus // camp.kind.num_cpus)) if cpus else 1
-            in_flight = int(workers) if (workers and addr_text != "embedded") else 2 * slots
+            # --workers caps the trials in flight; without it Ray's CPUs do, with a queue of
+            # one more trial per slot so no worker waits for the driver.
+            in_flight = int(workers) if workers else 2 * slots
             # On a cluster, SPREAD hands the trials to every node instead of packing them onto
             # the driver's node first.
             strategy = "DEFAULT" if addr_text == "embedded" else "SPREAD"
@@ -387,27 +411,31 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
                     bar.update(len(kept) + len(finished), failed)
             bar.update(len(kept) + len(finished), failed, force=True)
     except KeyboardInterrupt:
+        # The trials in flight are dropped with their workers when the instance shuts down
+        # (a joined cluster keeps its workers: cancel them there).
         interrupted = True
-        try:
+        if pending and addr_text not in ("", "embedded"):
             import ray
 
             for ref in list(pending):
                 try:
-                    ray.cancel(ref, force=True)
-                except Exception:
+                    ray.cancel(ref)
+                except Exception:  # already finished or its node is gone
                     pass
-        except ImportError:
-            pass
     finally:
         if threading_main():
-            signal.signal(signal.SIGTERM, old_term)
+            for sig, handler in old_handlers.items():
+                signal.signal(sig, handler)
         journal.close()
         bar.close()
         t_stop = time.perf_counter()
         if started:
             import ray
 
-            ray.shutdown()
+            try:
+                ray.shutdown()
+            except KeyboardInterrupt:  # a second Ctrl-C while shutting down: shut down anyway
+                ray.shutdown()
         shutdown = time.perf_counter() - t_stop
     wall = time.perf_counter() - t0
     rows = list(kept.values()) + list(finished.values())

@@ -19,6 +19,18 @@ body quantities in FLU, quaternions [x, y, z, w].
 
 Kinds
 -----
+``mission``
+    The whole ROS graph in separate processes, one flight through quad_bringup's mission API
+    (``quad_bringup.mission.run``: recorder, plant, controller and for planned missions the
+    planner, each trial on its own leased ROS_DOMAIN_ID, discovery on loopback). Keys:
+    ``scenario`` (a mission scenario quad_bringup ships, ``smoke``, ``paper_spiral``,
+    ``planned_mission``, or a path), ``controller`` (default: the scenario's), ``duration`` (s),
+    ``keep_mcap`` (keep the MCAP and figures under ``mcap_dir``, one folder per trial; default:
+    recorded to a temporary folder and dropped). A planned mission plans with the trial's seed.
+    Metrics: mae_x/y/z and max_x/y/z (m, read back from the MCAP), crashed, sim_time (s),
+    messages (recorded), real_time_factor and mission_wall_time (wall clock), recording (path
+    or ""). 2 CPUs.
+
 ``plan``
     ``quad_planner.planning.plan`` on a map. Keys: ``map`` (bundled name or YAML path),
     ``algorithm`` (registry name), ``max_iterations`` / ``population_size`` (budget; 0 or absent
@@ -77,9 +89,10 @@ __all__ = [
     "TIMING_METRICS", "resolve_map", "resolve_tracking_scenario", "noise_level",
 ]
 
-#: Metrics that measure wall time: they differ between runs and machines (everything else is
-#: reproduced bit for bit).
-TIMING_METRICS = ("planning_time",)
+#: Metrics that measure wall time or depend on it (a mission's recorded message count includes
+#: log messages of wall-clock watchdogs): they differ between runs and machines; everything
+#: else is reproduced bit for bit.
+TIMING_METRICS = ("planning_time", "real_time_factor", "mission_wall_time", "messages")
 
 
 class ParamError(ValueError):
@@ -645,6 +658,94 @@ def track_inputs(params: Mapping) -> list:
     return files
 
 
+# --- mission -----------------------------------------------------------------------------------
+MISSION_DEFAULTS = {"scenario": "smoke", "keep_mcap": False}
+_MISSION_KEYS = set(MISSION_DEFAULTS) | {"controller", "duration", "mcap_dir"}
+MISSION_METRICS = ("mae_x", "mae_y", "mae_z", "max_x", "max_y", "max_z", "crashed", "sim_time",
+                   "messages", "real_time_factor", "mission_wall_time", "recording")
+
+
+def _mission_scenario(params: Mapping):
+    from quad_bringup.scenario import ScenarioError, load
+    from quad_control.registry import CONTROLLERS
+
+    p = {**MISSION_DEFAULTS, **params}
+    for key in p:
+        if key not in _MISSION_KEYS:
+            raise ParamError(key, f"not a parameter of mission; valid: {', '.join(sorted(_MISSION_KEYS))}")
+    try:
+        scenario = load(str(p["scenario"]))
+    except (ScenarioError, FileNotFoundError, ValueError) as exc:
+        raise ParamError("scenario", str(exc)) from None
+    controller = p.get("controller", scenario.controller)
+    if controller not in CONTROLLERS:
+        raise ParamError("controller", f"unknown controller {controller!r}; valid: {', '.join(CONTROLLERS)}")
+    duration = None
+    if p.get("duration") is not None:
+        duration = _number(p, "duration", low=0.0, low_open=True)
+    if p["keep_mcap"] and not p.get("mcap_dir"):
+        raise ParamError("mcap_dir", "keep_mcap needs mcap_dir: the folder the recordings are kept in")
+    return p, scenario, controller, duration
+
+
+def validate_mission(params: Mapping) -> None:
+    _mission_scenario(params)
+
+
+def mission_stochastic(params: Mapping) -> bool:
+    """A planned mission plans with the trial's seed; a spiral mission is deterministic
+    (lockstep: the same inputs give bit-identical flights)."""
+    try:
+        return _mission_scenario(params)[1].plan is not None
+    except ParamError:
+        return True
+
+
+def run_mission(params: Mapping, seed: int) -> dict:
+    """One flight of the whole ROS graph through quad_bringup's mission API (its own leased
+    ROS_DOMAIN_ID, loopback discovery); the MCAP is kept under ``mcap_dir`` (one folder per
+    trial key) with ``keep_mcap``, else recorded to a temporary folder and dropped."""
+    import shutil
+    import tempfile
+
+    from quad_bringup import mission
+
+    p, scenario, controller, duration = _mission_scenario(params)
+    digest = hashlib.sha256(repr((sorted(p.items()), int(seed))).encode()).hexdigest()[:16]
+    if p["keep_mcap"]:
+        out = Path(p["mcap_dir"]) / f"{scenario.name}-{controller}-{seed}-{digest}"
+        if out.exists():
+            shutil.rmtree(out)  # an earlier attempt of this very trial
+        out.mkdir(parents=True)
+        tmp = None
+    else:
+        tmp = tempfile.mkdtemp(prefix="quad_campaign_mission_")
+        out = Path(tmp) / "flight"
+        out.mkdir()
+    # A Ray worker runs with SIGINT blocked, and the node processes the mission starts would
+    # inherit that mask: they could not be stopped by SIGINT (each stop would wait for its
+    # SIGTERM timeout). Unblock it for the flight.
+    import signal
+
+    mask = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    try:
+        seed_arg = int(seed) if scenario.plan is not None else None
+        result = mission.run(scenario, [controller], out, seed=seed_arg, duration=duration,
+                             progress=False)[0]
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    metrics = {f"mae_{a}": float(v) for a, v in zip("xyz", result.mae)}
+    metrics.update({f"max_{a}": float(v) for a, v in zip("xyz", result.max_error)})
+    metrics.update(crashed=bool(result.crashed), sim_time=float(result.sim_time),
+                   messages=int(sum(result.topics.values())) if result.topics else 0,
+                   real_time_factor=float(result.real_time_factor),
+                   mission_wall_time=float(result.wall_time),
+                   recording=str(result.recording) if p["keep_mcap"] else "")
+    return metrics
+
+
 # --- registry, code version -------------------------------------------------------------------
 KINDS: dict[str, TrialKind] = {
     "plan": TrialKind(
@@ -658,6 +759,12 @@ KINDS: dict[str, TrialKind] = {
         stochastic=track_stochastic, inputs=track_inputs,
         metric_patterns=(r"pulse\d+_peak", r"pulse\d+_recovery"),
         description="closed-loop flight (quad_control.closed_loop.fly on the quad_sim plant core)"),
+    "mission": TrialKind(
+        name="mission", run=run_mission, validate=validate_mission, defaults=MISSION_DEFAULTS,
+        metrics=MISSION_METRICS, num_cpus=2.0,
+        packages=("quad_bringup", "quad_control", "quad_sim", "quad_planner", "quad_util"),
+        stochastic=mission_stochastic,
+        description="the whole ROS graph in separate processes (quad_bringup.mission.run)"),
 }
 
 

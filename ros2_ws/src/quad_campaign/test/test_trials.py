@@ -114,3 +114,17 @@ def test_progress_prints_about_ten_lines_when_not_a_terminal():
     assert len(lines) == 10
     assert "50/50 done, 2 failed" in lines[-1] and "ETA" in lines[-1]
     np.testing.assert_array_less(0, [len(x) for x in lines])
+
+
+def test_mission_parameters_are_checked_without_starting_anything():
+    mission = get_kind("mission")
+    assert mission.num_cpus == 2.0
+    mission.validate({"scenario": "smoke", "controller": "pid", "duration": 2.0})
+    for bad, key in (({"scenario": "no_such_scenario"}, "scenario"), ({"controller": "mpc"}, "controller"),
+                     ({"duration": -1.0}, "duration"), ({"keep_mcap": True}, "mcap_dir"),
+                     ({"gains.kp_xy": 1.0}, "gains.kp_xy")):
+        with pytest.raises(ParamError) as err:
+            mission.validate(bad)
+        assert err.value.key == key
+    assert not mission.stochastic({"scenario": "smoke"})
+    assert mission.stochastic({"scenario": "planned_mission"})
