@@ -35,13 +35,6 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-for pkg in ("quad_campaign", "quad_planner", "quad_control", "quad_sim"):
-    path = os.path.join(ROOT, "ros2_ws", "src", pkg)
-    if path not in sys.path:
-        sys.path.insert(0, path)
-
 from quad_campaign.engine import execute  # noqa: E402
 from quad_campaign.spec import campaign_from_dict  # noqa: E402
 from quad_campaign.trials import TIMING_METRICS, get_kind  # noqa: E402

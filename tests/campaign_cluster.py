@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from campaign_support import descendants
+from quad_campaign.testing import descendants
 
 PORT = 6379
 CLI = [sys.executable, "-m", "quad_campaign.cli"]

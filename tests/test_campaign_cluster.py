@@ -9,10 +9,9 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from campaign_support import journal_rows, read_table  # noqa: E402
+from quad_campaign.testing import journal_rows, read_table
 
-from quad_campaign.results import comparable  # noqa: E402
+from quad_campaign.results import comparable
 
 HELPER = Path(__file__).resolve().parent / "campaign_cluster.py"
 SMOKE_TRIALS = 17  # 4 jobs x 4 seeds + 1 mission

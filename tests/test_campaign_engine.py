@@ -4,15 +4,10 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import sys
-from pathlib import Path
 
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from campaign_support import (CLI, group_gone, journal_rows, non_loopback_listeners,  # noqa: E402
-                              read_table, stop_group, wait_for_rows)
-
-from quad_campaign.results import comparable  # noqa: E402
+from quad_campaign.results import comparable
+from quad_campaign.testing import (CLI, group_gone, journal_rows, non_loopback_listeners,
+                                   read_table, stop_group, wait_for_rows)
 
 SMOKE_TRIALS = 17  # 4 jobs x 4 seeds + 1 mission (deterministic: one seed)
 

@@ -52,7 +52,7 @@ def test_no_sys_path_insertions():
 def test_scripts_keeps_only_entry_points_and_environment():
     assert sorted(p.name for p in (ROOT / 'scripts').iterdir() if p.name != '__pycache__') == [
         'env.sh', 'env_common.sh', 'fix_wheel_cmake.py', 'lock_requirements.sh', 'ros2cli',
-        'run_mission.sh', 'setup.sh', 'test.sh']
+        'run_campaign.sh', 'run_mission.sh', 'setup.sh', 'test.sh']
 
 
 def test_bringup_installs_its_executables_and_share_files():

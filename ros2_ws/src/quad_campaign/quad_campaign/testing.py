@@ -1,4 +1,5 @@
-"""Helpers of the campaign tests: run the ``campaign`` command, read its output, watch sockets."""
+"""Helpers for the campaign tests (no ROS): run the ``campaign`` command, read its output, find a
+process tree's listening sockets, stop a process group."""
 from __future__ import annotations
 
 import json

@@ -1,7 +1,0 @@
-"""Make ``import quad_campaign`` work from a source checkout without installing (this tree first)."""
-import sys
-from pathlib import Path
-
-PACKAGE_ROOT = Path(__file__).resolve().parents[1]
-if str(PACKAGE_ROOT) not in sys.path:
-    sys.path.insert(0, str(PACKAGE_ROOT))
