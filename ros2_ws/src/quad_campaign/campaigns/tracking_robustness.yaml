@@ -11,7 +11,10 @@ differs_from_paper: >-
   (an RTK-GNSS + MEMS-IMU estimate: 2 cm, 5 cm/s, 0.5 deg, 0.005 rad/s), white per sample
   (quad_campaign.trials.noise_level has the sources). Motor lag: the plant's time constant x1
   or x1.5 of the 30 ms the controllers model. Plants (true mass / inertia vs the nominal
-  model): nominal 1.0 / 1.0, the paper scenario's 1.1 / 1.15, heavy 1.2 / 1.25.
+  model): nominal 1.0 / 1.0, the paper scenario's 1.1 / 1.15, heavy 1.2 / 1.25. At 21 s the
+  vehicle has no margin left (any of pulse x1.5, a heavier plant or slower motors throws every
+  controller off the spiral), so the per-factor tables and plots other than the duration's
+  cover the 40 s and 25 s spirals.
 kind: track
 settings:
   scenario: paper_spiral
@@ -38,24 +41,25 @@ metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_ma
 tables:
   - {name: "By spiral duration (s)", rows: [controller], cols: [spiral.duration],
      metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
-  - {name: "By odometry noise", rows: [controller], cols: [noise],
+  - {name: "By odometry noise, 40 and 25 s spirals (21 s: see the duration table)", where: {spiral.duration: [40.0, 25.0]}, rows: [controller], cols: [noise],
      metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
-  - {name: "By motor time-constant mismatch (plant / model)", rows: [controller],
+  - {name: "By motor time-constant mismatch (plant / model), 40 and 25 s spirals (21 s: see the duration table)", where: {spiral.duration: [40.0, 25.0]}, rows: [controller],
      cols: [vehicle.motor_time_constant_scale],
      metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
-  - {name: "By plant mass / inertia", rows: [controller], cols: [plant],
+  - {name: "By plant mass / inertia, 40 and 25 s spirals (21 s: see the duration table)", where: {spiral.duration: [40.0, 25.0]}, rows: [controller], cols: [plant],
      metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
-  - {name: "By pulse magnitude (x the scenario's)", rows: [controller], cols: [pulse_scale],
+  - {name: "By pulse magnitude (x the scenario's), 40 and 25 s spirals (21 s: see the duration table)", where: {spiral.duration: [40.0, 25.0]}, rows: [controller], cols: [pulse_scale],
      metrics: [mae_x, mae_y, mae_z, rmse_x, itae_x, pulse_peak_max, pulse_recovery_max, crashed]}
 ratios:
-  - {name: "LADRC / PID MAE x", metric: mae_x, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [noise]}
+  - {name: "LADRC / PID MAE x, 40 and 25 s spirals", metric: mae_x, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [noise], where: {spiral.duration: [40.0, 25.0]}}
   - {name: "LADRC / PID MAE x", metric: mae_x, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [spiral.duration]}
-  - {name: "LADRC / PID peak pulse error", metric: pulse_peak_max, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [pulse_scale]}
+  - {name: "LADRC / PID peak pulse error, 40 and 25 s spirals", metric: pulse_peak_max, numerator: {controller: LADRC}, denominator: {controller: PID}, by: [pulse_scale], where: {spiral.duration: [40.0, 25.0]}}
 tests:
-  - {name: "MAE x against LADRC, per noise level", metric: mae_x, factor: controller, baseline: LADRC, by: [noise]}
+  - {name: "MAE x against LADRC, per noise level, 40 and 25 s spirals", metric: mae_x, factor: controller, baseline: LADRC, by: [noise], where: {spiral.duration: [40.0, 25.0]}}
   - {name: "MAE x against LADRC, per spiral duration", metric: mae_x, factor: controller, baseline: LADRC, by: [spiral.duration]}
-  - {name: "Peak pulse error against LADRC, per motor mismatch", metric: pulse_peak_max, factor: controller, baseline: LADRC, by: [vehicle.motor_time_constant_scale]}
+  - {name: "Peak pulse error against LADRC, per motor mismatch, 40 and 25 s spirals", metric: pulse_peak_max, factor: controller, baseline: LADRC, by: [vehicle.motor_time_constant_scale], where: {spiral.duration: [40.0, 25.0]}}
 figures:
-  - {type: factor, name: mae_x, metric: mae_x, group: controller}
-  - {type: factor, name: pulse_peak, metric: pulse_peak_max, group: controller}
-  - {type: factor, name: itae_x, metric: itae_x, group: controller}
+  - {type: factor, name: mae_x, metric: mae_x, group: controller, where: {spiral.duration: [40.0, 25.0]}}
+  - {type: factor, name: pulse_peak, metric: pulse_peak_max, group: controller, where: {spiral.duration: [40.0, 25.0]}}
+  - {type: factor, name: itae_x, metric: itae_x, group: controller, where: {spiral.duration: [40.0, 25.0]}}
+  - {type: box, name: mae_x_by_duration, metric: mae_x, x: controller, by: [spiral.duration]}
