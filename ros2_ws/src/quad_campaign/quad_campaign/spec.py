@@ -426,7 +426,8 @@ def _parse_seeds(spec, source: str) -> tuple[int, int]:
 
 
 def _absolute_paths(params: dict, base_dir: str | None) -> dict:
-    """Relative map / scenario file paths are relative to the campaign file."""
+    """Relative map / scenario file paths and a mission's ``mcap_dir`` are relative to the
+    campaign file (a Ray worker's working folder is not the caller's)."""
     if base_dir is None:
         return params
     out = dict(params)
@@ -434,6 +435,9 @@ def _absolute_paths(params: dict, base_dir: str | None) -> dict:
         v = out.get(key)
         if isinstance(v, str) and v.endswith((".yaml", ".yml")) and not os.path.isabs(v):
             out[key] = os.path.normpath(os.path.join(base_dir, v))
+    v = out.get("mcap_dir")
+    if isinstance(v, str) and v and not os.path.isabs(v):
+        out["mcap_dir"] = os.path.normpath(os.path.join(base_dir, v))
     if isinstance(out.get("path.plan"), Mapping):
         out["path.plan"] = _absolute_paths(dict(out["path.plan"]), base_dir)
     return out
