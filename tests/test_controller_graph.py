@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from quad_bringup.waiting import spin_until, wait_for
+from quad_bringup.waiting import WaitTimeout, spin_until, wait_for
 
 SPIRAL_S = 12.0
 
@@ -91,21 +91,30 @@ def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
     controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover',
                         '-p', 'odom_timeout:=30.0')
     wait_for(lambda: odom_pub.get_subscription_count() > 0, 30.0, what='the controller subscribing odom')
+    def answered(msg, k):
+        # The controller's odom reader is best-effort (quad_util.qos): like the plant, re-send
+        # until the answer comes (the controller answers a re-sent step again).
+        for _ in range(60):
+            odom_pub.publish(msg)
+            try:
+                return spin_until(rclpy_node.executor, lambda: any(c.step == k for c in commands), 0.5)
+            except WaitTimeout:
+                continue
+        raise AssertionError(f'no answer to odometry {k}')
+
     for k, value in enumerate([float('nan'), 1.0, float('inf')]):
         msg = Odometry()
         msg.header.stamp = Time(nanosec=4_000_000 * k)
         msg.pose.pose.position.z = value
         msg.pose.pose.orientation.w = 1.0
-        odom_pub.publish(msg)
-        spin_until(rclpy_node.executor, lambda: len(commands) > k, 30.0, what=f'answer to odometry {k}')
+        answered(msg, k)
     # Bytes that are no Odometry (a truncated one) are logged and ignored, not answered.
     from rclpy.serialization import serialize_message
     odom_pub.publish(serialize_message(msg)[:40])
     msg.header.stamp = Time(nanosec=12_000_000)
     msg.pose.pose.position.z = 1.0
-    odom_pub.publish(msg)
-    spin_until(rclpy_node.executor, lambda: len(commands) > 3, 30.0, what='answer after a truncated odometry')
-    assert [c.step for c in commands] == [0, 1, 2, 3]
+    answered(msg, 3)
+    assert sorted({c.step for c in commands}) == [0, 1, 2, 3]
     assert all(np.isfinite([c.thrust, c.torque.x, c.torque.y, c.torque.z]).all() for c in commands)
     # The failsafe is level hover thrust: zero torque.
     assert (commands[0].torque.x, commands[0].torque.y, commands[0].torque.z) == (0.0, 0.0, 0.0)

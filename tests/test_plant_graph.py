@@ -47,6 +47,10 @@ class Responder:
     def on_odom(self, msg):
         row = odom_row(msg)
         if row[0] in self.odom:
+            # Re-sent odometry: the answer may have been lost (the plant's cmd reader is
+            # best-effort), so answer again, as the controller does.
+            if self.answering and row[0] == max(self.odom):
+                self.pub.publish(self.command(msg.header.stamp, row[0] // self.period_ns))
             return
         self.odom[row[0]] = row
         if self.answering:
@@ -126,14 +130,15 @@ def test_bad_commands_are_rejected_counted_and_survived(launch, rclpy_node):
     pub = responder.pub
     pub.publish(responder.command(stamp, 0, thrust=float('nan')))            # non-finite: hold previous
     spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 2, 30.0, what='step after a NaN command')
-    pub.publish(responder.command(stamp, 0))                                 # stale step: ignored
+    pub.publish(responder.command(stamp, 0))                                 # stale step: counted apart
     pub.publish(responder.command(_stamp(first + 40_000_000), 10))          # future step: rejected
     pub.publish(responder.command(_stamp(4_000_000), 1, thrust=1e6, torque=(1e3, -1e3, 1e3)))  # saturated
     spin_until(rclpy_node.executor, lambda: len(responder.odom) >= 3, 30.0, what='step after a huge command')
     from rclpy.serialization import serialize_message
     pub.publish(serialize_message(responder.command(_stamp(8_000_000), 2))[:30])  # truncated bytes
     spin_until(rclpy_node.executor,
-               lambda: responder.status and responder.status[-1].rejected_commands >= 4
+               lambda: responder.status and responder.status[-1].rejected_commands >= 3
+               and responder.status[-1].stale_commands >= 1
                and responder.status[-1].saturated_commands >= 1, 30.0, what='status counts')
     assert plant.alive(), plant.log_tail()
     assert 'rejected command' in plant.log_tail(50)

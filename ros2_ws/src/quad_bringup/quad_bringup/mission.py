@@ -295,8 +295,8 @@ class Flight:
         if st.rejected_commands:
             n = st.rejected_commands
             self.result.notes.append(f'{n} command{"s" if n != 1 else ""} rejected by the plant (unreadable, '
-                                     'non-finite or not for the pending step, e.g. a second answer '
-                                     'to odometry it re-sent while waiting)')
+                                     'non-finite, or for a step ahead of the pending one); see '
+                                     'logs/plant.log')
         # Every step's messages must be in the file before the recorder stops.
         need = {'/odom': steps + 1, '/cmd': steps, '/disturbance': steps, '/reference': steps}
 

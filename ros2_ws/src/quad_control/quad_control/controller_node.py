@@ -6,14 +6,19 @@ Topics (relative names):
   pub  cmd             quad_msgs/ThrustTorque     one command per odometry step, answering that step
   pub  reference       geometry_msgs/PoseStamped  the reference pose tracked at this step
   pub  tracking_error  geometry_msgs/Vector3Stamped  reference - measured position, world ENU, m
+  pub  ~/status        diagnostic_msgs/DiagnosticStatus  counters (latched, 2 Hz): steps answered,
+                       answers re-sent, rejected odometry and paths by kind (see ``status_values``)
 
 Lockstep: each odometry message at stamp k*T (T = 1 / control_rate_hz) is answered by exactly one
-command with ``step = k`` and the same stamp; a repeated odometry for a step already answered is
-ignored, and a step counter going backwards (plant reset) resets the controller. The control law
+command with ``step = k`` and the same stamp; a repeated odometry for the step just answered (the
+plant re-sends it while it waits) is answered again with the same command, in case the first
+answer was lost; a step counter going backwards (plant reset) resets the controller. The control law
 is the pure core (quad_control.registry); this node only converts messages.
 
 Safety: odometry containing NaN/inf never reaches the control law: the answer is the level,
-hover-thrust failsafe; bytes that are no readable Odometry are counted, logged and ignored. With no odometry for ``odom_timeout`` s of wall time the node warns and
+hover-thrust failsafe; bytes that are no readable Odometry or Path (``quad_util.cdr``:
+empty, short, truncated, oversized, garbage) are counted, logged throttled and ignored, as are
+paths the reference refuses (fewer than 2 points, non-finite). With no odometry for ``odom_timeout`` s of wall time the node warns and
 publishes the failsafe command for the last step at ``failsafe_rate_hz`` (what a free-running
 plant then holds).
 """
@@ -21,15 +26,17 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ThrustTorque
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
-from quad_util.cdr import read_odometry, read_raw
+from quad_util.cdr import CdrLayout, MalformedMessage, deserialize_other, read_odometry, read_raw
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, run_node
 from quad_util.params import Param, ParameterError, declare
@@ -103,8 +110,13 @@ class ControllerNode(Node):
         # Raw: the loop reads the 13 numbers it needs straight from the CDR bytes (quad_util.cdr).
         self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, LOCKSTEP_QOS, raw=True)
         if p['reference'] == 'path':
-            self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
+            # Raw, so that bytes rclpy could not read are counted here rather than dropped
+            # silently inside the DDS take.
+            self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS, raw=True)
         self.create_timer(1.0 / p['failsafe_rate_hz'], self._watchdog)
+        self.status_pub = self.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
+        self.create_timer(0.5, self.publish_status)
+        self.counts = Counter()   # see status_values()
 
         self.last_step = -1
         self.path_t0 = None   # s, simulated time the current path's clock started
@@ -133,14 +145,21 @@ class ControllerNode(Node):
         return Step(p['step.initial'], p['step.final'], step_time=p['step.time'], yaw=yaw)
 
     # --- inputs ---------------------------------------------------------------------------
-    def _on_path(self, msg: Path) -> None:
+    def _on_path(self, data: bytes) -> None:
+        try:
+            CdrLayout.of(Path).check(data)
+            msg = deserialize_other(data, Path)
+        except MalformedMessage as exc:
+            self._count('path', exc.kind, f'unreadable path ({len(data)} B, {exc}); ignored')
+            return
         points = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z] for ps in msg.poses])
         try:
             reference = PathReference(points, self.p['path.max_speed'], self.p['path.max_acceleration'],
                                       yaw=self.p['yaw'])
         except ValueError as exc:
-            self.get_logger().error(f'path refused ({len(msg.poses)} poses): {exc}')
+            self._count('path', 'refused', f'path refused ({len(msg.poses)} poses): {exc}')
             return
+        self.counts['path.accepted'] += 1
         self.reference = reference
         # The path's clock starts at the next step answered.
         self.path_t0 = None
@@ -154,14 +173,19 @@ class ControllerNode(Node):
             self.get_logger().info('odometry is back; failsafe cleared')
         try:
             sec, nanosec, values = read_raw(data, read_odometry, Odometry, _odometry_fields)
-        except Exception as exc:  # noqa: BLE001 - a malformed message must not stop the controller
-            self._invalid(f'unreadable odometry ({type(exc).__name__}: {exc}); ignored', 'unreadable')
+        except MalformedMessage as exc:
+            self._invalid(f'unreadable odometry ({len(data)} B, {exc}); ignored', exc.kind)
             return
         stamp_ns = sec * 1_000_000_000 + nanosec
         step = round(stamp_ns / self.period_ns)
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
-            return  # a re-sent odometry for a step already answered
+            # The plant re-sent the step we answered: our answer may have been lost (the
+            # lockstep readers are best-effort, quad_util.qos), so send the same one again.
+            self.cmd_pub.publish(self._cmd)
+            self.counts['odom.resent_answers'] += 1
+            return
         if step < self.last_step:
+            self.counts['odom.backwards'] += 1
             self.get_logger().info(f'plant reset detected (step {self.last_step} -> {step}): resetting '
                                    'the controller')
             self.controller.reset()
@@ -182,10 +206,11 @@ class ControllerNode(Node):
         if state is None:
             command = self.controller.safe_command()
             self._invalid(f'non-finite odometry at step {step}: sending the level hover failsafe',
-                          'non-finite')
+                          'non_finite')
         else:
             command = self.controller.update(t, state, reference)
         self._publish(step, stamp, command, reference, state)
+        self.counts['odom.answered'] += 1
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
         next_ns = stamp_ns + self.period_ns
@@ -206,7 +231,29 @@ class ControllerNode(Node):
     def _invalid(self, why: str, kind: str) -> None:
         """Count an unusable odometry message; log it at most every 2 s per kind of reason."""
         self.invalid_odom += 1
-        self._warn(kind, f'{why} ({self.invalid_odom} invalid odometry messages so far)')
+        self._count('odom', kind, f'{why} ({self.invalid_odom} invalid odometry messages so far)')
+
+    def _count(self, topic: str, kind: str, text: str) -> None:
+        self.counts[f'{topic}.{kind}'] += 1
+        self._warn(f'{topic}.{kind}', text)
+
+    def status_values(self) -> dict[str, int]:
+        """The counters ``~/status`` carries: ``odom.answered``, ``odom.resent_answers``,
+        ``odom.backwards`` (plant resets seen), ``odom.<kind>`` for rejected odometry (the
+        ``quad_util.cdr.REJECT_KINDS`` and ``non_finite``), ``path.accepted``, ``path.refused``
+        and ``path.<kind>``; every one since start."""
+        return dict(self.counts)
+
+    def publish_status(self) -> None:
+        values = self.status_values()
+        rejected = sum(n for key, n in values.items()
+                       if key.split('.')[1] not in ('answered', 'resent_answers', 'backwards', 'accepted'))
+        msg = DiagnosticStatus(level=DiagnosticStatus.OK if not rejected else DiagnosticStatus.WARN,
+                               name=self.get_fully_qualified_name(),
+                               message=f'{self.kind}: {values.get("odom.answered", 0)} steps answered, '
+                                       f'{rejected} inputs rejected')
+        msg.values = [KeyValue(key=key, value=str(values[key])) for key in sorted(values)]
+        self.status_pub.publish(msg)
 
     @staticmethod
     def _state(values) -> QuadState | None:

@@ -9,7 +9,9 @@ bool started                    # false until the `start` service is called (aut
 bool finished                   # reached stop_time: no further steps until reset
 bool crashed                    # latched until reset
 string crash_reason             # empty unless crashed
-uint64 rejected_commands        # commands rejected (non-finite, wrong step) since start
+uint64 rejected_commands        # commands rejected since start: unreadable bytes, non-finite values,
+                                # a step or stamp that is not the pending one's (ahead, or inconsistent)
+uint64 stale_commands           # answers to a step already taken (a second answer to re-sent odometry)
 uint64 saturated_commands       # commands limited by the rotor speed bounds since start
 uint32 odom_subscribers         # subscriptions matched to odom (the controller, a recorder, ...)
 uint32 cmd_publishers           # publishers matched to cmd

@@ -20,10 +20,14 @@ whatever the machine load. While waiting it re-publishes the pending odometry on
 busy-spins. Free-running (``lockstep: false``) advances on a wall timer at
 ``real_time_factor`` x real time with the latest command held.
 
-Bad commands never stop the node: unreadable bytes and non-finite commands are rejected
-(counted, logged throttled) and the previous accepted command is held for that step; commands beyond what the rotors can
-produce are limited by the mixer (counted as saturated); commands for another step are ignored
-(counted as rejected).
+Bad commands never stop the node and never slow the loop: unreadable bytes (empty, short,
+truncated, oversized, garbage: ``quad_util.cdr.MalformedMessage``) are rejected and the plant
+goes on waiting for the pending step's command; a non-finite command is rejected and the
+previous accepted command is held for that step; commands beyond what the rotors can produce
+are limited by the mixer (counted as saturated); a command for a step ahead or with a stamp
+that does not match its step is rejected; an answer to a step already taken is counted as
+stale (the controller answers re-sent odometry again, in case its first answer was lost).
+Rejections are logged at most every 2 s per kind of fault; ``status`` carries the counts.
 """
 from __future__ import annotations
 
@@ -38,7 +42,7 @@ from quad_msgs.srv import InjectDisturbance, ResetSim
 from std_srvs.srv import Trigger
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from quad_util.cdr import read_raw, read_thrust_torque
+from quad_util.cdr import MalformedMessage, read_raw, read_thrust_torque
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, run_node
 from quad_util.params import Param, ParameterError, declare
@@ -115,6 +119,7 @@ class PlantNode(Node):
         self.pose_every = self._decimation(p['pose_rate_hz'])
         self.status_every = max(1, self._decimation(p['status_rate_hz']))
         self.rejected = 0
+        self.stale = 0
         self.saturated = 0
         self._warn = ThrottledWarning(self.get_logger())
         self._rtf_mark = (time.monotonic(), 0)
@@ -170,8 +175,8 @@ class PlantNode(Node):
         try:
             sec, nanosec, step, thrust, tx, ty, tz = read_raw(data, read_thrust_torque, ThrustTorque,
                                                               _command_fields)
-        except Exception as exc:  # noqa: BLE001 - a malformed message must not stop the plant
-            self._reject(f'unreadable command ({type(exc).__name__}: {exc})', 'unreadable')
+        except MalformedMessage as exc:
+            self._reject(f'unreadable command ({len(data)} B, {exc})', exc.kind)
             return
         stamp_ns = sec * 1_000_000_000 + nanosec
         if self.p['lockstep'] and (step != self.step or stamp_ns != self.step * self.period_ns):
@@ -181,7 +186,7 @@ class PlantNode(Node):
                              f'the pending step {self.step} at {self.step * self.period:.4f} s: are plant and '
                              'controller on the same control_rate_hz?', 'step')
             else:
-                self.rejected += 1
+                self.stale += 1
             return
         isfinite = math.isfinite
         if isfinite(thrust) and isfinite(tx) and isfinite(ty) and isfinite(tz):
@@ -312,6 +317,7 @@ class PlantNode(Node):
         status.crashed = self.sim.crashed
         status.crash_reason = self.sim.crash_reason
         status.rejected_commands = self.rejected
+        status.stale_commands = self.stale
         status.saturated_commands = self.saturated
         status.odom_subscribers = self.odom_pub.get_subscription_count()
         status.cmd_publishers = self.cmd_sub.get_publisher_count()

@@ -1,6 +1,6 @@
 """Every QoS profile the quadstack nodes use, defined once.
 
-Three kinds of traffic, three profiles (all KEEP_LAST and RELIABLE):
+Three kinds of traffic, three profiles (all KEEP_LAST; the writers all RELIABLE):
 
 ``STREAM_QOS``  (depth 10000, transient-local) — what the plant and the controller publish
     every step: odom, /clock, disturbance, pose, status, cmd, reference, tracking_error.
@@ -10,11 +10,20 @@ Three kinds of traffic, three profiles (all KEEP_LAST and RELIABLE):
     moment after the run began, must still get every step: a volatile reader that matches late
     never sees what was written before. Volatile readers (the controller, a CLI) still match.
 
-``LOCKSTEP_QOS``  (depth 100, volatile) — the reader side of the loop: the plant's
-    subscription to cmd and the controller's subscription to odom. Volatile, because a node
-    that starts late must answer the step that is pending now, not replay history (the plant
-    re-sends the pending odometry while it waits). Depth 100 absorbs bursts while the reader is
-    busy (a free-running plant keeps publishing).
+``LOCKSTEP_QOS``  (depth 100, volatile, best-effort) — the reader side of the loop: the
+    plant's subscription to cmd and the controller's subscription to odom. Volatile, because a
+    node that starts late must answer the step that is pending now, not replay history (the
+    plant re-sends the pending odometry while it waits). Depth 100 absorbs bursts while the
+    reader is busy (a free-running plant keeps publishing). Best-effort, because a reliable
+    reader delivers each writer's samples in order, and a sample it can never receive holds
+    back everything after it: rclpy publishes a 0-byte serialised message through Fast DDS as
+    a DATA submessage without payload, which readers drop, so a reliable cmd reader waits for
+    that sequence number until the writer's KEEP_LAST history (10,000 samples) forgets it --
+    measured: the loop fell from ~1500 steps/s to 0 (issue #15). A best-effort reader takes
+    the next valid sample at once. What reliability would add is covered by the protocol: a
+    lost odometry is re-sent by the plant after ``resend_period``, and the controller answers
+    a re-sent odometry again with the same command. (A best-effort reader matches the reliable
+    writers; the recorder keeps its reliable subscriptions and sees every sample.)
 
 ``LATCHED_QOS``  (depth 1, transient-local) — state rather than a stream: the planner's
     obstacles and path, the recorder's status, and the controller's subscription to the path.
@@ -27,6 +36,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 STREAM_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOCKSTEP_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
-                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+                          reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -1,6 +1,4 @@
 """quad_util.cdr reads the lockstep messages exactly as rclpy serialises them."""
-import struct
-
 import numpy as np
 import pytest
 
@@ -45,10 +43,12 @@ def test_thrust_torque_fields_for_every_string_alignment(frame_length):
 
 
 def test_other_encapsulations_are_left_to_rclpy_and_truncation_raises():
+    from quad_util.cdr import MalformedMessage
+
     data = serialize(Odometry())
     assert read_odometry(b'\x00\x00' + data[2:]) is None        # big-endian CDR
     assert read_thrust_torque(b'\x00\x00' + serialize(ThrustTorque())[2:]) is None
-    with pytest.raises(struct.error):
+    with pytest.raises(MalformedMessage):
         read_odometry(data[:60])
-    with pytest.raises(struct.error):
+    with pytest.raises(MalformedMessage):
         read_thrust_torque(serialize(ThrustTorque())[:20])

@@ -11,6 +11,7 @@ def policies(profile):
 def test_profiles_keep_their_values():
     keep_last, reliable = HistoryPolicy.KEEP_LAST, ReliabilityPolicy.RELIABLE
     assert policies(qos.STREAM_QOS) == (keep_last, 10000, reliable, DurabilityPolicy.TRANSIENT_LOCAL)
-    assert policies(qos.LOCKSTEP_QOS) == (keep_last, 100, reliable, DurabilityPolicy.VOLATILE)
+    # Best-effort since issue #15: an undeliverable sample must not hold the loop back.
+    assert policies(qos.LOCKSTEP_QOS) == (keep_last, 100, ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
     assert policies(qos.LATCHED_QOS) == (keep_last, 1, reliable, DurabilityPolicy.TRANSIENT_LOCAL)
 

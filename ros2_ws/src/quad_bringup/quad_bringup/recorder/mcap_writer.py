@@ -42,11 +42,26 @@ class _UnbufferedFile:
 
     def write(self, data) -> int:
         view = memoryview(data)
-        while view:
-            written = os.write(self._fd, view)
-            view = view[written:]
-            self._offset += written
+        start = self._offset
+        try:
+            while view:
+                written = os.write(self._fd, view)
+                view = view[written:]
+                self._offset += written
+        except OSError:
+            # A full disk mid-record: cut the partial record off, so the file ends on a record
+            # boundary that a non-seeking reader stops at cleanly (and the space is given back).
+            self.truncate(start)
+            raise
         return len(data)
+
+    def truncate(self, offset: int) -> None:
+        if self._fd is not None:
+            try:
+                os.ftruncate(self._fd, offset)
+                self._offset = offset
+            except OSError:
+                pass   # the file is as good as the OS lets it be; the caller reports the error
 
     def tell(self) -> int:
         return self._offset
@@ -105,6 +120,7 @@ class McapRecording:
         self._by_channel: dict[int, TopicStats] = {}
         self.messages = 0
         self.bytes = 0
+        self.durable_messages = 0   # messages in complete chunks on disk: what SIGKILL cannot take
         self._unflushed_since: float | None = None   # monotonic time of the oldest unflushed message
         self._opened = time.monotonic()
         self.closed: RecordingSummary | None = None
@@ -129,16 +145,24 @@ class McapRecording:
         return channel_id
 
     def write(self, channel_id: int, data: bytes, log_time: int, publish_time: int) -> None:
-        """Append one serialised message; times in ns since the Unix epoch."""
+        """Append one serialised message; times in ns since the Unix epoch. An OSError (a full
+        disk) leaves the file ending on its last complete record; call abandon() then."""
+        if self.closed is not None:
+            return
         stats = self._by_channel[channel_id]
         stats.messages += 1
         stats.bytes += len(data)
         if stats.messages == 1:
             stats.first_log_time = log_time
         stats.last_log_time = log_time
-        self._writer.add_message(channel_id, log_time, data, publish_time, sequence=stats.messages)
         self.messages += 1
         self.bytes += len(data)
+        before = self._file.tell()
+        self._writer.add_message(channel_id, log_time, data, publish_time, sequence=stats.messages)
+        if self._file.tell() != before:   # the writer closed a full chunk, this message included
+            self.durable_messages = self.messages
+            self._unflushed_since = None
+            return
         if self._unflushed_since is None:
             self._unflushed_since = time.monotonic()
 
@@ -151,8 +175,25 @@ class McapRecording:
 
     def flush(self) -> None:
         """Write the chunk in progress now (a SIGKILL after this loses nothing written so far)."""
+        if self.closed is not None:
+            return
         self._writer.flush()
         self._unflushed_since = None
+        self.durable_messages = self.messages
+
+    def channel_topic(self, channel_id: int) -> str:
+        return self._by_channel[channel_id].topic
+
+    def abandon(self) -> None:
+        """Stop writing after an I/O error: close the file as it is (no summary; a non-seeking
+        reader reads every complete chunk). Later writes and close() do nothing."""
+        self._file.close()
+        if self.closed is None:
+            self.closed = RecordingSummary(
+                path=str(self.path), messages=self.messages, bytes_written=self.bytes,
+                file_size=self.path.stat().st_size if self.path.exists() else 0,
+                wall_duration=time.monotonic() - self._opened, topics=tuple(self.topics.values()),
+                success=False, message='abandoned after a write error')
 
     def close(self, message: str = 'finished') -> RecordingSummary:
         """Write the summary section and close the file; idempotent."""

@@ -15,6 +15,19 @@ budget (in lockstep all topics of a step arrive together). What cannot be helped
 with KEEP_LAST depth d overwrites samples the recorder has not acknowledged once it is d behind,
 so a CPU-starved recorder can still lose data (bench/bench_recorder.py measures the margin).
 
+Bad payloads: every message is checked against its type's CDR layout before it is written
+(quad_util.cdr.CdrLayout, a few microseconds); bytes that are no message of the type (short,
+truncated, oversized, garbage) are counted per topic (status ``rejected``), logged at most every
+2 s per topic and kind, and not written, so the file only holds messages every reader can
+decode. A 0-byte payload never reaches any reader (Fast DDS drops it, see quad_util.qos); with
+these reliable subscriptions it also holds back that one publisher's later samples until its
+history forgets it -- the price of losing nothing from every other publisher.
+
+A file that cannot be written (a full disk, a lost mount): the recorder logs
+``cannot write <path>: <reason>``, cuts the file back to its last complete record (a chunk
+and its indexes), publishes state ``failed`` and exits with code 3; what it had written stays
+readable by a non-seeking MCAP reader.
+
 Topic selection, the QoS choice and the configuration are pure; the Recorder node (composition
 rather than a Node subclass) and main() import rclpy when they run, so this module imports
 without it.
@@ -33,6 +46,12 @@ from typing import Iterable, Sequence
 from quad_bringup.mcap_schema import QosOffer, canonical_type_name
 from quad_bringup.recorder.mcap_writer import COMPRESSIONS, McapRecording, RecordingSummary, format_summary
 from quad_bringup.recorder.status import RecorderStatus, TopicStatus, absolute_topic
+
+EXIT_WRITE_FAILED = 3
+
+
+class RecordingFailed(RuntimeError):
+    """The output file could not be written; the message names the path and the reason."""
 
 
 @dataclass(frozen=True)
@@ -138,6 +157,8 @@ class Recorder:
         self.config = config
         self.node = rclpy.create_node(node_name, context=context)
         self.log = self.node.get_logger()
+        from quad_util.node import ThrottledWarning
+        self._warn = ThrottledWarning(self.log)
         self.recording = McapRecording(config.output, config.compression, config.chunk_size,
                                        config.overwrite)
         self._subscriptions: dict[str, object] = {}      # topic -> rclpy Subscription
@@ -145,6 +166,9 @@ class Recorder:
         self._channels: dict[str, int] = {}
         self._skipped: set[str] = set()                  # types we cannot import (warned once)
         self._matched: dict[str, int] = {}
+        self._layouts: dict[int, object] = {}            # channel id -> quad_util.cdr.CdrLayout
+        self._rejected: dict[str, int] = {}              # topic -> payloads refused
+        self.failure: str | None = None                  # why the file could not be written
         self._last_progress = (time.monotonic(), 0)
         self._status_pub = self.node.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
         self.status_topic = self._status_pub.topic_name
@@ -177,6 +201,7 @@ class Recorder:
                           f'{", ".join(sorted(self._subscriptions))}')
 
     def _subscribe(self, topic: str, type_name: str, infos) -> bool:
+        from quad_util.cdr import CdrLayout
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
         msg_class = _import_message(type_name)
@@ -197,6 +222,8 @@ class Recorder:
                           if canonical_type_name(i.topic_type) == type_name), '')
         channel_id = self.recording.add_channel(topic, type_name, offers, type_hash)
         self._channels[topic] = channel_id
+        self._layouts[channel_id] = CdrLayout.of(msg_class)
+        self._rejected[topic] = 0
 
         def on_message(data, info, channel_id=channel_id):
             self._write(channel_id, data, info)
@@ -216,9 +243,34 @@ class Recorder:
 
     # message path ----------------------------------------------------------------------------
     def _write(self, channel_id: int, data: bytes, info: dict) -> None:
+        from quad_util.cdr import MalformedMessage
+
+        try:
+            self._layouts[channel_id].check(data)
+        except MalformedMessage as exc:
+            topic = self.recording.channel_topic(channel_id)
+            self._rejected[topic] += 1
+            self._warn(f'{topic}.{exc.kind}', f'not recording a payload on {topic} ({len(data)} B): {exc} '
+                       f'({self._rejected[topic]} rejected on this topic so far)')
+            return
         received = info.get('received_timestamp') or time.time_ns()
         sent = info.get('source_timestamp') or received
-        self.recording.write(channel_id, data, received, sent)
+        try:
+            self.recording.write(channel_id, data, received, sent)
+        except OSError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: OSError) -> None:
+        """Stop on a file that cannot be written: say so, keep what is readable, raise."""
+        self.failure = f'cannot write {self.config.output}: {exc.strerror or exc}'
+        self.recording.abandon()
+        self.log.error(f'{self.failure}; stopping. The {self.recording.durable_messages} messages of its '
+                       'complete chunks stay readable (the file has no summary section)')
+        try:
+            self.publish_status('failed')
+        except Exception:  # noqa: BLE001 - the status is a courtesy; the error is logged above
+            pass
+        raise RecordingFailed(self.failure)
 
     def _drain(self, subscription, channel_id: int) -> None:
         # The executor rebuilds its wait set for every message it hands out; taking what is
@@ -238,7 +290,10 @@ class Recorder:
         return self.recording.messages - before
 
     def _flush_old_chunk(self) -> None:
-        self.recording.flush_if_older(self.config.max_chunk_age)
+        try:
+            self.recording.flush_if_older(self.config.max_chunk_age)
+        except OSError as exc:
+            self._fail(exc)
         now = time.monotonic()
         last_time, last_count = self._last_progress
         if now - last_time >= self.config.progress_period and self.recording.messages != last_count:
@@ -252,15 +307,16 @@ class Recorder:
         return RecorderStatus(state, str(self.config.output), self.recording.messages, {
             topic: TopicStatus(self.recording.topics[topic].type_name,
                                self._subscriptions[topic].get_publisher_count(),
-                               self.recording.topics[topic].messages)
-            for topic in self._subscriptions})
+                               self.recording.topics[topic].messages, self._rejected[topic])
+            for topic in self._subscriptions}, sum(self._rejected.values()))
 
     def publish_status(self, state: str = 'recording') -> None:
         from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
         status = self.status(state)
-        msg = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.node.get_fully_qualified_name(),
-                               message=f'{state} {len(status.topics)} topics',
+        msg = DiagnosticStatus(level=DiagnosticStatus.ERROR if state == 'failed' else DiagnosticStatus.OK,
+                               name=self.node.get_fully_qualified_name(),
+                               message=self.failure if state == 'failed' else f'{state} {len(status.topics)} topics',
                                hardware_id=str(self.config.output))
         msg.values = [KeyValue(key=k, value=v) for k, v in status.to_key_values()]
         self._status_pub.publish(msg)
@@ -270,7 +326,10 @@ class Recorder:
         deadline = time.monotonic() + self.config.final_drain_timeout
         while time.monotonic() < deadline and self.drain_all():
             pass
-        summary = self.recording.close()
+        try:
+            summary = self.recording.close()
+        except OSError as exc:
+            self._fail(exc)
         try:
             self.publish_status('finished')
         except Exception:  # the context may already be shut down; the file is what matters
@@ -368,6 +427,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     recorder = None
     summary = None
+    code = 0
     try:
         recorder = Recorder(config, node_name=args.node_name)
         # rclpy's executor would spend most of the recorder's CPU rebuilding its wait set (on
@@ -377,16 +437,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         summary = recorder.finish()
+    except RecordingFailed as exc:
+        print(f'recorder: {exc}', file=sys.stderr, flush=True)
+        code = EXIT_WRITE_FAILED
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if recorder is not None:
-            if summary is None:
-                summary = recorder.recording.close('interrupted')
+            if summary is None and recorder.failure is None:
+                try:
+                    summary = recorder.recording.close('interrupted')
+                except OSError as exc:
+                    recorder.recording.abandon()
+                    print(f'recorder: cannot write {config.output}: {exc.strerror or exc}', file=sys.stderr)
+                    code = EXIT_WRITE_FAILED
             recorder.destroy()
         rclpy.try_shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
     if summary is not None:
         print(format_summary(summary), flush=True)
-    return 0
+    return code
