@@ -205,10 +205,16 @@ class ControllerNode(Node):
         state = self._state(values)
         if state is None:
             command = self.controller.safe_command()
-            self._invalid(f'non-finite odometry at step {step}: sending the level hover failsafe',
-                          'non_finite')
+            kind = unusable_odometry(values)
+            self._invalid(f'{kind.replace("_", "-")} odometry at step {step}: sending the level hover failsafe',
+                          kind)
         else:
             command = self.controller.update(t, state, reference)
+            if not math.isfinite(command.thrust + sum(command.torque)):
+                # Finite but absurd odometry (1e300 m) can overflow the law: never send that.
+                command = self.controller.safe_command()
+                self._count('command', 'non_finite', f'the control law gave a non-finite command at step {step} '
+                            'for finite odometry: sending the level hover failsafe')
         self._publish(step, stamp, command, reference, state)
         self.counts['odom.answered'] += 1
         # The next step's reference, computed while the plant integrates rather than on the
@@ -240,8 +246,9 @@ class ControllerNode(Node):
     def status_values(self) -> dict[str, int]:
         """The counters ``~/status`` carries: ``odom.answered``, ``odom.resent_answers``,
         ``odom.backwards`` (plant resets seen), ``odom.<kind>`` for rejected odometry (the
-        ``quad_util.cdr.REJECT_KINDS`` and ``non_finite``), ``path.accepted``, ``path.refused``
-        and ``path.<kind>``; every one since start."""
+        ``quad_util.cdr.REJECT_KINDS`` and those of ``unusable_odometry``), ``command.non_finite`` (the law
+        overflowed; the failsafe went out), ``path.accepted``, ``path.refused`` and
+        ``path.<kind>``; every one since start."""
         return dict(self.counts)
 
     def publish_status(self) -> None:
@@ -258,12 +265,13 @@ class ControllerNode(Node):
     @staticmethod
     def _state(values) -> QuadState | None:
         """Odometry's 13 numbers (``quad_util.cdr.read_odometry``) as a QuadState (velocity
-        rotated into world), or None if non-finite."""
-        if not math.isfinite(sum(values)):  # a NaN or inf anywhere propagates into the sum
+        rotated into world), or None if unusable (see ``unusable_odometry``)."""
+        # A NaN or inf anywhere, or numbers so large they overflow, propagate into the sum.
+        if not math.isfinite(sum(values)):
             return None
         px, py, pz, ox, oy, oz, ow, vx, vy, vz, wx, wy, wz = values
         norm = math.sqrt(ox * ox + oy * oy + oz * oz + ow * ow)
-        if norm < 1e-6:
+        if not 1e-6 <= norm < math.inf:
             return None
         q = (ox / norm, oy / norm, oz / norm, ow / norm)
         velocity_world = rotate(q, vx, vy, vz)
@@ -317,6 +325,18 @@ class ControllerNode(Node):
         cmd.step = self.last_step
         cmd.thrust = float(command.thrust)
         self.cmd_pub.publish(cmd)
+
+
+def unusable_odometry(values) -> str | None:
+    """Why the controller cannot use odometry's 13 numbers (pose, orientation [x, y, z, w],
+    body twist): 'non_finite' (a NaN or inf), 'overflowing' (finite, but their sum or the
+    orientation's norm overflows a double), 'no_orientation' (a norm below 1e-6); None if usable."""
+    if not all(math.isfinite(v) for v in values):
+        return 'non_finite'
+    norm_squared = sum(v * v for v in values[3:7])
+    if not math.isfinite(sum(values)) or not math.isfinite(norm_squared):
+        return 'overflowing'
+    return 'no_orientation' if math.sqrt(norm_squared) < 1e-6 else None
 
 
 def _odometry_fields(msg: Odometry) -> tuple:
