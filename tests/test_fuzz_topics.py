@@ -101,9 +101,9 @@ def _command_bytes(step: int, stamp_ns: int | None = None, thrust: float = 14.7,
     return serialize_message(msg)
 
 
-def _report(title: str, sent: Counter, counted: dict, rates: tuple[float, float]) -> None:
-    print(f'\n{title}: clean {rates[0]:.0f} steps/s, fuzzed {rates[1]:.0f} steps/s '
-          f'(ratio {rates[1] / rates[0]:.2f})')
+def _report(title: str, sent: Counter, counted: dict, rates: tuple[float, float] | None = None) -> None:
+    print(f'\n{title}' + ('' if rates is None else f': clean {rates[0]:.0f} steps/s, fuzzed '
+                                                   f'{rates[1]:.0f} steps/s (ratio {rates[1] / rates[0]:.2f})'))
     for name in sorted(sent):
         print(f'  {name:<28} sent {sent[name]:>5}')
     for name in sorted(counted):
@@ -391,3 +391,182 @@ def test_controller_survives_any_odometry(launch, rclpy_node):
     # Each re-sent odometry is answered again, unless its first copy was the one lost.
     assert partner.status.get('odom.resent_answers', 0) <= partner.resends
     assert fuzzed >= 0.5 * clean, (fuzzed, clean)
+
+
+# --- the controller's path, fuzzed by a planner stand-in -----------------------------------------
+
+def _path_bytes(points) -> bytes:
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from rclpy.serialization import serialize_message
+
+    msg = Path()
+    msg.header.frame_id = 'world'
+    for x, y, z in points:
+        pose = PoseStamped()
+        pose.header.frame_id = 'world'
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = x, y, z
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return serialize_message(msg)
+
+
+def path_faults():
+    """(class, bytes, expected counter) for the controller's path subscription."""
+    valid = _path_bytes([(0.0, 0.0, 1.0), (1.0, 0.0, 1.0), (2.0, 1.0, 1.5)])
+    coordinate = st.floats(-1e3, 1e3)
+    point = st.tuples(coordinate, coordinate, coordinate)
+
+    def bytes_fault(case):
+        name, data, kind = case
+        return (name, data, f'path.{kind}' if kind else None)
+
+    def refused(points):
+        return ('refused_points', _path_bytes(points), 'path.refused')
+
+    def usable(points):
+        # PathReference needs two distinct positions once repeated ones are dropped.
+        import numpy as np
+        ok = bool(np.any(np.linalg.norm(np.diff(np.array(points), axis=0), axis=1) > 1e-9))
+        return ('path_points', _path_bytes(points), 'path.accepted' if ok else 'path.refused')
+
+    return st.one_of(
+        byte_faults(valid).map(bytes_fault),
+        st.lists(point, max_size=1).map(refused),                                    # 0 or 1 point
+        st.lists(st.tuples(FLOATS, FLOATS, FLOATS), min_size=2, max_size=5).filter(
+            lambda ps: not all(math.isfinite(v) for p in ps for v in p)).map(refused),  # non-finite
+        st.lists(point, min_size=2, max_size=300).map(usable),
+    )
+
+
+def test_controller_survives_any_path(launch, rclpy_node):
+    from nav_msgs.msg import Path
+    from quad_util.qos import LATCHED_QOS
+
+    partner = PlantStandIn(rclpy_node)
+    path_pub = rclpy_node.create_publisher(Path, 'path', LATCHED_QOS)
+    # An empty payload holds back its writer's next sample until the writer's history (depth
+    # 1 here) forgets it and a heartbeat tells the reader: the empties get their own writer.
+    empty_pub = rclpy_node.create_publisher(Path, 'path', LATCHED_QOS)
+    path_pub.publish(_path_bytes([(0.0, 0.0, 1.0), (5.0, 0.0, 1.0)]))
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=path',
+                        '-p', 'odom_timeout:=30.0')
+    partner.run(50)
+    expected, sent = Counter({'path.accepted': 1}), Counter()
+
+    @FUZZ
+    @given(st.lists(path_faults(), min_size=1, max_size=6))
+    def batch(faults):
+        for name, data, counter in faults:
+            (path_pub if data else empty_pub).publish(data)
+            sent[name] += 1
+            if counter:
+                expected[counter] += 1
+            # The latched path (depth 1) is taken between lockstep steps at least every 50 ms:
+            # keep the loop running until then, so no sample is overwritten unread.
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 0.12:
+                partner.run(5)
+
+    batch()
+    wanted = {k: v for k, v in expected.items()}
+    try:
+        spin_until(rclpy_node.executor, lambda: all(partner.status.get(k, 0) == v for k, v in wanted.items()),
+                   10.0, what='the controller status to count every path')
+    finally:
+        _report('controller, path', sent, {**{k: v for k, v in partner.status.items() if k.startswith('path')},
+                                           **{f'expected {k}': v for k, v in expected.items()}})
+    assert controller.alive(), controller.log_tail()
+    partner.run(50)                                   # still answering
+
+
+# --- the recorder, fuzzed on the loop's own topics by a foreign tool ------------------------------
+
+def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, rclpy_node, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from nav_msgs.msg import Odometry
+    from quad_bringup.recorder.node import recorder_command
+    from quad_bringup.recorder.status import RecorderStatus
+    from quad_msgs.msg import SimStatus, ThrustTorque
+    from quad_util.qos import LATCHED_QOS, STREAM_QOS
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    output = tmp_path / 'fuzz.mcap'
+    recorder = processes('recorder', recorder_command(output, ['/odom', '/cmd', '/status'],
+                                                      '--max-chunk-age', '0.2'))
+    status, plant_status = {}, {}
+    rclpy_node.create_subscription(DiagnosticStatus, '/recorder/status',
+                                   lambda m: status.update(s=RecorderStatus.from_message(m)), LATCHED_QOS)
+    rclpy_node.create_subscription(SimStatus, 'status', lambda m: plant_status.update(s=m),
+                                   QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    # Writers like the nodes' (the recorder asks for what every publisher offers), and one per
+    # topic for the empty payloads only: those hold back their own writer's stream (see above).
+    writers = {'/odom': rclpy_node.create_publisher(Odometry, '/odom', STREAM_QOS),
+               '/cmd': rclpy_node.create_publisher(ThrustTorque, '/cmd', STREAM_QOS)}
+    empties = {'/odom': rclpy_node.create_publisher(Odometry, '/odom', STREAM_QOS),
+               '/cmd': rclpy_node.create_publisher(ThrustTorque, '/cmd', STREAM_QOS)}
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[0.0, 0.0, 50.0]')
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover',
+                        '-p', 'hover.position:=[0.0, 0.0, 50.0]')
+    spin_until(rclpy_node.executor, lambda: 's' in status and status['s'].covers(['/odom', '/cmd', '/status'],
+                                                                                    {'/odom': 3, '/cmd': 3}),
+               30.0, what='the recorder to match every publisher')
+    spin_until(rclpy_node.executor, lambda: 's' in plant_status and plant_status['s'].step > 500, 30.0,
+               what='the loop running')
+
+    def steps_per_s(seconds: float, action=None) -> float:
+        s0, t0 = plant_status['s'].step, time.monotonic()
+        while time.monotonic() - t0 < seconds:
+            if action is not None and action():
+                action = None
+            rclpy_node.executor.spin_once(timeout_sec=0.002)
+        return (plant_status['s'].step - s0) / (time.monotonic() - t0)
+
+    valid = {'/odom': _odom_bytes(3), '/cmd': _command_bytes(3)}
+    expected, sent, rates = Counter(), Counter(), [[], []]
+
+    @FUZZ
+    @given(st.lists(st.sampled_from(['/odom', '/cmd']).flatmap(
+        lambda topic: byte_faults(valid[topic]).map(lambda case: (topic, *case))), min_size=1, max_size=20))
+    def batch(faults):
+        rates[0].append(steps_per_s(0.15))
+        queue = list(faults)
+
+        def publish_next():
+            topic, name, data, kind = queue.pop(0)
+            (writers if data else empties)[topic].publish(data)
+            sent[f'{topic} {name}'] += 1
+            if kind:
+                expected[topic] += 1
+            return not queue
+        rates[1].append(steps_per_s(0.15, publish_next))
+
+    batch()
+    clean, fuzzed = sum(rates[0]) / len(rates[0]), sum(rates[1]) / len(rates[1])
+    try:
+        spin_until(rclpy_node.executor, lambda: all(status['s'].topics[t].rejected == expected[t]
+                                                    for t in ('/odom', '/cmd')), 10.0,
+                   what='the recorder to count every bad payload')
+    finally:
+        _report('recorder, /odom and /cmd', sent, {f'{t} rejected': status['s'].topics[t].rejected
+                                                    for t in ('/odom', '/cmd')}, (clean, fuzzed))
+    last_step = plant_status['s'].step
+    assert plant.alive() and controller.alive() and recorder.alive()
+    assert fuzzed >= 0.5 * clean, (fuzzed, clean)
+    # The plant and the controller met the same payloads and counted them too.
+    assert plant_status['s'].rejected_commands == expected['/cmd']
+    spin_until(rclpy_node.executor, lambda: status['s'].topics['/odom'].messages >= last_step, 10.0,
+               what='the recorder to catch up')
+    controller.stop()
+    plant.stop()
+    assert recorder.stop(timeout=20.0) == 0, recorder.log_tail()
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    stamps = set()
+    with open(output, 'rb') as f:
+        for _, channel, _, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            if channel.topic == '/odom':
+                stamps.add(decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec)
+    # Every step's odometry is in the file (nothing bad was: every message decoded).
+    assert set(range(0, last_step * PERIOD_NS + 1, PERIOD_NS)) <= stamps

@@ -156,7 +156,7 @@ class ControllerNode(Node):
         try:
             reference = PathReference(points, self.p['path.max_speed'], self.p['path.max_acceleration'],
                                       yaw=self.p['yaw'])
-        except ValueError as exc:
+        except Exception as exc:  # noqa: BLE001 - a path the spline cannot take must not stop the node
             self._count('path', 'refused', f'path refused ({len(msg.poses)} poses): {exc}')
             return
         self.counts['path.accepted'] += 1

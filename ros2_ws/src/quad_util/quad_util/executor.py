@@ -13,17 +13,22 @@ class HotPathExecutor:
     subscriptions spends three quarters of its time there). This waits on the hot
     subscriptions alone (the pattern of ``rclpy.wait_for_message``), takes their messages and
     runs their callbacks directly, and gives every other entity (timers, services,
-    parameters, other subscriptions) an ordinary ``spin_once`` at least every
-    ``service_period`` seconds (services and parameter calls answer within that) and whenever
-    the hot lane is idle. Callbacks run on this one thread, so the node sees the same
-    semantics.
+    parameters, other subscriptions) their turn at least every ``service_period`` seconds
+    (services and parameter calls answer within that) and whenever the hot lane is idle:
+    every entity ready at that moment runs (up to ``other_per_turn``), so a latched path or a
+    burst of parameter calls is not starved by the timers. Callbacks run on this one thread,
+    so the node sees the same semantics.
+
+    A take that fails in the middleware (rclpy raises) is logged at most every 2 s and the
+    loop goes on; what callbacks raise propagates as with rclpy's executors (the nodes turn
+    malformed payloads into counted rejections, quad_util.cdr.MalformedMessage).
 
     ``hot`` is one subscription, a list of them, or a function returning the current list
     (for a node that subscribes as it discovers topics).
     """
 
-    def __init__(self, hot, service_period: float = 0.05, context=None):
-        from rclpy.executors import SingleThreadedExecutor
+    def __init__(self, hot, service_period: float = 0.05, context=None, other_per_turn: int = 16):
+        from rclpy.executors import SingleThreadedExecutor, TimeoutException
         from rclpy.impl.implementation_singleton import rclpy_implementation
         from rclpy.subscription import Subscription
 
@@ -39,6 +44,10 @@ class HotPathExecutor:
         self._with_info = Subscription.CallbackType.WithMessageInfo
         self._wait_set = None
         self._wait_size = -1
+        self._other_per_turn = other_per_turn
+        self._timeout_exception = TimeoutException
+        self.failed_takes = 0
+        self._last_take_warning = -1e9
 
     def add_node(self, node) -> bool:
         return self._inner.add_node(node)
@@ -60,8 +69,14 @@ class HotPathExecutor:
         for i, sub in enumerate(subs):
             if not ws.is_ready('subscription', i):
                 continue
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            except Exception as exc:  # noqa: BLE001 - rclpy's RCLError/RMWError by layer
+                if not self._context.ok():
+                    raise
+                self._failed_take(sub, exc)
+                continue
             if taken is not None:
                 took = True
                 if sub._callback_type is self._with_info:
@@ -87,7 +102,29 @@ class HotPathExecutor:
             raise ExternalShutdownException() from None
         if self._context.ok():
             # Nothing hot yet (a recorder before discovery): let the timers and services run.
-            self._inner.spin_once(timeout_sec=0.0 if self._subscriptions() else self._period)
+            self._serve_the_rest(0.0 if self._subscriptions() else self._period)
+
+    def _serve_the_rest(self, timeout: float) -> None:
+        """Run what is ready among the other entities: rclpy hands them out one by one from a
+        single wait, so after the first this costs no further wait-set rebuild."""
+        for turn in range(self._other_per_turn):
+            try:
+                handler, _, _ = self._inner.wait_for_ready_callbacks(timeout_sec=timeout if turn == 0 else 0.0)
+            except self._timeout_exception:
+                return
+            handler()
+            if handler.exception() is not None:
+                raise handler.exception()
+
+    def _failed_take(self, sub, exc: Exception) -> None:
+        self.failed_takes += 1
+        now = time.monotonic()
+        if now - self._last_take_warning > 2.0:
+            self._last_take_warning = now
+            import rclpy.logging
+            rclpy.logging.get_logger('hot_path_executor').warn(
+                f'taking a message from {sub.topic_name} failed ({type(exc).__name__}: {exc}); '
+                f'{self.failed_takes} failed takes so far, the loop goes on')
 
     def spin(self) -> None:
         while self._context.ok():
