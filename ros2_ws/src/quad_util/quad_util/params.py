@@ -12,6 +12,7 @@ gains are declared from the very fields the core reads (``ladrc.omega_o`` ...).
 from __future__ import annotations
 
 import dataclasses
+import array
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -44,7 +45,8 @@ class Param:
         if self.choices and value not in self.choices:
             raise ParameterError(f"parameter '{self.name}' = {value!r} is invalid: allowed values are "
                                  f"{self.allowed()}")
-        values = value if isinstance(value, (list, tuple)) else [value]
+        # rclpy hands array parameters over as array.array, not lists: check their elements too.
+        values = list(value) if isinstance(value, (list, tuple, array.array)) else [value]
         for v in values:
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 continue
