@@ -209,11 +209,20 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
     recorder.signal(signal.SIGKILL)
     wait_for(lambda: recorder.poll() is not None, 10, what='the recorder to die')
 
-    got, _ = _read_prefix(output)
+    got, stop = _read_prefix(output)
     odom = [d.pose.pose.position.x for t, d in got if t == '/odom']
     assert len(odom) >= first
     assert odom == list(range(len(odom)))          # a prefix: nothing missing before the cut
     assert any(t == '/path' for t, _ in got)
+    assert stop is None                             # the file ends on its provisional footer
+    from rosbags.rosbag2.storage_mcap import McapReader
+    independent = McapReader(output)               # and a rosbag2 reader reads the same prefix
+    independent.open()
+    counts = {}
+    # No summary, and reception order is not log-time order across topics: scan the file.
+    for connection, _, _ in independent.messages_scan(independent.connections):
+        counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    assert counts['/odom'] == len(odom)
     run = read_run(output)                          # the replay reads it too
     assert len(run.odom) == len(odom) and any('no summary' in n for n in run.notes)
 

@@ -12,8 +12,10 @@ File format (MCAP "ros2" profile, as rosbag2_storage_mcap writes it in Jazzy):
   - chunked (1 MiB), zstd-compressed, with message indexes, statistics and summary offsets.
 
 Durability: a chunk is closed and written at most `max_chunk_age` seconds after its first
-message; a recorder killed with SIGKILL leaves a file that a non-seeking MCAP reader reads up to
-its last complete chunk. SIGINT/SIGTERM drain the queues, close the chunk and write the summary.
+message, with a provisional footer behind it (see _UnbufferedFile); a recorder killed with
+SIGKILL leaves a file that MCAP readers (the mcap library, rosbags) read up to its last complete
+chunk: every message older than `max_chunk_age` at the kill, and the recorder's lag. SIGINT/SIGTERM
+drain the queues, close the chunk and write the summary.
 """
 from __future__ import annotations
 
@@ -30,10 +32,21 @@ COMPRESSIONS = ('zstd', 'lz4', 'none')
 LIBRARY = 'quadstack-recorder'
 
 
+# An MCAP footer without a summary (opcode 0x02, length 20, summary start 0, summary offset
+# start 0, CRC 0) and the closing magic: what the file ends with between two writes.
+_PROVISIONAL_FOOTER = b'\x02' + (20).to_bytes(8, 'little') + bytes(20) + b'\x89MCAP0\r\n'
+
+
 class _UnbufferedFile:
-    """A write-through file for mcap.Writer: every record the writer emits (a whole chunk and its
-    message indexes) reaches the OS at once, so SIGKILL cannot leave half of a chunk in a Python
-    buffer. mcap.Writer wraps RawIOBase objects in a BufferedWriter, hence no subclassing."""
+    """A write-through file for mcap.Writer that is a complete MCAP file after every write.
+
+    Every record the writer emits (a whole chunk and its message indexes) reaches the OS at
+    once, together with a provisional footer (no summary) in the same system call, so SIGKILL
+    cannot leave half of a chunk in a Python buffer, and the file it leaves ends like a finished
+    MCAP: seeking readers that scan a file without a summary (rosbags, rosbag2) read it as well
+    as non-seeking ones. The next write starts over the provisional footer; close() cuts the file
+    at the real end. mcap.Writer wraps RawIOBase objects in a BufferedWriter, hence no subclassing.
+    """
 
     def __init__(self, path: Path, overwrite: bool):
         flags = os.O_WRONLY | os.O_CREAT | (os.O_TRUNC if overwrite else os.O_EXCL)
@@ -41,27 +54,31 @@ class _UnbufferedFile:
         self._offset = 0
 
     def write(self, data) -> int:
-        view = memoryview(data)
-        start = self._offset
+        if self._fd is None:
+            raise OSError('write to a closed recording')
+        block = memoryview(bytes(data) + _PROVISIONAL_FOOTER)
+        start = written = self._offset
         try:
-            while view:
-                written = os.write(self._fd, view)
-                view = view[written:]
-                self._offset += written
+            while block:
+                n = os.pwrite(self._fd, block, written)
+                block = block[n:]
+                written += n
         except OSError:
-            # A full disk mid-record: cut the partial record off, so the file ends on a record
-            # boundary that a non-seeking reader stops at cleanly (and the space is given back).
+            # A full disk mid-record: cut the partial record off and end the file where it ended
+            # before (the freed space takes the footer back), so every reader stops cleanly.
             self.truncate(start)
             raise
+        self._offset = start + len(data)
         return len(data)
 
     def truncate(self, offset: int) -> None:
         if self._fd is not None:
             try:
                 os.ftruncate(self._fd, offset)
-                self._offset = offset
+                os.pwrite(self._fd, _PROVISIONAL_FOOTER, offset)
             except OSError:
                 pass   # the file is as good as the OS lets it be; the caller reports the error
+            self._offset = offset
 
     def tell(self) -> int:
         return self._offset
@@ -69,10 +86,14 @@ class _UnbufferedFile:
     def flush(self) -> None:
         pass
 
-    def close(self) -> None:
+    def close(self, keep_provisional_footer: bool = False) -> None:
         if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+            try:
+                if not keep_provisional_footer:   # the writer's own footer ends the file
+                    os.ftruncate(self._fd, self._offset)
+            finally:
+                os.close(self._fd)
+                self._fd = None
 
 
 @dataclass
@@ -187,7 +208,7 @@ class McapRecording:
     def abandon(self) -> None:
         """Stop writing after an I/O error: close the file as it is (no summary; a non-seeking
         reader reads every complete chunk). Later writes and close() do nothing."""
-        self._file.close()
+        self._file.close(keep_provisional_footer=True)
         if self.closed is None:
             self.closed = RecordingSummary(
                 path=str(self.path), messages=self.messages, bytes_written=self.bytes,
