@@ -6,6 +6,7 @@ import signal
 import subprocess
 from pathlib import Path
 
+from quad_bringup.launch import processes_on_domain as on_domain
 from quad_bringup.waiting import spin_until
 
 MISSION = ['ros2', 'run', 'quad_bringup', 'mission', '--no-progress']
@@ -16,20 +17,7 @@ EXPECTED = {'/odom': 1001, '/clock': 1001, '/disturbance': 1000, '/pose': 80, '/
 
 def processes_on_domain(domain: int) -> list[str]:
     """Command lines of live processes started with ROS_DOMAIN_ID=domain (the test's excluded)."""
-    found = []
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            environ = (entry / 'environ').read_bytes().split(b'\0')
-            if f'ROS_DOMAIN_ID={domain}'.encode() not in environ:
-                continue
-            if (entry / 'stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z':
-                continue
-            found.append((entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace'))
-        except (FileNotFoundError, ProcessLookupError, PermissionError):
-            continue
-    return found
+    return on_domain(domain, exclude=(os.getpid(),))
 
 
 def start_mission(ros_env, ros_domain, out: Path, *args: str) -> subprocess.Popen:

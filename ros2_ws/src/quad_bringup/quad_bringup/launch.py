@@ -165,6 +165,34 @@ def group_alive(pgid: int) -> bool:
     return False
 
 
+def exit_reason(code: int) -> str:
+    """A node's exit code in words: `ros2 run` exits with 256 - N when its node died of signal N
+    (ros2run returns the negative code, the shell's status wraps it)."""
+    for number in (-code, 256 - code):
+        if 0 < number < 65 and number in signal.valid_signals():
+            return f'killed by {signal.Signals(number).name}'
+    return f'exit code {code}'
+
+
+def processes_on_domain(domain: int, exclude: tuple[int, ...] = ()) -> list[str]:
+    """Command lines of live processes started with ROS_DOMAIN_ID=domain (zombies and
+    `exclude` pids left out): what a run must not leave behind."""
+    found = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) in exclude:
+            continue
+        try:
+            environ = (entry / 'environ').read_bytes().split(b'\0')
+            if f'ROS_DOMAIN_ID={domain}'.encode() not in environ:
+                continue
+            if (entry / 'stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z':
+                continue
+            found.append((entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace'))
+        except (FileNotFoundError, ProcessLookupError, PermissionError):
+            continue
+    return found
+
+
 def stop_all(nodes: list[NodeProcess], timeout: float = 10.0) -> None:
     """Stop every node: SIGINT all groups at once, then escalate per node."""
     for node in nodes:

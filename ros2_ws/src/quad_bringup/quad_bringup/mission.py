@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+from quad_bringup.launch import DomainLease, NodeProcess, exit_reason, ros_environment, stop_all
 from quad_bringup.scenario import MissionScenario
 
 PLANT_TOPICS = ('odom', '/clock', 'disturbance', 'pose', 'status')
@@ -189,8 +189,12 @@ class Flight:
         for node in self.nodes:
             code = node.poll()
             if code is not None:
-                raise MissionError(f'{node.name} died (exit code {code}); last lines of {node.log_path}:\n'
-                                   + _indent(node.log_tail(15)))
+                what = exit_reason(code)
+                if node.name == 'recorder':
+                    what += ('; the recording ends at its last complete chunk (at most max_chunk_age, 1 s, '
+                             f'before the fault) and stays readable: {self.result.recording}')
+                raise MissionError(f'{node.name} died ({what}); the other nodes were stopped; last lines of '
+                                   f'{node.log_path}:\n' + _indent(node.log_tail(15)))
 
     # -- the flight ---------------------------------------------------------------------
     def run(self) -> FlightResult:
