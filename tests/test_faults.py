@@ -196,3 +196,69 @@ def test_mission_on_a_full_disk_reports_the_recorder_failure(small_disk, ros_env
     assert steps == list(range(len(steps))) and len(steps) > 100
     print(f'\nmission on a full disk: recorder exit 3, {sum(counts.values())} messages readable, '
           f'odometry steps 0..{steps[-1]}')
+
+
+def test_two_missions_at_once_do_not_cross_talk(ros_env, tmp_path):
+    """Two users' shells on one machine: each mission leases its own domain; each recording
+    holds exactly its own run's steps and no message of the other."""
+    env = {k: v for k, v in ros_env.items() if k != 'ROS_DOMAIN_ID'}
+    runs = {'short': 3.0, 'long': 5.0}                          # s simulated: 750 and 1250 steps
+    procs = {name: subprocess.Popen([*MISSION, '--output', str(tmp_path / name), '--scenario', 'smoke',
+                                     '--duration', str(duration)],
+                                    env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    start_new_session=True)
+             for name, duration in runs.items()}
+    domains = {}
+    deadline = time.monotonic() + 60.0
+    while len(domains) < 2 and time.monotonic() < deadline and all(p.poll() is None for p in procs.values()):
+        for name, proc in procs.items():
+            domains.setdefault(name, _plant_domain(proc.pid))
+            if domains[name] is None:
+                del domains[name]
+        time.sleep(0.2)
+    outputs = {name: proc.communicate(timeout=300) for name, proc in procs.items()}
+    for name, proc in procs.items():
+        assert proc.returncode == 0, outputs[name][1]
+    assert len(domains) == 2 and domains['short'] != domains['long'], domains
+    for name, duration in runs.items():
+        steps = round(duration * 250)
+        from mcap.reader import make_reader
+        from mcap_ros2.decoder import DecoderFactory
+        poses = {}
+        with open(tmp_path / name / 'run.mcap', 'rb') as f:
+            for _, channel, _, odom in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+                    topics=['/odom']):
+                stamp = odom.header.stamp.sec * 10**9 + odom.header.stamp.nanosec
+                p = odom.pose.pose.position
+                # A repeat is the plant re-sending a step, bit for bit; another run's differs.
+                assert poses.setdefault(stamp, (p.x, p.y, p.z)) == (p.x, p.y, p.z), (name, stamp)
+        assert sorted(poses) == [k * PERIOD_NS for k in range(steps + 1)], name
+        print(f'\n{name} mission (domain {domains[name]}): odometry steps 0..{steps}, each once or re-sent '
+              'identically')
+
+
+def _plant_domain(mission_pid: int) -> int | None:
+    """The ROS_DOMAIN_ID of the plant a mission started (a descendant of the mission process)."""
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if EXECUTABLES['plant'] not in (entry / 'cmdline').read_bytes():
+                continue
+            environ = dict(kv.split(b'=', 1) for kv in (entry / 'environ').read_bytes().split(b'\0') if b'=' in kv)
+            if _ancestor(int(entry.name), mission_pid):
+                return int(environ[b'ROS_DOMAIN_ID'])
+        except (FileNotFoundError, ProcessLookupError, PermissionError, KeyError, ValueError):
+            continue
+    return None
+
+
+def _ancestor(pid: int, ancestor: int) -> bool:
+    while pid > 1:
+        try:
+            pid = int((Path('/proc') / str(pid) / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+        except (FileNotFoundError, ProcessLookupError, IndexError, ValueError):
+            return False
+        if pid == ancestor:
+            return True
+    return False
