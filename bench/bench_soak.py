@@ -5,7 +5,8 @@ The three nodes run as their own processes (`ros2 run`, a leased ROS_DOMAIN_ID, 
 the controller hovering the plant at 2 m for `--steps` lockstep steps (default 200,000 = 800 s
 simulated at 250 Hz). Every `--sample-period` s of wall time the bench samples the resident
 memory (VmRSS) of each node process, the plant's step and the recorder's /odom count from its
-status, so the recorder's lag is plant steps + 1 - recorded odometry. After the flight the
+status (published every 0.2 s, the plant's at 10 Hz of simulated time, so a sample is accurate
+to a few hundred messages), so the recorder's lag is plant steps + 1 - recorded odometry. After the flight the
 recording is read back and every step is counted on every per-step topic.
 
 Printed: the samples; per process the RSS slope after warm-up (the first `--warmup` of the
@@ -130,7 +131,9 @@ def main(argv=None) -> int:
     recording = out / 'soak.mcap'
     params = lambda **kv: ['--ros-args', *[a for k, v in kv.items() for a in ('-p', f'{k}:={v}')]]  # noqa: E731
     nodes = [
-        NodeProcess('recorder', recorder_command(recording, (), '--overwrite'), out / 'logs' / 'recorder.log', env),
+        # A status every 0.2 s: the lag is read from it, so its age is the lag's resolution.
+        NodeProcess('recorder', recorder_command(recording, (), '--overwrite', '--status-period', '0.2'),
+                    out / 'logs' / 'recorder.log', env),
         NodeProcess('plant', ['ros2', 'run', 'quad_sim', 'plant', *params(
             initial_position='[0.0, 0.0, 2.0]', autostart='false', stop_time=repr(args.steps * PERIOD_NS * 1e-9))],
             out / 'logs' / 'plant.log', env),
