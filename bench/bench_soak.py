@@ -116,6 +116,10 @@ def main(argv=None) -> int:
     parser.add_argument('--warmup', type=float, default=0.2, help='fraction of the steps left out of the slopes')
     parser.add_argument('--output', type=Path, default=None, help='folder for the recording and logs '
                         '(default: a temporary one, removed)')
+    parser.add_argument('--plant-param', action='append', default=[], metavar='NAME:=VALUE',
+                        help="an extra plant parameter, e.g. status_rate_hz:=250.0 (repeatable): with "
+                        "status and pose every step every writer's 10,000-sample history is full by step "
+                        "10,000, which tells history filling from a leak")
     args = parser.parse_args(argv)
     if args.steps < 100 or not 0.0 <= args.warmup < 1.0:
         parser.error('--steps must be >= 100 and --warmup in [0, 1)')
@@ -135,7 +139,8 @@ def main(argv=None) -> int:
         NodeProcess('recorder', recorder_command(recording, (), '--overwrite', '--status-period', '0.2'),
                     out / 'logs' / 'recorder.log', env),
         NodeProcess('plant', ['ros2', 'run', 'quad_sim', 'plant', *params(
-            initial_position='[0.0, 0.0, 2.0]', autostart='false', stop_time=repr(args.steps * PERIOD_NS * 1e-9))],
+            initial_position='[0.0, 0.0, 2.0]', autostart='false', stop_time=repr(args.steps * PERIOD_NS * 1e-9)),
+            *[a for extra in args.plant_param for a in ('-p', extra)]],
             out / 'logs' / 'plant.log', env),
         NodeProcess('controller', ['ros2', 'run', 'quad_control', 'controller', *params(
             reference='hover', **{'hover.position': '[0.0, 0.0, 2.0]'})], out / 'logs' / 'controller.log', env),
