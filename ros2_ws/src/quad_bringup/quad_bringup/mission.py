@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+from quad_bringup.launch import DomainLease, NodeProcess, exit_reason, ros_environment, stop_all
 from quad_bringup.scenario import MissionScenario
 
 PLANT_TOPICS = ('odom', '/clock', 'disturbance', 'pose', 'status', '/tf', '/tf_static')
@@ -191,8 +191,12 @@ class Flight:
         for node in self.nodes:
             code = node.poll()
             if code is not None:
-                raise MissionError(f'{node.name} died (exit code {code}); last lines of {node.log_path}:\n'
-                                   + _indent(node.log_tail(15)))
+                what = exit_reason(code)
+                if node.name == 'recorder':
+                    what += ('; the recording ends at its last complete chunk (at most max_chunk_age, 1 s, '
+                             f'before the fault) and stays readable: {self.result.recording}')
+                raise MissionError(f'{node.name} died ({what}); the other nodes were stopped; last lines of '
+                                   f'{node.log_path}:\n' + _indent(node.log_tail(15)))
 
     # -- the flight ---------------------------------------------------------------------
     def run(self) -> FlightResult:
@@ -299,8 +303,8 @@ class Flight:
         if st.rejected_commands:
             n = st.rejected_commands
             self.result.notes.append(f'{n} command{"s" if n != 1 else ""} rejected by the plant (unreadable, '
-                                     'non-finite or not for the pending step, e.g. a second answer '
-                                     'to odometry it re-sent while waiting)')
+                                     'non-finite, or for a step ahead of the pending one); see '
+                                     'logs/plant.log')
         # Every step's messages must be in the file before the recorder stops.
         need = {'/odom': steps + 1, '/cmd': steps, '/disturbance': steps, '/reference': steps}
 

@@ -28,10 +28,15 @@ Parameters: rates, lockstep, the vehicle and the initial pose are read-only (``r
 describe``); telemetry rates, the disturbance file and limits, ``stop_time``,
 ``real_time_factor`` and ``resend_period`` are live; ``start_in_hover`` applies at the next reset.
 
-Bad commands never stop the node: unreadable bytes and non-finite commands are rejected
-(counted, logged throttled) and the previous accepted command is held for that step; commands beyond what the rotors can
-produce are limited by the mixer (counted as saturated); commands for another step are ignored
-(counted as rejected); an answer to odometry from before a reset is counted as stale (debug log).
+Bad commands never stop the node and never slow the loop: unreadable bytes (empty, short,
+truncated, oversized, garbage: ``quad_util.cdr.MalformedMessage``) are rejected and the plant
+goes on waiting for the pending step's command; a non-finite command is rejected and the
+previous accepted command is held for that step; commands beyond what the rotors can produce
+are limited by the mixer (counted as saturated); a command for a step ahead or with a stamp
+that does not match its step is rejected; an answer to a step already taken, or to odometry
+from before a reset, is counted as stale (debug log; the controller answers re-sent odometry
+again, in case its first answer was lost).
+Rejections are logged at most every 2 s per kind of fault; ``status`` carries the counts.
 """
 from __future__ import annotations
 
@@ -47,7 +52,7 @@ from quad_msgs.srv import InjectDisturbance, ResetSim
 from std_srvs.srv import Trigger
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from quad_util.cdr import read_raw, read_thrust_torque
+from quad_util.cdr import MalformedMessage, read_raw, read_thrust_torque
 from quad_util.config import ON_RESET, READ_ONLY, check_settings, setting
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, frame_prefix, run_node
@@ -250,8 +255,8 @@ class PlantNode(Node):
         try:
             sec, nanosec, step, thrust, tx, ty, tz = read_raw(data, read_thrust_torque, ThrustTorque,
                                                               _command_fields)
-        except Exception as exc:  # noqa: BLE001 - a malformed message must not stop the plant
-            self._reject(f'unreadable command ({type(exc).__name__}: {exc})', 'unreadable')
+        except MalformedMessage as exc:
+            self._reject(f'unreadable command ({len(data)} B, {exc})', exc.kind)
             return
         stamp_ns = sec * 1_000_000_000 + nanosec
         if self.lockstep and (step != self.step or stamp_ns != self.step * self.period_ns):
@@ -266,7 +271,7 @@ class PlantNode(Node):
             elif step > self.step:
                 self._reject(f'command for step {step} ahead of the pending step {self.step}', 'future')
             else:
-                self.rejected += 1   # a second answer to odometry re-sent while waiting
+                self.stale += 1   # a second answer to a step already taken (re-sent odometry)
             return
         isfinite = math.isfinite
         if isfinite(thrust) and isfinite(tx) and isfinite(ty) and isfinite(tz):

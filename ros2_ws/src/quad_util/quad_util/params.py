@@ -28,6 +28,7 @@ there).
 """
 from __future__ import annotations
 
+import array
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -100,7 +101,9 @@ def to_parameter_value(value: Any) -> Any:
 
 
 def to_field_value(value: Any) -> Any:
-    return tuple(value) if isinstance(value, list) else value
+    # rclpy hands array parameters over as lists or as array.array (a set through the
+    # SetParameters service): both become tuples, so every element is range-checked.
+    return tuple(value) if isinstance(value, (list, array.array)) else value
 
 
 @dataclass(frozen=True)

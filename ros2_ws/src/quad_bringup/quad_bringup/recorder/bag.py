@@ -180,6 +180,10 @@ class BagRecording:
     def messages(self) -> int:
         return self.recording.messages
 
+    @property
+    def durable_messages(self) -> int:
+        return self.recording.durable_messages
+
     def add_channel(self, topic: str, type_name: str, offers: Sequence[QosOffer] = (),
                     type_hash: str = '') -> int:
         channel = self.recording.add_channel(topic, type_name, offers, type_hash)
@@ -190,11 +194,19 @@ class BagRecording:
     def write(self, channel_id: int, data: bytes, log_time: int, publish_time: int) -> None:
         self.recording.write(channel_id, data, log_time, publish_time)
 
+    def channel_topic(self, channel_id: int) -> str:
+        return self.recording.channel_topic(channel_id)
+
     def flush_if_older(self, max_age: float) -> bool:
         flushed = self.recording.flush_if_older(max_age)
         if flushed:
             self.write_metadata()
         return flushed
+
+    def abandon(self) -> None:
+        """Stop after an I/O error (McapRecording.abandon); metadata.yaml keeps the counts of its
+        last rewrite, which never exceed what the file holds (it may itself be unwritable)."""
+        self.recording.abandon()
 
     def metadata(self) -> dict:
         return bag_metadata(self.recording, self._offers, self._hashes)

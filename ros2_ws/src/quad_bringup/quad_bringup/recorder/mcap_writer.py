@@ -12,8 +12,10 @@ File format (MCAP "ros2" profile, as rosbag2_storage_mcap writes it in Jazzy):
   - chunked (1 MiB), zstd-compressed, with message indexes, statistics and summary offsets.
 
 Durability: a chunk is closed and written at most `max_chunk_age` seconds after its first
-message; a recorder killed with SIGKILL leaves a file that a non-seeking MCAP reader reads up to
-its last complete chunk. SIGINT/SIGTERM drain the queues, close the chunk and write the summary.
+message, with a provisional footer behind it (see _UnbufferedFile); a recorder killed with
+SIGKILL leaves a file that MCAP readers (the mcap library, rosbags) read up to its last complete
+chunk: every message older than `max_chunk_age` at the kill, and the recorder's lag. SIGINT/SIGTERM
+drain the queues, close the chunk and write the summary.
 """
 from __future__ import annotations
 
@@ -30,10 +32,21 @@ COMPRESSIONS = ('zstd', 'lz4', 'none')
 LIBRARY = 'quadstack-recorder'
 
 
+# An MCAP footer without a summary (opcode 0x02, length 20, summary start 0, summary offset
+# start 0, CRC 0) and the closing magic: what the file ends with between two writes.
+_PROVISIONAL_FOOTER = b'\x02' + (20).to_bytes(8, 'little') + bytes(20) + b'\x89MCAP0\r\n'
+
+
 class _UnbufferedFile:
-    """A write-through file for mcap.Writer: every record the writer emits (a whole chunk and its
-    message indexes) reaches the OS at once, so SIGKILL cannot leave half of a chunk in a Python
-    buffer. mcap.Writer wraps RawIOBase objects in a BufferedWriter, hence no subclassing."""
+    """A write-through file for mcap.Writer that is a complete MCAP file after every write.
+
+    Every record the writer emits (a whole chunk and its message indexes) reaches the OS at
+    once, together with a provisional footer (no summary) in the same system call, so SIGKILL
+    cannot leave half of a chunk in a Python buffer, and the file it leaves ends like a finished
+    MCAP: seeking readers that scan a file without a summary (rosbags, rosbag2) read it as well
+    as non-seeking ones. The next write starts over the provisional footer; close() cuts the file
+    at the real end. mcap.Writer wraps RawIOBase objects in a BufferedWriter, hence no subclassing.
+    """
 
     def __init__(self, path: Path, overwrite: bool):
         flags = os.O_WRONLY | os.O_CREAT | (os.O_TRUNC if overwrite else os.O_EXCL)
@@ -41,12 +54,31 @@ class _UnbufferedFile:
         self._offset = 0
 
     def write(self, data) -> int:
-        view = memoryview(data)
-        while view:
-            written = os.write(self._fd, view)
-            view = view[written:]
-            self._offset += written
+        if self._fd is None:
+            raise OSError('write to a closed recording')
+        block = memoryview(bytes(data) + _PROVISIONAL_FOOTER)
+        start = written = self._offset
+        try:
+            while block:
+                n = os.pwrite(self._fd, block, written)
+                block = block[n:]
+                written += n
+        except OSError:
+            # A full disk mid-record: cut the partial record off and end the file where it ended
+            # before (the freed space takes the footer back), so every reader stops cleanly.
+            self.truncate(start)
+            raise
+        self._offset = start + len(data)
         return len(data)
+
+    def truncate(self, offset: int) -> None:
+        if self._fd is not None:
+            try:
+                os.ftruncate(self._fd, offset)
+                os.pwrite(self._fd, _PROVISIONAL_FOOTER, offset)
+            except OSError:
+                pass   # the file is as good as the OS lets it be; the caller reports the error
+            self._offset = offset
 
     def tell(self) -> int:
         return self._offset
@@ -54,10 +86,14 @@ class _UnbufferedFile:
     def flush(self) -> None:
         pass
 
-    def close(self) -> None:
+    def close(self, keep_provisional_footer: bool = False) -> None:
         if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+            try:
+                if not keep_provisional_footer:   # the writer's own footer ends the file
+                    os.ftruncate(self._fd, self._offset)
+            finally:
+                os.close(self._fd)
+                self._fd = None
 
 
 @dataclass
@@ -105,6 +141,7 @@ class McapRecording:
         self._by_channel: dict[int, TopicStats] = {}
         self.messages = 0
         self.bytes = 0
+        self.durable_messages = 0   # messages in complete chunks on disk: what SIGKILL cannot take
         self._unflushed_since: float | None = None   # monotonic time of the oldest unflushed message
         self._opened = time.monotonic()
         self.closed: RecordingSummary | None = None
@@ -129,16 +166,24 @@ class McapRecording:
         return channel_id
 
     def write(self, channel_id: int, data: bytes, log_time: int, publish_time: int) -> None:
-        """Append one serialised message; times in ns since the Unix epoch."""
+        """Append one serialised message; times in ns since the Unix epoch. An OSError (a full
+        disk) leaves the file ending on its last complete record; call abandon() then."""
+        if self.closed is not None:
+            return
         stats = self._by_channel[channel_id]
         stats.messages += 1
         stats.bytes += len(data)
         if stats.messages == 1:
             stats.first_log_time = log_time
         stats.last_log_time = log_time
-        self._writer.add_message(channel_id, log_time, data, publish_time, sequence=stats.messages)
         self.messages += 1
         self.bytes += len(data)
+        before = self._file.tell()
+        self._writer.add_message(channel_id, log_time, data, publish_time, sequence=stats.messages)
+        if self._file.tell() != before:   # the writer closed a full chunk, this message included
+            self.durable_messages = self.messages
+            self._unflushed_since = None
+            return
         if self._unflushed_since is None:
             self._unflushed_since = time.monotonic()
 
@@ -151,8 +196,25 @@ class McapRecording:
 
     def flush(self) -> None:
         """Write the chunk in progress now (a SIGKILL after this loses nothing written so far)."""
+        if self.closed is not None:
+            return
         self._writer.flush()
         self._unflushed_since = None
+        self.durable_messages = self.messages
+
+    def channel_topic(self, channel_id: int) -> str:
+        return self._by_channel[channel_id].topic
+
+    def abandon(self) -> None:
+        """Stop writing after an I/O error: close the file as it is (no summary; a non-seeking
+        reader reads every complete chunk). Later writes and close() do nothing."""
+        self._file.close(keep_provisional_footer=True)
+        if self.closed is None:
+            self.closed = RecordingSummary(
+                path=str(self.path), messages=self.messages, bytes_written=self.bytes,
+                file_size=self.path.stat().st_size if self.path.exists() else 0,
+                wall_duration=time.monotonic() - self._opened, topics=tuple(self.topics.values()),
+                success=False, message='abandoned after a write error')
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """An MCAP Metadata record (written with the file's end, indexed in its summary)."""
