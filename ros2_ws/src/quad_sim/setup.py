@@ -25,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'plant = quad_sim.plant_node:main',
+            'world = quad_sim.world_node:main',
         ],
     },
 )

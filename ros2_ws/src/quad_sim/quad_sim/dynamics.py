@@ -373,13 +373,29 @@ class Simulator:
         self.reset()
 
     # --- state ------------------------------------------------------------------------------
-    def reset(self, state: QuadState | None = None, clear_injected: bool = False) -> None:
+    def reset(self, state: QuadState | None = None, clear_injected: bool = False,
+              keep_time: bool = False) -> None:
         """Restart at ``state`` (default: the constructor's initial state) at time 0.
 
         Clears the crash flag. Pulses added with ``add_pulse`` are kept unless
-        ``clear_injected`` (they fire again at their simulated times).
+        ``clear_injected`` (they fire again at their simulated times). ``keep_time``: the
+        simulated time runs on instead (a vehicle re-placed in a world whose clock it shares
+        with others); the pulses then act at their times on that clock.
         """
-        state = self._initial_state if state is None else state
+        x = self.checked_state(self._initial_state if state is None else state)
+        self._s = tuple(float(v) for v in x)
+        if not keep_time:
+            self._steps = 0
+        self._crashed = False
+        self._crash_reason = ""
+        self._on_ground = self.config.ground and x[2] == 0.0
+        if clear_injected:
+            self.injected.clear()
+
+    def checked_state(self, state: QuadState) -> np.ndarray:
+        """``state`` as the (17,) vector ``reset`` starts from (quaternion normalised);
+        ValueError if it cannot start a run (non-finite, zero quaternion, negative rotor
+        speeds, below the ground plane)."""
         x = state.as_vector()
         if not np.all(np.isfinite(x)):
             raise ValueError("reset: state must be finite")
@@ -390,13 +406,7 @@ class Simulator:
         if self.config.ground and x[2] < 0.0:
             raise ValueError(f"reset: position z = {x[2]} m is below the ground plane z = 0")
         x[6:10] /= np.linalg.norm(x[6:10])
-        self._s = tuple(float(v) for v in x)
-        self._steps = 0
-        self._crashed = False
-        self._crash_reason = ""
-        self._on_ground = self.config.ground and x[2] == 0.0
-        if clear_injected:
-            self.injected.clear()
+        return x
 
     @property
     def time(self) -> float:

@@ -16,6 +16,12 @@ Services: ``reset`` (quad_msgs/ResetSim), ``inject_disturbance`` (quad_msgs/Inje
 ``start`` (std_srvs/Trigger: begins the run when ``autostart`` is false, so an orchestrator can
 first connect a recorder to every topic).
 
+One implementation for one vehicle and for many: a ``PlantNode`` is one vehicle, and a
+``World`` steps its vehicles on one clock (``quad_sim.lockstep``). ``ros2 run quad_sim plant``
+is a world of one vehicle in the node's own namespace whose node also holds the world's clock
+(``/clock``, ``start``, the clock parameters); ``ros2 run quad_sim world`` (world_node) hosts
+several vehicles, ``/<name>/plant`` each, under a ``/world`` node that holds the clock.
+
 Lockstep (default, the PX4 SITL scheme): odometry for step k carries the stamp k*T (T = 1 /
 control_rate_hz); the plant advances one period only when a command for step k arrives (its
 ``header.stamp`` equal to that odometry's and ``step == k``), so trajectories are bit-identical
@@ -42,7 +48,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
@@ -63,13 +69,35 @@ from tf2_msgs.msg import TFMessage
 
 from .disturbance import DisturbanceSchedule, Pulse, PulseLimits, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
+from .lockstep import Verdict, WorldClock
 from .state import QuadState, WrenchCommand, rotate_inverse
 from .vehicle import hover_rotor_speed, load_vehicle, rotor_positions, torque_authority
 
 
 @dataclass(frozen=True)
-class PlantParameters:
-    """The plant node's parameters (``ros2 param describe /plant <name>``)."""
+class ClockParameters:
+    """The world's clock, one for all its vehicles: on ``/plant`` for a lone plant, on ``/world``
+    for a world of several (``ros2 param describe /world control_rate_hz``)."""
+
+    control_rate_hz: float = setting(250.0, 'command period: one lockstep step', 'Hz', ge=1.0, le=5000.0,
+                                     change=READ_ONLY)
+    lockstep: bool = setting(True, 'true: advance one step per command (deterministic); false: free-run',
+                             change=READ_ONLY)
+    real_time_factor: float = setting(1.0, 'free-running speed, simulated s per wall s', ge=0.01, le=100.0)
+    resend_period: float = setting(0.5, 'wall time between re-sends of the pending odometry while waiting',
+                                   's', ge=0.05, le=10.0)
+    autostart: bool = setting(True, 'publish and step at once; false: wait for the start service',
+                              change=READ_ONLY)
+    stop_time: float = setting(0.0, 'stop stepping at this simulated time (0: run forever)', 's',
+                               ge=0.0, le=1e7)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class VehicleParameters:
+    """One vehicle's parameters (``ros2 param describe /uav1/plant mass_scale``)."""
 
     vehicle_file: str = setting('', 'vehicle YAML (quad_sim.vehicle format); empty = the packaged default',
                                 change=READ_ONLY)
@@ -79,13 +107,6 @@ class PlantParameters:
                                    change=READ_ONLY)
     physics_rate_hz: float = setting(1000.0, 'fixed RK4 integration rate (a multiple of control_rate_hz)',
                                      'Hz', ge=50.0, le=20000.0, change=READ_ONLY)
-    control_rate_hz: float = setting(250.0, 'command period: one lockstep step', 'Hz', ge=1.0, le=5000.0,
-                                     change=READ_ONLY)
-    lockstep: bool = setting(True, 'true: advance one step per command (deterministic); false: free-run',
-                             change=READ_ONLY)
-    real_time_factor: float = setting(1.0, 'free-running speed, simulated s per wall s', ge=0.01, le=100.0)
-    resend_period: float = setting(0.5, 'wall time between re-sends of the pending odometry while waiting',
-                                   's', ge=0.05, le=10.0)
     disturbance_file: str = setting('', "pulse schedule YAML; 'paper' = the packaged paper scenario; empty = "
                                     'none; a change replaces the schedule at once (its times are simulated '
                                     'time since the last reset)')
@@ -98,10 +119,6 @@ class PlantParameters:
     small_angle: bool = setting(False, "use the paper's small-angle attitude kinematics (eq. 15)",
                                 change=READ_ONLY)
     motor_lag: bool = setting(True, 'first-order rotor speed lag', change=READ_ONLY)
-    autostart: bool = setting(True, 'publish and step at once; false: wait for the start service',
-                              change=READ_ONLY)
-    stop_time: float = setting(0.0, 'stop stepping at this simulated time (0: run forever)', 's',
-                               ge=0.0, le=1e7)
     pose_rate_hz: float = setting(50.0, 'PoseStamped on pose, per s of simulated time (0 disables)', 'Hz',
                                   ge=0.0, le=5000.0)
     status_rate_hz: float = setting(10.0, 'SimStatus on status, per s of simulated time', 'Hz',
@@ -111,13 +128,33 @@ class PlantParameters:
 
     def __post_init__(self) -> None:
         check_settings(self)
-        per_step = self.physics_rate_hz / self.control_rate_hz
-        if abs(per_step - round(per_step)) > 1e-9:
-            raise ValueError(f'physics_rate_hz = {self.physics_rate_hz!r} must be a whole multiple of '
-                             f'control_rate_hz = {self.control_rate_hz!r}')
+
+
+@dataclass(frozen=True)
+class PlantParameters(VehicleParameters, ClockParameters):
+    """The lone plant's parameters: its vehicle's and its world's clock (``ros2 param describe
+    /plant <name>``)."""
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+        check_rates(self.physics_rate_hz, self.control_rate_hz)
+
+
+def check_rates(physics_rate_hz: float, control_rate_hz: float) -> None:
+    """ValueError unless a control period is a whole number of physics steps."""
+    per_step = physics_rate_hz / control_rate_hz
+    if abs(per_step - round(per_step)) > 1e-9:
+        raise ValueError(f'physics_rate_hz = {physics_rate_hz!r} must be a whole multiple of '
+                         f'control_rate_hz = {control_rate_hz!r}')
+
+
+#: Fields of the clock: on the node that holds the world's clock, applied by the World.
+CLOCK_FIELDS = frozenset(f.name for f in fields(ClockParameters))
 
 
 GROUPS = {'': PlantParameters, 'disturbance_limits': PulseLimits}
+#: A vehicle of a world of several: its clock is the world node's.
+VEHICLE_GROUPS = {'': VehicleParameters, 'disturbance_limits': PulseLimits}
 
 
 def load_disturbances(source: str) -> DisturbanceSchedule:
@@ -130,13 +167,25 @@ def load_disturbances(source: str) -> DisturbanceSchedule:
 
 
 class PlantNode(Node):
-    def __init__(self, **kwargs):
+    """One vehicle: its simulator, its topics and services, the commands it reads.
+
+    Alone (``clock=None``, ``ros2 run quad_sim plant``) it declares the clock parameters too and
+    ``make_plant`` gives it a World of its own; in a world of several, ``clock`` is the world
+    node's ClockParameters and the node is ``/<name>/plant``. Stepping is the World's: the node
+    hands it each command it accepts and integrates and publishes when the World says.
+    """
+
+    def __init__(self, clock: ClockParameters | None = None, **kwargs):
         super().__init__('plant', **kwargs)
+        self.alone = clock is None
         self._loaded = {}     # disturbance_file -> schedule, loaded by validation
-        self.params = LiveParameters(self, GROUPS, validate=self._validate, apply=self._apply)
+        self._shared_clock = clock
+        self.params = LiveParameters(self, GROUPS if self.alone else VEHICLE_GROUPS,
+                                     validate=self._validate, apply=self._apply)
         p = self.params['']
-        self.lockstep = p.lockstep
-        self.period_ns = round(1e9 / p.control_rate_hz)
+        self.clock_settings = p if self.alone else clock
+        self.lockstep = self.clock_settings.lockstep
+        self.period_ns = round(1e9 / self.clock_settings.control_rate_hz)
         self.period = self.period_ns * 1e-9
         schedule = self._loaded[p.disturbance_file]
         try:
@@ -151,9 +200,10 @@ class PlantNode(Node):
         self.vehicle = vehicle
         self.authority = torque_authority(vehicle)
         self.frame_prefix = frame_prefix(self.get_namespace())
+        self.world: World | None = None   # set by World.__init__
+        self.index = 0                    # this vehicle's place in its world
 
         self.odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
-        self.clock_pub = self.create_publisher(Clock, '/clock', STREAM_QOS)
         self.dist_pub = self.create_publisher(WrenchStamped, 'disturbance', STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, 'pose', STREAM_QOS)
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
@@ -164,34 +214,27 @@ class PlantNode(Node):
         self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, LOCKSTEP_QOS, raw=True)
         self.create_service(ResetSim, 'reset', self._on_reset)
         self.create_service(InjectDisturbance, 'inject_disturbance', self._on_inject)
-        self.create_service(Trigger, 'start', self._on_start)
-        self.started = p.autostart
         self._set_rates(p)
         self.rejected = 0
         self.stale = 0
         self.saturated = 0
-        self._steps_before_reset = -1   # the last step of the run before the latest reset
         self._warn = ThrottledWarning(self.get_logger())
-        self._rtf_mark = (time.monotonic(), 0)
-        self.rtf = 0.0
+        self._said_waiting = False
+        self._replacement = None   # (state, clear_injected): a reset applied at the next step
         self._reset_loop()
-
-        self._timer = None
-        if p.lockstep:
-            self._said_waiting = False
-        self._start_timer(p)
+        c = self.clock_settings
         self.get_logger().info(
-            f"plant ready: {'lockstep' if p.lockstep else 'free-running x%.2f' % p.real_time_factor}, "
-            f"control {p.control_rate_hz:g} Hz, physics {p.physics_rate_hz:g} Hz, "
+            f"plant ready: {'lockstep' if c.lockstep else 'free-running x%.2f' % c.real_time_factor}, "
+            f"control {c.control_rate_hz:g} Hz, physics {p.physics_rate_hz:g} Hz, "
             f"mass {vehicle.true_mass:.3f} kg (scale {vehicle.mass_scale:g}), "
             f"{len(schedule)} scheduled pulse(s), frames world -> {self.frame_prefix}base_link"
-            + ('' if self.started else "; waiting for the 'start' service"))
+            + ('' if c.autostart else "; waiting for the 'start' service"))
         self.tf_static_pub.publish(self._static_transforms())
-        if self.started:
-            self._publish_step()
 
     # --- parameters -----------------------------------------------------------------------
     def _validate(self, configs) -> None:
+        if not self.alone:
+            check_rates(configs[''].physics_rate_hz, self._shared_clock.control_rate_hz)
         source = configs[''].disturbance_file
         if source not in self._loaded:
             try:
@@ -208,24 +251,16 @@ class PlantNode(Node):
             self.sim.disturbances = self._loaded[p.disturbance_file]
             self.get_logger().info(f'disturbance schedule {p.disturbance_file or "(none)"}: '
                                    f'{len(self.sim.disturbances)} pulse(s)')
-        if fields & {'pose_rate_hz', 'status_rate_hz', 'tf_rate_hz', 'stop_time'}:
+        if fields & {'pose_rate_hz', 'status_rate_hz', 'tf_rate_hz'}:
             self._set_rates(p)
-        if fields & {'real_time_factor', 'resend_period'}:
-            self._start_timer(p)
+        if self.alone and fields & CLOCK_FIELDS:
+            self.clock_settings = p
+            self.world.apply_clock(p, fields & CLOCK_FIELDS)
 
-    def _set_rates(self, p: PlantParameters) -> None:
-        self.stop_step = round(p.stop_time / self.period) if p.stop_time > 0.0 else None
+    def _set_rates(self, p: VehicleParameters) -> None:
         self.pose_every = self._decimation(p.pose_rate_hz)
         self.status_every = max(1, self._decimation(p.status_rate_hz))
         self.tf_every = self._decimation(p.tf_rate_hz)
-
-    def _start_timer(self, p: PlantParameters) -> None:
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-        if p.lockstep:
-            self._timer = self.create_timer(p.resend_period, self._resend_pending)
-        else:
-            self._timer = self.create_timer(self.period / p.real_time_factor, self._free_run_tick)
 
     # --- set-up helpers -------------------------------------------------------------------
     @staticmethod
@@ -237,20 +272,21 @@ class PlantNode(Node):
         return QuadState.at_rest(position, yaw, rotors)
 
     def _decimation(self, rate_hz: float) -> int:
-        return 0 if rate_hz <= 0.0 else max(1, round(self.params[''].control_rate_hz / rate_hz))
+        return 0 if rate_hz <= 0.0 else max(1, round(self.clock_settings.control_rate_hz / rate_hz))
 
     def _reset_loop(self) -> None:
-        self.step = 0
         self._crash_logged = False
         self.command = WrenchCommand(self.vehicle.hover_thrust if self.sim.state.position[2] > 0 else 0.0)
 
-    # --- stepping -------------------------------------------------------------------------
+    # --- commands -------------------------------------------------------------------------
     @property
-    def finished(self) -> bool:
-        return self.stop_step is not None and self.step >= self.stop_step
+    def step(self) -> int:
+        """The world's pending step (the clock is shared)."""
+        return self.world.clock.step
 
     def _on_command(self, data: bytes) -> None:
-        if not self.started or self.finished:
+        world = self.world
+        if not world.started or world.finished:
             return
         try:
             sec, nanosec, step, thrust, tx, ty, tz = read_raw(data, read_thrust_torque, ThrustTorque,
@@ -258,21 +294,11 @@ class PlantNode(Node):
         except MalformedMessage as exc:
             self._reject(f'unreadable command ({len(data)} B, {exc})', exc.kind)
             return
-        stamp_ns = sec * 1_000_000_000 + nanosec
-        if self.lockstep and (step != self.step or stamp_ns != self.step * self.period_ns):
-            if stamp_ns != step * self.period_ns:
-                self._reject(f'command for step {step} is stamped {stamp_ns * 1e-9:.4f} s, not step x '
-                             f'{self.period:g} s: are plant and controller on the same control_rate_hz?',
-                             'rate')
-            elif step <= self._steps_before_reset and step > self.step:
-                # The answer to odometry published before the latest reset, still in flight.
-                self.stale += 1
-                self.get_logger().debug(f'stale command for step {step} from before the reset ignored')
-            elif step > self.step:
-                self._reject(f'command for step {step} ahead of the pending step {self.step}', 'future')
-            else:
-                self.stale += 1   # a second answer to a step already taken (re-sent odometry)
-            return
+        if self.lockstep:
+            verdict = world.clock.classify(self.index, step, sec * 1_000_000_000 + nanosec)
+            if verdict is not Verdict.ACCEPT:
+                self._refuse(verdict, step, sec * 1_000_000_000 + nanosec)
+                return
         isfinite = math.isfinite
         if isfinite(thrust) and isfinite(tx) and isfinite(ty) and isfinite(tz):
             self.command = WrenchCommand(thrust, (tx, ty, tz))
@@ -280,44 +306,58 @@ class PlantNode(Node):
             self._reject(f'non-finite command {(thrust, tx, ty, tz)} for step {step}; '
                          'holding the previous command', 'non-finite')
         if self.lockstep:
-            self._advance()
+            world.command_arrived(self.index)
+
+    def _refuse(self, verdict: Verdict, step: int, stamp_ns: int) -> None:
+        """Count a lockstep command that does not answer the pending step."""
+        if verdict is Verdict.BAD_STAMP:
+            self._reject(f'command for step {step} is stamped {stamp_ns * 1e-9:.4f} s, not step x '
+                         f'{self.period:g} s: are plant and controller on the same control_rate_hz?', 'rate')
+        elif verdict is Verdict.BEFORE_RESET:
+            # The answer to odometry published before the latest reset, still in flight.
+            self.stale += 1
+            self.get_logger().debug(f'stale command for step {step} from before the reset ignored')
+        elif verdict is Verdict.AHEAD:
+            self._reject(f'command for step {step} ahead of the pending step {self.step}', 'future')
+        elif verdict is not Verdict.IGNORED:
+            self.stale += 1   # a second answer to a step (re-sent odometry), or to one already taken
 
     def _reject(self, why: str, kind: str) -> None:
         """Count a rejected command; log it at most every 2 s per kind of reason."""
         self.rejected += 1
         self._warn(kind, f'rejected command ({self.rejected} so far): {why}')
 
-    def _advance(self) -> None:
-        quaternion = self._quaternion  # attitude at the start of the step
+    # --- stepping (called by the World) ---------------------------------------------------
+    def integrate(self):
+        """Integrate one period with the held command; a pending re-placement lands after it."""
+        self._step_quaternion = self._quaternion  # attitude at the start of the step
         info = self.sim.step(self.command, self.period)
-        self.step += 1
-        # The lockstep's critical path ends with this publish: the controller computes its
-        # answer while we publish the telemetry below, on the other core.
-        self._publish_odom()
-        self._publish_disturbance(info, quaternion)
+        if self._replacement is not None:
+            state, clear = self._replacement
+            self._replacement = None
+            self.sim.reset(state, clear_injected=clear, keep_time=True)
+            self._reset_loop()
+        return info
+
+    def publish_results(self, info) -> None:
+        """What follows the step's odometry: the disturbance, telemetry, counts, the crash log."""
+        self._publish_disturbance(info, self._step_quaternion)
         self._publish_telemetry()
         if info.saturated:
             self.saturated += 1
-        if info.crashed and not self._crash_logged:
+        if self.sim.crashed and not self._crash_logged:
             self._crash_logged = True
-            self.get_logger().error(f'vehicle crashed at t = {info.time:.3f} s: {info.crash_reason}')
-        if self.finished:
-            self._publish_status(waiting=False)
-            self.get_logger().info(f'stop_time reached at step {self.step} ({self.step * self.period:.3f} s)')
+            self.get_logger().error(f'vehicle crashed at t = {info.time:.3f} s: {self.sim.crash_reason}'
+                                    + ('' if len(self.world.vehicles) == 1 else
+                                       '; the world no longer waits for its commands'))
 
-    def _free_run_tick(self) -> None:
-        if self.started and not self.finished:
-            self._advance()
-
-    def _resend_pending(self) -> None:
-        if not self.started or self.finished:
-            self._publish_status(waiting=False)
-            return
+    def resend_pending(self, resend_period: float) -> None:
+        """While the world waits for this vehicle's command: re-send the pending odometry."""
         if self.step == 0 and not self._said_waiting:
             self._said_waiting = True
             self.get_logger().info("lockstep: waiting for the first command on 'cmd' (publishing odometry "
-                                   f'for step 0 every {self.params[""].resend_period:g} s until it comes)')
-        if time.monotonic() - self._last_publish_wall >= self.params[''].resend_period:
+                                   f'for step 0 every {resend_period:g} s until it comes)')
+        if time.monotonic() - self._last_publish_wall >= resend_period:
             self.odom_pub.publish(self._odom)
             self._publish_status(waiting=True)
 
@@ -329,7 +369,6 @@ class PlantNode(Node):
         self._odom = Odometry()
         self._odom.header.frame_id = 'world'
         self._odom.child_frame_id = body
-        self._clock_msg = Clock()
         self._wrench = WrenchStamped()
         self._wrench.header.frame_id = body
         self._pose = PoseStamped()
@@ -352,19 +391,11 @@ class PlantNode(Node):
             transforms.append(t)
         return TFMessage(transforms=transforms)
 
-    def _stamp(self) -> Time:
-        ns = self.step * self.period_ns
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-    def _publish_step(self) -> None:
-        self._publish_odom()
-        self._publish_telemetry()
-
-    def _publish_odom(self) -> None:
+    def publish_odom(self) -> None:
         px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = self.sim.state_tuple()[:13]
         self._quaternion = (qx, qy, qz, qw)
         odom = self._odom
-        odom.header.stamp = self._stamp_msg = self._stamp()
+        odom.header.stamp = self._stamp_msg = self.world.stamp()
         pose = odom.pose.pose
         pos, q = pose.position, pose.orientation
         pos.x, pos.y, pos.z = px, py, pz
@@ -376,10 +407,8 @@ class PlantNode(Node):
         self._last_publish_wall = time.monotonic()
 
     def _publish_telemetry(self) -> None:
-        """/clock every step, pose and status decimated, all stamped like the odometry."""
+        """Pose and status decimated, stamped like the odometry (the World publishes /clock)."""
         stamp = self._stamp_msg
-        self._clock_msg.clock = stamp
-        self.clock_pub.publish(self._clock_msg)
         if self.pose_every and self.step % self.pose_every == 0:
             self._pose.header.stamp = stamp
             self._pose.pose = self._odom.pose.pose
@@ -411,20 +440,18 @@ class PlantNode(Node):
         self.dist_pub.publish(wrench)
 
     def _publish_status(self, waiting: bool) -> None:
-        now = time.monotonic()
-        mark_wall, mark_step = self._rtf_mark
-        if self.step > mark_step and now > mark_wall:
-            self.rtf = (self.step - mark_step) * self.period / (now - mark_wall)
-            self._rtf_mark = (now, self.step)
+        world = self.world
         status = SimStatus()
-        status.header.stamp = self._stamp()
+        status.header.stamp = world.stamp()
         status.header.frame_id = 'world'
         status.step = self.step
         status.sim_time = self.step * self.period
         status.lockstep = self.lockstep
-        status.waiting_for_command = waiting and self.started and not self.finished
-        status.started = self.started
-        status.finished = self.finished
+        status.waiting_for_command = (waiting and world.started and not world.finished
+                                      and world.clock.waited_for(self.index)
+                                      and not world.clock.has_command(self.index))
+        status.started = world.started
+        status.finished = world.finished
         status.crashed = self.sim.crashed
         status.crash_reason = self.sim.crash_reason
         status.rejected_commands = self.rejected
@@ -432,37 +459,35 @@ class PlantNode(Node):
         status.saturated_commands = self.saturated
         status.odom_subscribers = self.odom_pub.get_subscription_count()
         status.cmd_publishers = self.cmd_sub.get_publisher_count()
-        status.real_time_factor = float(self.rtf)
+        status.real_time_factor = float(world.real_time_factor())
         self.status_pub.publish(status)
 
     # --- services -------------------------------------------------------------------------
     def _on_reset(self, request: ResetSim.Request, response: ResetSim.Response):
         position = [request.position.x, request.position.y, request.position.z]
+        world = self.world
         try:
             if not all(math.isfinite(v) for v in (*position, request.yaw)):
                 raise ValueError('position and yaw must be finite')
             state = self._initial_state(self.vehicle, position, request.yaw, self.params[''].start_in_hover)
-            self.sim.reset(state, clear_injected=request.clear_disturbances)
+            if len(world.vehicles) == 1:
+                self.sim.reset(state, clear_injected=request.clear_disturbances)
+            else:
+                self.sim.checked_state(state)
         except ValueError as exc:
             response.success, response.message = False, f'reset refused: {exc}'
             return response
-        self._steps_before_reset = max(self._steps_before_reset, self.step)
-        self._reset_loop()
-        self._rtf_mark = (time.monotonic(), 0)
-        self._publish_step()
         response.success = True
-        response.message = f'reset to {position} m, yaw {request.yaw:.3f} rad at step 0'
-        self.get_logger().info(response.message)
-        return response
-
-    def _on_start(self, request: Trigger.Request, response: Trigger.Response):
-        if self.started:
-            response.success, response.message = True, 'already started'
-            return response
-        self.started = True
-        self._rtf_mark = (time.monotonic(), self.step)
-        self._publish_step()
-        response.success, response.message = True, f'started at step {self.step}'
+        if len(world.vehicles) == 1:
+            # Alone in its world, the vehicle takes the clock back to step 0 with it.
+            self._reset_loop()
+            world.rewind()
+            response.message = f'reset to {position} m, yaw {request.yaw:.3f} rad at step 0'
+        else:
+            # The others' time cannot go back: re-placed at the next step, on the running clock.
+            self._replacement = (state, request.clear_disturbances)
+            response.message = (f'reset to {position} m, yaw {request.yaw:.3f} rad from step {self.step + 1} '
+                                f'(the clock runs on: {len(world.vehicles)} vehicles share it)')
         self.get_logger().info(response.message)
         return response
 
@@ -495,6 +520,146 @@ class PlantNode(Node):
         return response
 
 
+class World:
+    """Vehicles on one simulated clock, stepped in lockstep (``quad_sim.lockstep``).
+
+    ``host`` is the node that publishes ``/clock`` and offers ``start``: the lone plant node
+    itself, or the world node. Step k completes when every vehicle the clock waits for has its
+    command for step k; then every vehicle is integrated (in list order), the clock moves on,
+    every odometry of step k + 1 goes out first (the lockstep's critical path: the controllers
+    compute while the rest is published), then ``/clock``, then each vehicle's disturbance and
+    telemetry. Free-running, a wall timer completes the steps with the held commands.
+    """
+
+    def __init__(self, host: Node, clock: ClockParameters, vehicles: list[PlantNode]):
+        self.host = host
+        self.vehicles = list(vehicles)
+        self.lockstep = clock.lockstep
+        self.period_ns = round(1e9 / clock.control_rate_hz)
+        self.period = self.period_ns * 1e-9
+        self.clock = WorldClock(len(self.vehicles), self.period_ns)
+        for index, vehicle in enumerate(self.vehicles):
+            vehicle.world, vehicle.index = self, index
+        self.clock_pub = host.create_publisher(Clock, '/clock', STREAM_QOS)
+        self._clock_msg = Clock()
+        host.create_service(Trigger, 'start', self._on_start)
+        self.started = clock.autostart
+        self._settings = clock
+        self._set_stop(clock)
+        self._rtf_mark = (time.monotonic(), 0)
+        self.rtf = 0.0
+        self._timer = None
+        self._start_timer(clock)
+        if self.started:
+            self.publish_step()
+
+    # --- clock ----------------------------------------------------------------------------
+    @property
+    def step(self) -> int:
+        return self.clock.step
+
+    @property
+    def finished(self) -> bool:
+        return self.stop_step is not None and self.clock.step >= self.stop_step
+
+    def stamp(self) -> Time:
+        ns = self.clock.step * self.period_ns
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def real_time_factor(self) -> float:
+        """Simulated s per wall s since the last call that saw a new step."""
+        now = time.monotonic()
+        mark_wall, mark_step = self._rtf_mark
+        if self.clock.step > mark_step and now > mark_wall:
+            self.rtf = (self.clock.step - mark_step) * self.period / (now - mark_wall)
+            self._rtf_mark = (now, self.clock.step)
+        return self.rtf
+
+    def apply_clock(self, clock: ClockParameters, fields: set[str]) -> None:
+        """Live clock parameters changed (stop_time, real_time_factor, resend_period)."""
+        self._settings = clock
+        if 'stop_time' in fields:
+            self._set_stop(clock)
+        if fields & {'real_time_factor', 'resend_period'}:
+            self._start_timer(clock)
+
+    def _set_stop(self, clock: ClockParameters) -> None:
+        self.stop_step = round(clock.stop_time / self.period) if clock.stop_time > 0.0 else None
+
+    def _start_timer(self, clock: ClockParameters) -> None:
+        if self._timer is not None:
+            self.host.destroy_timer(self._timer)
+        if clock.lockstep:
+            self._timer = self.host.create_timer(clock.resend_period, self._resend_pending)
+        else:
+            self._timer = self.host.create_timer(self.period / clock.real_time_factor, self._free_run_tick)
+
+    # --- stepping -------------------------------------------------------------------------
+    def command_arrived(self, index: int) -> None:
+        """A vehicle accepted its command for the pending step; complete the step if it was the last."""
+        if self.clock.arrive(index):
+            self._advance()
+
+    def _advance(self) -> None:
+        infos = [vehicle.integrate() for vehicle in self.vehicles]
+        self.clock.advance()
+        # The lockstep's critical path ends with these publishes: the controllers compute their
+        # answers while the telemetry below goes out, on the other core.
+        for vehicle in self.vehicles:
+            vehicle.publish_odom()
+        self._publish_clock()
+        for vehicle, info in zip(self.vehicles, infos):
+            vehicle.publish_results(info)
+            self.clock.set_crashed(vehicle.index, vehicle.sim.crashed)
+        if self.finished:
+            for vehicle in self.vehicles:
+                vehicle._publish_status(waiting=False)
+            self.host.get_logger().info(f'stop_time reached at step {self.step} ({self.step * self.period:.3f} s)')
+
+    def _publish_clock(self) -> None:
+        self._clock_msg.clock = self.stamp()
+        self.clock_pub.publish(self._clock_msg)
+
+    def publish_step(self) -> None:
+        """Every vehicle's odometry and telemetry for the pending step, and the clock."""
+        for vehicle in self.vehicles:
+            vehicle.publish_odom()
+        self._publish_clock()
+        for vehicle in self.vehicles:
+            vehicle._publish_telemetry()
+
+    def _free_run_tick(self) -> None:
+        if self.started and not self.finished:
+            self._advance()
+
+    def _resend_pending(self) -> None:
+        if not self.started or self.finished:
+            for vehicle in self.vehicles:
+                vehicle._publish_status(waiting=False)
+            return
+        for index in self.clock.missing():
+            self.vehicles[index].resend_pending(self._settings.resend_period)
+
+    def rewind(self) -> None:
+        """Back to step 0 with the world's only vehicle (its reset)."""
+        self.clock.rewind()
+        for vehicle in self.vehicles:
+            self.clock.set_crashed(vehicle.index, vehicle.sim.crashed)
+        self._rtf_mark = (time.monotonic(), 0)
+        self.publish_step()
+
+    def _on_start(self, request: Trigger.Request, response: Trigger.Response):
+        if self.started:
+            response.success, response.message = True, 'already started'
+            return response
+        self.started = True
+        self._rtf_mark = (time.monotonic(), self.step)
+        self.publish_step()
+        response.success, response.message = True, f'started at step {self.step}'
+        self.host.get_logger().info(response.message)
+        return response
+
+
 def _vec(v) -> tuple[float, float, float]:
     return (v.x, v.y, v.z)
 
@@ -504,13 +669,22 @@ def _command_fields(msg: ThrustTorque) -> tuple:
             msg.torque.x, msg.torque.y, msg.torque.z)
 
 
-def _executor(node: PlantNode):
-    # In lockstep the command subscription is the loop; free-running, the step timer is.
-    return HotPathExecutor(node.cmd_sub) if node.lockstep else SingleThreadedExecutor()
+def make_plant() -> PlantNode:
+    """The lone plant: one vehicle in the node's namespace, in a world whose clock it holds."""
+    node = PlantNode()
+    World(node, node.params[''], [node])
+    return node
+
+
+def hot_path_executor(world: World):
+    # In lockstep the command subscriptions are the loop; free-running, the step timer is.
+    if world.lockstep:
+        return HotPathExecutor([vehicle.cmd_sub for vehicle in world.vehicles])
+    return SingleThreadedExecutor()
 
 
 def main(args=None):
-    run_node(PlantNode, 'plant', args, executor_factory=_executor)
+    run_node(make_plant, 'plant', args, executor_factory=lambda node: hot_path_executor(node.world))
 
 
 if __name__ == '__main__':

@@ -15,7 +15,9 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     """Create the node with `factory()` and spin it until Ctrl-C / shutdown.
 
     A ParameterError while creating it logs ``invalid configuration: ...`` and exits with 2.
-    `executor_factory(node)` builds the executor (default: rclpy's single-threaded one).
+    `executor_factory(node)` builds the executor (default: rclpy's single-threaded one). A node
+    that hosts others in its process (the world node and its vehicles) lists them in
+    ``node.hosted_nodes``: the executor spins them too, and they are destroyed with it.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -25,7 +27,8 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     try:
         node = factory()
         executor = executor_factory(node) if executor_factory else SingleThreadedExecutor()
-        executor.add_node(node)
+        for each in (node, *getattr(node, 'hosted_nodes', ())):
+            executor.add_node(each)
         executor.spin()
     except ParameterError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
@@ -34,7 +37,8 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
         pass
     finally:
         if node is not None:
-            node.destroy_node()
+            for each in (*getattr(node, 'hosted_nodes', ()), node):
+                each.destroy_node()
         rclpy.try_shutdown()
 
 
