@@ -34,17 +34,38 @@ for every segment and obstacle, excess angle in rad, excess distance over
 ``D``), so the optimiser still has a gradient towards feasibility, and ``P`` is
 ten times an upper bound of every feasible cost, so every infeasible path costs
 more than every feasible one.
+
+Two backends compute the same numbers (``PathCost(problem, backend=...)``):
+
+* ``"compiled"`` (the default): one numba-compiled call per swarm.  Each
+  decision vector is decoded and scored in scalar loops -- bounding-box
+  pruning per (segment, obstacle) pair, the exact distance only for the pairs
+  it keeps -- with the same IEEE operations in the same order as the numpy
+  code, sums included (numpy's pairwise summation is replicated).  The only
+  differences left are the last bit of ``arctan2`` and ``exp`` where numpy
+  uses its own SIMD versions instead of the C library's: relative differences
+  of about 1e-16 in the violation of infeasible paths and on terrain maps.
+* ``"numpy"``: the vectorised reference, array operations over the whole
+  batch, kept so that tests and ``bench/bench_planner.py`` compare the two in
+  one process.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from .encoding import SphericalEncoding, wrap_angle
-from .problem import ObstacleCores, PlanningProblem
+from .encoding import SphericalEncoding, decode_into, wrap_angle
+from .problem import _PRUNE_SLACK, ObstacleCores, PlanningProblem
 
-__all__ = ["PathCost", "CostTerms", "evaluate_polylines"]
+__all__ = ["PathCost", "CostTerms", "evaluate_polylines", "nearest_chord_obstacle", "BACKENDS", "DEFAULT_BACKEND",
+           "warm_up"]
+
+#: Cost backends (see the module docstring); both give the same costs.
+BACKENDS = ("compiled", "numpy")
+DEFAULT_BACKEND = "compiled"
 
 
 @dataclass
@@ -78,6 +99,442 @@ def _threat(clearance: np.ndarray, margin: float) -> np.ndarray:
     return inside**2
 
 
+# ---------------------------------------------------------------------------
+# Compiled backend.  Scalar loops, numba without fast-math: every value below is
+# the same IEEE arithmetic as the numpy reference in PathCost._numpy_terms, in
+# the same order (NUMBA_DISABLE_JIT=1 runs this very code as Python).
+# ---------------------------------------------------------------------------
+
+# Slots of the parameter vector the kernels take (one float array, built once per PathCost).
+(_P_DISTANCE, _P_MARGIN, _P_REACH, _P_WEIGHT_LENGTH, _P_WEIGHT_THREAT, _P_PENALTY, _P_MAX_CLIMB,
+ _P_MAX_TURN, _P_TAN_CLIMB, _P_COS_TURN, _P_HAS_TERRAIN, _P_TERRAIN_SCALE, _P_X_LO, _P_Y_LO, _P_Z_LO, _P_X_HI,
+ _P_Y_HI, _P_Z_HI) = range(18)
+_N_PARAMS = 18
+# Rows of the obstacle table: core axis, core bottom and top, radius, and the
+# bounding box grown by radius + threat reach (+ the pruning slack).
+_CX, _CY, _Z0, _Z1, _RADIUS, _BOX_X_LO, _BOX_X_HI, _BOX_Y_LO, _BOX_Y_HI, _BOX_Z_LO, _BOX_Z_HI, _HALF_WIDTH_SQ = range(12)
+# Columns of the terms table.
+_T_LENGTH, _T_THREAT, _T_VIOLATION, _T_MIN_CLEARANCE, _T_COST = range(5)
+
+
+@njit(cache=True)
+def _pairwise_leaf(a, lo, n):
+    """numpy's pairwise_sum for ``n <= 128``: sequential below 8, else 8 interleaved accumulators."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        j = lo + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise_split(n):
+    half = n // 2
+    return half - half % 8
+
+
+@njit(cache=True)
+def _pairwise_sum(a, n):
+    """``np.add.reduce(a[:n])`` bit for bit: numpy's pairwise summation.
+
+    Above 128 elements numpy recurses on the two halves (the first a multiple of 8
+    long) and adds their sums.  Recursion is done here with an explicit stack
+    because numba's on-disk cache cannot reload recursive functions.
+    """
+    if n <= 128:
+        return _pairwise_leaf(a, 0, n)
+    # Frames of the recursion: first element, length, whether the left half is done, its sum.
+    los = np.empty(64, dtype=np.int64)
+    lens = np.empty(64, dtype=np.int64)
+    left_done = np.zeros(64, dtype=np.bool_)
+    left_sum = np.empty(64)
+    depth = 0
+    los[0], lens[0], left_done[0] = 0, n, False
+    while True:
+        if lens[depth] > 128:
+            half = _pairwise_split(lens[depth])
+            los[depth + 1], lens[depth + 1], left_done[depth + 1] = los[depth], half, False
+            depth += 1
+            continue
+        value = _pairwise_leaf(a, los[depth], lens[depth])
+        while True:  # hand the finished sum to the parents
+            if depth == 0:
+                return value
+            depth -= 1
+            if left_done[depth]:
+                value = left_sum[depth] + value
+                continue
+            left_sum[depth], left_done[depth] = value, True
+            half = _pairwise_split(lens[depth])
+            los[depth + 1], lens[depth + 1], left_done[depth + 1] = los[depth] + half, lens[depth] - half, False
+            depth += 1
+            break
+
+
+@njit(cache=True)
+def _unit_clip(x):
+    """``np.clip(x, 0.0, 1.0)`` for a number that is not NaN."""
+    x = x if x > 0.0 else 0.0
+    return x if x < 1.0 else 1.0
+
+
+@njit(cache=True)
+def _projection(num, den):
+    """The scalar :func:`quad_planner.problem._clip_projection`: clip(-num / den, 0, 1), 0 if den <= 0."""
+    if den > 0.0:
+        return _unit_clip(-(num / den))
+    return 0.0
+
+
+@njit(cache=True)
+def _distance_sq_at(s, ex, ey, zz0, dx, dy, dz, z0, z1):
+    qx = s * dx + ex
+    qy = s * dy + ey
+    qz = s * dz + zz0
+    over = max(z0 - qz, qz - z1)
+    over = over if over > 0.0 else 0.0
+    return (qx * qx + qy * qy) + over * over
+
+
+@njit(cache=True)
+def _vertical_distance_sq(ex, ey, zz0, dx, dy, dz, z0, z1):
+    """Scalar :func:`quad_planner.problem._vertical_distance_sq`: the seven candidates, the smallest."""
+    h2 = dx * dx + dy * dy
+    l2 = h2 + dz * dz
+    axis_num = ex * dx + ey * dy
+    best = _distance_sq_at(0.0, ex, ey, zz0, dx, dy, dz, z0, z1)
+    best = min(best, _distance_sq_at(1.0, ex, ey, zz0, dx, dy, dz, z0, z1))
+    s = _projection(axis_num, h2)
+    best = min(best, _distance_sq_at(s, ex, ey, zz0, dx, dy, dz, z0, z1))
+    s = _projection(axis_num + (zz0 - z0) * dz, l2)
+    best = min(best, _distance_sq_at(s, ex, ey, zz0, dx, dy, dz, z0, z1))
+    s = _projection(axis_num + (zz0 - z1) * dz, l2)
+    best = min(best, _distance_sq_at(s, ex, ey, zz0, dx, dy, dz, z0, z1))
+    if abs(dz) > 0.0:
+        s = _unit_clip((z0 - zz0) / dz)
+        best = min(best, _distance_sq_at(s, ex, ey, zz0, dx, dy, dz, z0, z1))
+        s = _unit_clip((z1 - zz0) / dz)
+        best = min(best, _distance_sq_at(s, ex, ey, zz0, dx, dy, dz, z0, z1))
+    # (level segments: the two crossing candidates are s = 0, already counted)
+    return best
+
+
+@njit(cache=True)
+def _pair_clearance(obstacles, k, ax, ay, az, dx, dy, dz):
+    """Exact clearance (m) of the segment from ``(ax, ay, az)`` along ``(dx, dy, dz)`` to obstacle ``k``."""
+    d2 = _vertical_distance_sq(ax - obstacles[_CX, k], ay - obstacles[_CY, k], az, dx, dy, dz,
+                               obstacles[_Z0, k], obstacles[_Z1, k])
+    return math.sqrt(d2) - obstacles[_RADIUS, k]
+
+
+@njit(cache=True)
+def _terrain_height(hills, x, y):
+    """:meth:`quad_planner.problem.Terrain.height` at one point; ``hills`` rows are (x, y, height, -2 sigma^2)."""
+    h = 0.0
+    for j in range(hills.shape[0]):
+        ex = x - hills[j, 0]
+        ey = y - hills[j, 1]
+        r2 = ex * ex + ey * ey
+        h += math.exp(r2 / hills[j, 3]) * hills[j, 2]
+    return h
+
+
+@njit(cache=True)
+def _threat_term(clearance, margin):
+    if margin <= 0.0:
+        return 0.0
+    inside = _unit_clip((margin - clearance) / margin)
+    return inside * inside
+
+
+@njit(cache=True)
+def _scratch_size(n_points, n_obstacles):
+    n_seg = n_points - 1
+    return 3 * n_seg + n_obstacles + n_seg * n_obstacles + 3 * n_points
+
+
+@njit(cache=True)
+def _polyline_terms(W, n_points, p, obstacles, hills, samples, exact_min_clearance, out, scratch, keep):
+    """Cost terms of the polyline ``W[:n_points]`` (m, world ENU) into ``out`` (the ``_T_*`` slots).
+
+    ``scratch`` is a work array of :func:`_scratch_size` floats, ``keep`` one of ``g``
+    booleans.  Returns whether the polyline is feasible.
+    """
+    n_seg = n_points - 1
+    g = obstacles.shape[1]
+    seg_len = scratch[0:n_seg]
+    horiz = scratch[n_seg:2 * n_seg]
+    terms = scratch[2 * n_seg:3 * n_seg]
+    per_obstacle = scratch[3 * n_seg:3 * n_seg + g]
+    depth = scratch[3 * n_seg + g:3 * n_seg + g + n_seg * g]
+    excess = scratch[3 * n_seg + g + n_seg * g:3 * n_seg + g + n_seg * g + 3 * n_points]
+    for i in range(n_seg):
+        dx = W[i + 1, 0] - W[i, 0]
+        dy = W[i + 1, 1] - W[i, 1]
+        dz = W[i + 1, 2] - W[i, 2]
+        seg_len[i] = math.sqrt((dx * dx + dy * dy) + dz * dz)
+        horiz[i] = math.hypot(dx, dy)
+    length = _pairwise_sum(seg_len, n_seg)
+    threat = 0.0
+    violation = 0.0
+    min_clearance = math.inf
+    margin = p[_P_MARGIN]
+
+    if g > 0:
+        reach = p[_P_REACH]
+        any_inside = False
+        for k in range(g):
+            per_obstacle[k] = math.inf
+        box_x_lo, box_x_hi = obstacles[_BOX_X_LO], obstacles[_BOX_X_HI]
+        box_y_lo, box_y_hi = obstacles[_BOX_Y_LO], obstacles[_BOX_Y_HI]
+        box_z_lo, box_z_hi = obstacles[_BOX_Z_LO], obstacles[_BOX_Z_HI]
+        axis_x, axis_y, half_width_sq = obstacles[_CX], obstacles[_CY], obstacles[_HALF_WIDTH_SQ]
+        for i in range(n_seg):
+            ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
+            bx, by, bz = W[i + 1, 0], W[i + 1, 1], W[i + 1, 2]
+            lo_x, hi_x = min(ax, bx), max(ax, bx)
+            lo_y, hi_y = min(ay, by), max(ay, by)
+            lo_z, hi_z = min(az, bz), max(az, bz)
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            h2 = dx * dx + dy * dy
+            sloped = h2 > 0.0
+            # Branch-free over the obstacles (vectorised by LLVM).  The box test keeps every
+            # pair numpy keeps.  The second test drops more of the pairs beyond reach: the
+            # obstacle axis at a horizontal distance of at least the box half-width (radius +
+            # reach + slack) from the segment's line puts the whole obstacle that far;
+            # cross^2 >= width^2 h2 is that test without a division, its rounding far below
+            # the slack.  Dropped pairs add neither threat nor violation.
+            for k in range(g):
+                cross = dx * (axis_y[k] - ay) - dy * (axis_x[k] - ax)
+                keep[k] = ((lo_x <= box_x_hi[k]) & (hi_x >= box_x_lo[k]) & (lo_y <= box_y_hi[k])
+                           & (hi_y >= box_y_lo[k]) & (lo_z <= box_z_hi[k]) & (hi_z >= box_z_lo[k])
+                           & ~(sloped & (cross * cross >= half_width_sq[k] * h2)))
+            for k in range(g):
+                if not keep[k]:
+                    continue
+                clear = _pair_clearance(obstacles, k, ax, ay, az, dx, dy, dz)
+                if clear < per_obstacle[k]:
+                    per_obstacle[k] = clear
+                if clear < 0.0:
+                    if not any_inside:
+                        any_inside = True
+                        for j in range(n_seg * g):
+                            depth[j] = 0.0
+                    depth[i * g + k] = -clear / obstacles[_RADIUS, k]
+        nearest = math.inf
+        for k in range(g):
+            nearest = min(nearest, per_obstacle[k])
+            # Clearances at or beyond the margin give exactly 0 (and inf does too).
+            per_obstacle[k] = _threat_term(per_obstacle[k], margin) if per_obstacle[k] < margin else 0.0
+        threat += _pairwise_sum(per_obstacle, g)
+        if any_inside:
+            violation += _pairwise_sum(depth, n_seg * g)
+        if exact_min_clearance and not nearest < reach:
+            # Nothing within reach: the pruned pairs hold the minimum, computed exactly.
+            for i in range(n_seg):
+                ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
+                dx, dy, dz = W[i + 1, 0] - ax, W[i + 1, 1] - ay, W[i + 1, 2] - az
+                for k in range(g):
+                    nearest = min(nearest, _pair_clearance(obstacles, k, ax, ay, az, dx, dy, dz))
+        min_clearance = min(min_clearance, nearest)
+
+    if p[_P_HAS_TERRAIN] != 0.0:
+        gap_min = math.inf
+        for i in range(n_seg):
+            ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
+            dx, dy, dz = W[i + 1, 0] - ax, W[i + 1, 1] - ay, W[i + 1, 2] - az
+            for s in samples:
+                gap = (az + s * dz) - _terrain_height(hills, ax + s * dx, ay + s * dy)
+                gap_min = min(gap_min, gap)
+        threat += _threat_term(gap_min, margin)
+        violation += max(-gap_min, 0.0) / p[_P_TERRAIN_SCALE]
+        min_clearance = min(min_clearance, gap_min)
+
+    # Box and altitude limits, decided by the waypoints (see _numpy_terms).
+    out_of_box = False
+    for i in range(n_points):
+        for j in range(3):
+            if W[i, j] < p[_P_X_LO + j] or W[i, j] > p[_P_X_HI + j]:
+                out_of_box = True
+    if out_of_box:
+        for i in range(n_points):
+            for j in range(3):
+                excess[3 * i + j] = max(p[_P_X_LO + j] - W[i, j], 0.0) + max(W[i, j] - p[_P_X_HI + j], 0.0)
+        violation += _pairwise_sum(excess, 3 * n_points) / p[_P_DISTANCE]
+
+    # Climb and turn limits.  Where a cheap test proves the angle at least tol / 2 inside
+    # its limit, the term is exactly 0 (atan2's error is ~1e-16 rad), so atan2 is skipped.
+    tan_climb = p[_P_TAN_CLIMB]
+    for i in range(n_seg):
+        dz = W[i + 1, 2] - W[i, 2]
+        if abs(dz) <= horiz[i] * tan_climb:
+            terms[i] = 0.0
+        else:
+            terms[i] = max((abs(math.atan2(dz, horiz[i])) - p[_P_MAX_CLIMB]) - _ANGLE_TOL, 0.0)
+    violation += _pairwise_sum(terms, n_seg)
+    if n_points > 2:
+        cos_turn = p[_P_COS_TURN]
+        known = -1  # the segment whose heading is in known_heading
+        known_heading = 0.0
+        for i in range(n_seg - 1):
+            terms[i] = 0.0
+            if not (horiz[i + 1] > 1e-9 and horiz[i] > 1e-9):
+                continue
+            ux, uy = W[i + 1, 0] - W[i, 0], W[i + 1, 1] - W[i, 1]
+            vx, vy = W[i + 2, 0] - W[i + 1, 0], W[i + 2, 1] - W[i + 1, 1]
+            if ux * vx + uy * vy >= (horiz[i] * horiz[i + 1]) * cos_turn:
+                continue
+            before = known_heading if known == i else math.atan2(uy, ux)
+            after = math.atan2(vy, vx)
+            known, known_heading = i + 1, after
+            turn = abs(((after - before) + math.pi) % (2.0 * math.pi) - math.pi)
+            terms[i] = max((turn - p[_P_MAX_TURN]) - _ANGLE_TOL, 0.0)
+        violation += _pairwise_sum(terms, n_seg - 1)
+
+    feasible = violation <= 0.0
+    ratio = length / p[_P_DISTANCE]
+    cost = p[_P_WEIGHT_LENGTH] * ratio + p[_P_WEIGHT_THREAT] * threat
+    if not feasible:
+        cost = cost + p[_P_PENALTY] * (1.0 + violation)
+    out[_T_LENGTH] = length
+    out[_T_THREAT] = threat
+    out[_T_VIOLATION] = violation
+    out[_T_MIN_CLEARANCE] = min_clearance
+    out[_T_COST] = cost
+    return feasible
+
+
+@njit(cache=True)
+def _swarm_costs(X, start, goal, reference_heading, p, obstacles, hills, samples, costs):
+    """Costs of the decision vectors ``X`` ``(N, dim)`` into ``costs`` ``(N,)``: decode and score each row."""
+    n_points = X.shape[1] // 3 + 2
+    W = np.empty((n_points, 3))
+    out = np.empty(5)
+    scratch = np.empty(_scratch_size(n_points, obstacles.shape[1]))
+    keep = np.empty(obstacles.shape[1], dtype=np.bool_)
+    for r in range(X.shape[0]):
+        decode_into(X[r], start, goal, reference_heading, W)
+        _polyline_terms(W, n_points, p, obstacles, hills, samples, False, out, scratch, keep)
+        costs[r] = out[_T_COST]
+
+
+@njit(cache=True)
+def _batch_terms(W, p, obstacles, hills, samples, exact_min_clearance, table, feasible):
+    """Terms of the polylines ``W`` ``(N, n, 3)`` into ``table`` ``(N, 5)`` and ``feasible`` ``(N,)``."""
+    n_points = W.shape[1]
+    scratch = np.empty(_scratch_size(n_points, obstacles.shape[1]))
+    keep = np.empty(obstacles.shape[1], dtype=np.bool_)
+    for r in range(W.shape[0]):
+        feasible[r] = _polyline_terms(W[r], n_points, p, obstacles, hills, samples, exact_min_clearance,
+                                      table[r], scratch, keep)
+
+
+def _obstacle_table(cores: ObstacleCores, limit: float) -> np.ndarray:
+    """The obstacle rows (``_CX`` .. ``_HALF_WIDTH_SQ``) of the kernels for pruning at ``limit`` (m).
+
+    The box is :meth:`ObstacleCores.near_pairs`' for the same limit, built by the same
+    operations, so the compiled pruning keeps every pair numpy keeps.
+    """
+    c = cores
+    reach = np.maximum(c.radius + float(limit), 0.0) + _PRUNE_SLACK
+    return np.ascontiguousarray(np.array([c.cx, c.cy, c.z0, c.z1, c.radius, c.cx - reach, c.cx + reach,
+                                          c.cy - reach, c.cy + reach, c.z0 - reach, c.z1 + reach, reach * reach],
+                                         dtype=float).reshape(12, c.count))
+
+
+@njit(cache=True)
+def _nearest_pair(P, obstacles, limit):
+    """``(chord, obstacle, clearance)`` of the chords ``P[j] -> P[j + 1]`` nearest to an obstacle.
+
+    Ties go to the first pair in (chord, obstacle) order, as an argmin over the dense
+    clearances would.  Pairs pruned at ``limit`` are skipped; when nothing comes closer
+    than ``limit`` every pair is computed.
+    """
+    g = obstacles.shape[1]
+    best, best_chord, best_obstacle = math.inf, -1, -1
+    for dense in (False, True):
+        for j in range(P.shape[0] - 1):
+            ax, ay, az = P[j, 0], P[j, 1], P[j, 2]
+            bx, by, bz = P[j + 1, 0], P[j + 1, 1], P[j + 1, 2]
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            h2 = dx * dx + dy * dy
+            for k in range(g):
+                if not dense:
+                    if not (min(ax, bx) <= obstacles[_BOX_X_HI, k] and max(ax, bx) >= obstacles[_BOX_X_LO, k]
+                            and min(ay, by) <= obstacles[_BOX_Y_HI, k] and max(ay, by) >= obstacles[_BOX_Y_LO, k]
+                            and min(az, bz) <= obstacles[_BOX_Z_HI, k] and max(az, bz) >= obstacles[_BOX_Z_LO, k]):
+                        continue
+                    cross = dx * (obstacles[_CY, k] - ay) - dy * (obstacles[_CX, k] - ax)
+                    if h2 > 0.0 and cross * cross >= obstacles[_HALF_WIDTH_SQ, k] * h2:
+                        continue
+                clear = _pair_clearance(obstacles, k, ax, ay, az, dx, dy, dz)
+                if clear < best:
+                    best, best_chord, best_obstacle = clear, j, k
+        if best < limit:
+            break
+    return best_chord, best_obstacle, best
+
+
+def nearest_chord_obstacle(problem: PlanningProblem, points: np.ndarray, limit: float) -> tuple[tuple, float]:
+    """``((chord, obstacle), clearance)``: the chord ``points[j] -> points[j + 1]`` and the obstacle
+    closest to each other, and their exact clearance (m; negative inside).
+
+    ``points``: ``(m, 3)``, m >= 2, world ENU.  The same pair and value as the argmin of
+    :func:`quad_planner.problem.obstacle_clearance` over all chords; ``limit`` (m) only
+    sets how far the pruning reaches (the pair is found fastest when it is closer than
+    that).  Needs at least one obstacle.
+    """
+    pts = np.ascontiguousarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2 or not problem.obstacles:
+        raise ValueError(f"need points (m >= 2, 3) and a map with obstacles, got shape {pts.shape} and "
+                         f"{len(problem.obstacles)} obstacles")
+    limit = float(limit)
+    chord, obstacle, clear = _nearest_pair(pts, _obstacle_table(ObstacleCores(problem), limit), limit)
+    return (int(chord), int(obstacle)), float(clear)
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's on-disk cache) the compiled cost kernels; returns the seconds it took.
+
+    Call it at start-up (the planner node does) so that the first plan is not slowed by
+    the compilation.  Later calls return almost at once.
+    """
+    import time
+
+    from .problem import Hill, Obstacle, Terrain
+
+    t0 = time.perf_counter()
+    problem = PlanningProblem(start=[10.0, 10.0, 20.0], goal=[90.0, 90.0, 30.0], bounds_max=[100.0, 100.0, 100.0],
+                              obstacles=(Obstacle("cylinder", [50.0, 50.0, 0.0], 5.0, 10.0),),
+                              terrain=Terrain((Hill(50.0, 20.0, 5.0, 10.0),)), n_waypoints=4, name="warm-up")
+    cost = PathCost(problem)
+    x = cost.encoding.straight_line()
+    cost.evaluate(x[None])
+    cost.terms(cost.decode(x))
+    nearest_chord_obstacle(problem, cost.decode(x), problem.safety_margin)
+    return time.perf_counter() - t0
+
+
 class PathCost:
     """The planning :class:`~quad_planner.optimizers.base.Objective`.
 
@@ -89,6 +546,9 @@ class PathCost:
     terrain_samples : int
         Points per segment (endpoints included) at which the terrain clearance
         is sampled; obstacle distances are exact and need no samples.
+    backend : str
+        ``"compiled"`` (default) or ``"numpy"`` (the reference); see the
+        module docstring.  Both give the same costs (to about 1e-16).
 
     Attributes
     ----------
@@ -96,10 +556,15 @@ class PathCost:
     nfev : int, single-path evaluations so far (``evaluate`` on ``(N, dim)``
         adds ``N``).
     penalty : float, the dominating penalty ``P``.
+    backend : str
     """
 
     def __init__(self, problem: PlanningProblem, encoding: SphericalEncoding | None = None,
-                 terrain_samples: int = 32):
+                 terrain_samples: int = 32, backend: str = DEFAULT_BACKEND):
+        name = str(backend).strip().lower()
+        if name not in BACKENDS:
+            raise ValueError(f"unknown cost backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
+        self.backend = name
         self.problem = problem
         self.encoding = encoding if encoding is not None else SphericalEncoding(problem)
         self.dim = self.encoding.dim
@@ -118,15 +583,62 @@ class PathCost:
         n_threats = len(problem.obstacles) + (problem.terrain is not None)
         feasible_bound = problem.weight_length * longest / self.distance + problem.weight_threat * n_threats
         self.penalty = 10.0 * feasible_bound
+        self._samples = np.linspace(0.0, 1.0, self.terrain_samples)
+        self._kernel_data = self._compiled_tables()
+
+    def _compiled_tables(self):
+        """Arrays the compiled kernels read: parameters, obstacle table, hills, terrain samples."""
+        p = self.problem
+        params = np.empty(_N_PARAMS)
+        params[_P_DISTANCE] = self.distance
+        params[_P_MARGIN] = p.safety_margin
+        params[_P_REACH] = self._threat_reach
+        params[_P_WEIGHT_LENGTH] = p.weight_length
+        params[_P_WEIGHT_THREAT] = p.weight_threat
+        params[_P_PENALTY] = self.penalty
+        params[_P_MAX_CLIMB] = p.max_climb_angle
+        params[_P_MAX_TURN] = p.max_turn_angle
+        # Thresholds of the atan2-free angle tests in _polyline_terms.  |dz| <= horiz *
+        # tan(max_climb) puts the climb within rounding (~1e-16 rad) of the limit; the dot
+        # product test u.v >= |u||v| cos(max_turn + tol / 2) bounds the turn by the limit +
+        # tol / 2 + (1e-15 / sin of that angle) -- taken only where that sine is >= 1e-3, so
+        # its rounding stays far below tol / 2 (NaN fails every test; -inf passes every one:
+        # no turn exceeds pi).
+        params[_P_TAN_CLIMB] = math.tan(p.max_climb_angle)
+        turn_limit = p.max_turn_angle + 0.5 * _ANGLE_TOL
+        if turn_limit >= math.pi:
+            params[_P_COS_TURN] = -math.inf
+        elif 1e-3 <= turn_limit <= math.pi - 1e-3:
+            params[_P_COS_TURN] = math.cos(turn_limit)
+        else:
+            params[_P_COS_TURN] = math.nan
+        params[_P_HAS_TERRAIN] = 0.0 if p.terrain is None else 1.0
+        params[_P_TERRAIN_SCALE] = max(p.safety_margin, 1.0)
+        params[_P_X_LO:_P_Z_LO + 1] = p.bounds_min[0], p.bounds_min[1], p.z_min
+        params[_P_X_HI:_P_Z_HI + 1] = p.bounds_max[0], p.bounds_max[1], p.z_max
+        obstacles = _obstacle_table(self._cores, self._threat_reach)
+        hills = np.zeros((0, 4))
+        if p.terrain is not None:
+            # The divisor -(2 sigma^2) as Terrain.height computes it.
+            hills = np.array([[h.x, h.y, h.height, -(2.0 * h.sigma**2)] for h in p.terrain.hills],
+                             dtype=float).reshape(-1, 4)
+        return params, obstacles, hills
 
     # ------------------------------------------------------------------
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Costs ``(N,)`` of decision vectors ``X`` ``(N, dim)``; finite; counts ``nfev``."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        if X.shape[1] != self.dim:
-            raise ValueError(f"X must have {self.dim} columns, got {X.shape[1]}")
+        if X.ndim != 2 or X.shape[1] != self.dim:
+            raise ValueError(f"X must have {self.dim} columns, got shape {X.shape}")
         self.nfev += X.shape[0]
-        return self._terms(self.encoding.decode(X), exact_min_clearance=False).cost
+        if self.backend == "numpy":
+            return self._numpy_terms(self.encoding.decode(X), exact_min_clearance=False).cost
+        costs = np.empty(X.shape[0])
+        params, obstacles, hills = self._kernel_data
+        enc = self.encoding
+        _swarm_costs(np.ascontiguousarray(X), enc.start, enc.goal, enc.reference_heading, params, obstacles, hills,
+                     self._samples, costs)
+        return costs
 
     __call__ = evaluate
 
@@ -143,7 +655,25 @@ class PathCost:
         return self._terms(waypoints, exact_min_clearance=True)
 
     def _terms(self, waypoints: np.ndarray, exact_min_clearance: bool) -> CostTerms:
-        # One code path for evaluate() and terms(), so they cannot disagree.
+        if self.backend == "numpy":
+            return self._numpy_terms(waypoints, exact_min_clearance)
+        W = np.asarray(waypoints, dtype=float)
+        if W.ndim == 2:
+            W = W[None]
+        if W.ndim != 3 or W.shape[2] != 3 or W.shape[1] < 2:
+            raise ValueError(f"waypoints must have shape (N, n >= 2, 3) or (n, 3), got {np.shape(waypoints)}")
+        table = np.empty((W.shape[0], 5))
+        feasible = np.empty(W.shape[0], dtype=np.bool_)
+        params, obstacles, hills = self._kernel_data
+        _batch_terms(np.ascontiguousarray(W), params, obstacles, hills, self._samples, bool(exact_min_clearance),
+                     table, feasible)
+        length = table[:, _T_LENGTH].copy()
+        return CostTerms(length=length, length_ratio=length / self.distance, threat=table[:, _T_THREAT].copy(),
+                         violation=table[:, _T_VIOLATION].copy(), min_clearance=table[:, _T_MIN_CLEARANCE].copy(),
+                         feasible=feasible, cost=table[:, _T_COST].copy())
+
+    def _numpy_terms(self, waypoints: np.ndarray, exact_min_clearance: bool) -> CostTerms:
+        # The reference backend.  One code path for evaluate() and terms(), so they cannot disagree.
         # Obstacle clearances come from ObstacleCores.near_pairs, exact below
         # the safety margin -- all that threat and violation need.  Without
         # exact_min_clearance, min_clearance is only exact where it is below
@@ -227,6 +757,6 @@ class PathCost:
                          min_clearance=min_clear, feasible=feasible, cost=cost)
 
 
-def evaluate_polylines(problem: PlanningProblem, waypoints: np.ndarray) -> CostTerms:
+def evaluate_polylines(problem: PlanningProblem, waypoints: np.ndarray, backend: str = DEFAULT_BACKEND) -> CostTerms:
     """Convenience: :meth:`PathCost.terms` for a problem and polylines ``(N, n, 3)``."""
-    return PathCost(problem).terms(waypoints)
+    return PathCost(problem, backend=backend).terms(waypoints)

@@ -30,15 +30,46 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .problem import PlanningProblem
 
-__all__ = ["SphericalEncoding", "wrap_angle"]
+__all__ = ["SphericalEncoding", "wrap_angle", "decode_into"]
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
     """Wrap angles to ``[-pi, pi)``."""
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@njit(cache=True)
+def decode_into(x, start, goal, reference_heading, out):
+    """Compiled :meth:`SphericalEncoding.decode` of one vector ``x`` ``(dim,)`` into ``out`` ``(n, 3)``.
+
+    ``start``, ``goal``: ``(3,)`` m, world ENU; ``reference_heading``: rad, the bearing of the goal.
+    The same IEEE operations in the same order as the numpy decode (cumulative sums
+    accumulate left to right, the start is added to the summed steps), so the waypoints
+    agree to the last bit wherever ``cos`` and ``sin`` do (numba calls the C library's,
+    numpy may use its own SIMD versions).
+    """
+    n_free = x.shape[0] // 3
+    out[0, 0], out[0, 1], out[0, 2] = start[0], start[1], start[2]
+    turned = sx = sy = sz = 0.0
+    for i in range(n_free):
+        rho, psi, phi = x[3 * i], x[3 * i + 1], x[3 * i + 2]
+        # add.accumulate copies its first element, so 0.0 + psi never happens.
+        turned = psi if i == 0 else turned + psi
+        heading = reference_heading + turned
+        horiz = rho * math.cos(phi)
+        dx, dy, dz = horiz * math.cos(heading), horiz * math.sin(heading), rho * math.sin(phi)
+        if i == 0:
+            sx, sy, sz = dx, dy, dz
+        else:
+            sx, sy, sz = sx + dx, sy + dy, sz + dz
+        out[i + 1, 0] = start[0] + sx
+        out[i + 1, 1] = start[1] + sy
+        out[i + 1, 2] = start[2] + sz
+    out[n_free + 1, 0], out[n_free + 1, 1], out[n_free + 1, 2] = goal[0], goal[1], goal[2]
 
 
 class SphericalEncoding:

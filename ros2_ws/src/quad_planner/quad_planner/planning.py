@@ -31,7 +31,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .cost import PathCost
+from .cost import BACKENDS, DEFAULT_BACKEND, PathCost, nearest_chord_obstacle
 from .optimizers import OPTIMIZERS, get_optimizer
 from .problem import ErrorCode, ObstacleCores, PlanningError, PlanningProblem, validate
 from .smoothing import N_SAMPLES, SmoothPath, smooth_path
@@ -69,6 +69,9 @@ class PlannerOptions:
         (0: it may touch the safety margin but not cut an obstacle).
     require_obstacles: validate with EMPTY_MAP for obstacle-free maps (set it
         for user map overrides; the core plans on empty maps otherwise).
+    cost_backend: ``"compiled"`` (default) or ``"numpy"``, the backend of the
+        path cost and of the collision check (:mod:`quad_planner.cost`); both
+        give the same numbers, numpy is the slower reference.
     """
 
     n_samples: int = N_SAMPLES
@@ -77,6 +80,11 @@ class PlannerOptions:
     max_attempts: int = 3
     required_clearance: float = 0.0
     require_obstacles: bool = False
+    cost_backend: str = DEFAULT_BACKEND
+
+    def __post_init__(self):
+        if self.cost_backend not in BACKENDS:
+            raise ValueError(f"unknown cost_backend {self.cost_backend!r}; valid backends: {', '.join(BACKENDS)}")
 
 
 @dataclass
@@ -220,7 +228,8 @@ def make_config(algorithm: str | None, config: Any = None, max_iterations: int =
     return cfg
 
 
-def _nearest_chord(problem: PlanningProblem, pts: np.ndarray, required_clearance: float) -> tuple[tuple, float]:
+def _nearest_chord(problem: PlanningProblem, pts: np.ndarray, required_clearance: float,
+                   backend: str = DEFAULT_BACKEND) -> tuple[tuple, float]:
     """``((chord, obstacle), clearance)`` of the closest chord/obstacle pair, exact.
 
     Same pair and value as the argmin of the dense ``obstacle_clearance`` of
@@ -228,9 +237,11 @@ def _nearest_chord(problem: PlanningProblem, pts: np.ndarray, required_clearance
     (or the required clearance) are skipped, and the dense computation is the
     fallback when nothing is that close.
     """
+    limit = max(problem.safety_margin, float(required_clearance), 0.0)
+    if backend != "numpy":
+        return nearest_chord_obstacle(problem, pts, limit)
     cores = ObstacleCores(problem)
     a, b = pts[:-1], pts[1:]
-    limit = max(problem.safety_margin, float(required_clearance), 0.0)
     seg, ob, clear = cores.near_pairs(a, b, limit)
     if clear.size and clear.min() < limit:
         # Every pair left out is >= limit, so the minimum is among these; on a
@@ -245,14 +256,18 @@ def _nearest_chord(problem: PlanningProblem, pts: np.ndarray, required_clearance
 
 
 def check_path(problem: PlanningProblem, smooth: SmoothPath, samples: int = 2000,
-               required_clearance: float = 0.0) -> PathCheck:
-    """Dense collision, box and altitude check of a smoothed path (see :class:`PathCheck`)."""
+               required_clearance: float = 0.0, backend: str = DEFAULT_BACKEND) -> PathCheck:
+    """Dense collision, box and altitude check of a smoothed path (see :class:`PathCheck`).
+
+    ``backend`` chooses how the nearest chord/obstacle pair is found (the same pair
+    and clearance either way; see :mod:`quad_planner.cost`).
+    """
     pts = smooth.resample(max(int(samples), len(smooth.points)))
     length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
     min_clear = math.inf
     reasons = []
     if problem.obstacles:
-        k, min_clear = _nearest_chord(problem, pts, required_clearance)
+        k, min_clear = _nearest_chord(problem, pts, required_clearance, backend)
         if min_clear < required_clearance:
             reasons.append(f"smoothed path comes within {min_clear:.2f} m of obstacles[{k[1]}] "
                            f"at {np.round(pts[k[0]], 1).tolist()}")
@@ -322,7 +337,7 @@ def plan(problem: PlanningProblem, algorithm: str | None = DEFAULT_ALGORITHM, co
         return _failure(err.code, err.message, name, seed, t0)
 
     minimize, _ = OPTIMIZERS[name]
-    objective = PathCost(problem)
+    objective = PathCost(problem, backend=opts.cost_backend)
     nfev = nit = 0
     last = None
     reasons = []
@@ -343,7 +358,7 @@ def plan(problem: PlanningProblem, algorithm: str | None = DEFAULT_ALGORITHM, co
             # Each round halves the spacing, so the cap on inserted points
             # must double too or a capped spacing would stop shrinking.
             smooth = smooth_path(points, opts.n_samples, max_points=400 * 2**repair)
-            check = check_path(problem, smooth, opts.check_samples, opts.required_clearance)
+            check = check_path(problem, smooth, opts.check_samples, opts.required_clearance, opts.cost_backend)
             last = (res, waypoints, smooth, check, repair)
             if check.ok:
                 return PlanResult(
