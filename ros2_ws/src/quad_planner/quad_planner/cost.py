@@ -59,6 +59,7 @@ from numba import njit
 
 from .encoding import SphericalEncoding, decode_into, wrap_angle
 from .problem import _PRUNE_SLACK, ObstacleCores, PlanningProblem
+from .reductions import pairwise_sum as _pairwise_sum
 
 __all__ = ["PathCost", "CostTerms", "evaluate_polylines", "nearest_chord_obstacle", "BACKENDS", "DEFAULT_BACKEND",
            "warm_up"]
@@ -115,80 +116,6 @@ _N_PARAMS = 18
 _CX, _CY, _Z0, _Z1, _RADIUS, _BOX_X_LO, _BOX_X_HI, _BOX_Y_LO, _BOX_Y_HI, _BOX_Z_LO, _BOX_Z_HI, _HALF_WIDTH_SQ = range(12)
 # Columns of the terms table.
 _T_LENGTH, _T_THREAT, _T_VIOLATION, _T_MIN_CLEARANCE, _T_COST = range(5)
-
-
-@njit(cache=True)
-def _pairwise_leaf(a, lo, n):
-    """numpy's pairwise_sum for ``n <= 128``: sequential below 8, else 8 interleaved accumulators."""
-    if n < 8:
-        res = 0.0
-        for i in range(lo, lo + n):
-            res += a[i]
-        return res
-    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-    i = 8
-    stop = n - n % 8
-    while i < stop:
-        j = lo + i
-        r0 += a[j]
-        r1 += a[j + 1]
-        r2 += a[j + 2]
-        r3 += a[j + 3]
-        r4 += a[j + 4]
-        r5 += a[j + 5]
-        r6 += a[j + 6]
-        r7 += a[j + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@njit(cache=True)
-def _pairwise_split(n):
-    half = n // 2
-    return half - half % 8
-
-
-@njit(cache=True)
-def _pairwise_sum(a, n):
-    """``np.add.reduce(a[:n])`` bit for bit: numpy's pairwise summation.
-
-    Above 128 elements numpy recurses on the two halves (the first a multiple of 8
-    long) and adds their sums.  Recursion is done here with an explicit stack
-    because numba's on-disk cache cannot reload recursive functions.
-    """
-    if n <= 128:
-        return _pairwise_leaf(a, 0, n)
-    # Frames of the recursion: first element, length, whether the left half is done, its sum.
-    los = np.empty(64, dtype=np.int64)
-    lens = np.empty(64, dtype=np.int64)
-    left_done = np.zeros(64, dtype=np.bool_)
-    left_sum = np.empty(64)
-    depth = 0
-    los[0], lens[0], left_done[0] = 0, n, False
-    while True:
-        if lens[depth] > 128:
-            half = _pairwise_split(lens[depth])
-            los[depth + 1], lens[depth + 1], left_done[depth + 1] = los[depth], half, False
-            depth += 1
-            continue
-        value = _pairwise_leaf(a, los[depth], lens[depth])
-        while True:  # hand the finished sum to the parents
-            if depth == 0:
-                return value
-            depth -= 1
-            if left_done[depth]:
-                value = left_sum[depth] + value
-                continue
-            left_sum[depth], left_done[depth] = value, True
-            half = _pairwise_split(lens[depth])
-            los[depth + 1], lens[depth + 1], left_done[depth + 1] = los[depth] + half, lens[depth] - half, False
-            depth += 1
-            break
 
 
 @njit(cache=True)

@@ -16,7 +16,6 @@ import pytest
 from quad_planner.cost import (
     BACKENDS,
     PathCost,
-    _pairwise_sum,
     evaluate_polylines,
     nearest_chord_obstacle,
     warm_up,
@@ -157,13 +156,6 @@ def test_angles_on_their_limits():
     ref = evaluate_polylines(problem, W, backend="numpy")
     assert ref.feasible.any() and (~ref.feasible).any()
     assert_terms_equal(ref, evaluate_polylines(problem, W), "angles on their limits")
-
-
-def test_pairwise_sum_is_numpys():
-    rng = np.random.default_rng(3)
-    for n in [*range(0, 300), 1000, 4097, 100_003]:
-        x = rng.standard_normal(n) * 10.0 ** rng.uniform(-6, 6, n)
-        assert _pairwise_sum(x, n) == np.add.reduce(x), n
 
 
 @pytest.mark.parametrize("name", ["default", "small"])

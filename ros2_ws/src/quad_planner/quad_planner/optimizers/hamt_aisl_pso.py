@@ -78,11 +78,11 @@ from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np
+from numba import njit
 
+from ..reductions import segment_sum
 from .base import Objective, OptimizerResult
 from .swarm_common import (
-    initial_swarm,
-    swarm_result,
     N_TOPOLOGY_STATES,
     STRATEGIES,
     TOPOLOGIES,
@@ -90,21 +90,20 @@ from .swarm_common import (
     MemoryBanks,
     StrategyLearner,
     TopologyQLearner,
-    apply_bounds,
     check_name,
-    clamp_velocity,
     clpso_learning_probabilities,
     comprehensive_exemplars,
     evaluate_population,
-    informant_best,
-    levy_positions,
-    levy_steps,
-    objective_box,
-    quantum_positions,
     group_diversity,
+    initial_swarm,
+    levy_from_normals,
+    neighbourhood_bests,
+    objective_box,
+    swarm_result,
+    topology_state,
     topology_state_index,
-    velocity_update,
 )
+from .swarm_common import _group_diversity
 
 __all__ = ["Config", "minimize", "PARAMETER_NAMES"]
 
@@ -113,6 +112,8 @@ PARAMETER_NAMES: Tuple[str, ...] = ("w", "c1", "c2", "c3", "alpha", "beta")
 
 _STANDARD, _QUANTUM, _LEVY, _COMPREHENSIVE, _HYBRID = range(5)
 _RING, _FULL = TOPOLOGIES.index("ring"), TOPOLOGIES.index("full")
+#: Why a subswarm has its topology in an iteration (history["topology_reason"]).
+_REASONS = ("initial", "kept", "q_learning", "diversity", "stagnation")
 # Which proposal each strategy code needs (indexed by code).
 _USES_FUSION = np.array([True, False, False, True, True])      # eq. 23 velocity
 _USES_EXEMPLAR = np.array([False, False, False, True, True])   # CLPSO exemplar instead of pbest
@@ -198,6 +199,8 @@ class Config:
                 raise ValueError(f"{name} must give {PARAMETER_NAMES} inside their ranges")
         if not 0.0 < self.velocity_clamp:
             raise ValueError("velocity_clamp must be > 0")
+        if not 0.0 < self.diversity_threshold:
+            raise ValueError("diversity_threshold must be > 0")
         if not 0.0 <= self.restart_fraction <= 1.0:
             raise ValueError("restart_fraction must be in [0, 1]")
         if not 0.0 <= self.primary_strategy_fraction <= 1.0:
@@ -308,17 +311,12 @@ def minimize(objective: Objective, config: Config | None = None,
     diversity = group_diversity(X, lower, upper, offsets)
     restart_pending = np.zeros(n, dtype=bool)
 
-    def rl_state(t_now):
-        return np.column_stack([
-            np.full(n_sub, t_now),
-            np.minimum(diversity / theta, 2.0) / 2.0,
-            sub_success,
-            np.minimum(sub_stall / cfg.restart_stagnation, 1.0),
-        ])
+    improved = np.zeros(n, dtype=bool)
+    reward = np.zeros(n_sub)
 
     # --- history ---------------------------------------------------------
-    hist_topology = np.empty((max_it, n_sub), dtype="<U7")
-    hist_reason = np.empty((max_it, n_sub), dtype="<U10")
+    hist_topology = np.empty((max_it, n_sub), dtype=np.int64)  # codes, named when the run ends
+    hist_reason = np.empty((max_it, n_sub), dtype=np.int64)
     hist_div = np.zeros((max_it, n_sub))
     hist_params = np.full((max_it, n_sub, len(PARAMETER_NAMES)), np.nan)
     hist_reward = np.full((max_it, n_sub), np.nan)
@@ -330,8 +328,8 @@ def minimize(objective: Objective, config: Config | None = None,
     migrations, restarts = [], []
     n_migrated = n_restarted = 0
 
-    hist_topology[0] = [TOPOLOGIES[k] for k in topo]
-    hist_reason[0] = "initial"
+    hist_topology[0] = topo
+    hist_reason[0] = _REASONS.index("initial")
     hist_div[0] = diversity
     hist_counts[0] = np.bincount(strategy, minlength=len(STRATEGIES))
     hist_probs[0] = learner.probabilities
@@ -339,7 +337,8 @@ def minimize(objective: Objective, config: Config | None = None,
     convergence[0] = gbest_c
 
     denom = max(max_it - 1, 1)
-    state = rl_state(0.0)
+    state = np.empty((n_sub, 4))
+    _rl_state(0.0, diversity, sub_success, sub_stall, theta, cfg.restart_stagnation, state)
     q_state = topology_state_index(np.zeros(n_sub), diversity, sub_stall, theta)
 
     for k in range(1, max_it):
@@ -351,77 +350,48 @@ def minimize(objective: Objective, config: Config | None = None,
         else:
             raw = actor.mean_action(state)
             params = actor.to_parameters(raw)
-        P = params[group]
-        w, c1, c2, c3, alpha, beta = (P[:, j:j + 1] for j in range(len(PARAMETER_NAMES)))
 
         # Topology (Alg. 1 lines 18-19, eq. 25).
         if k == 1 or not cfg.learn_topology:
             chosen = topo.copy()
-            base_reason = "initial" if k == 1 else "kept"
+            base_reason = _REASONS.index("initial" if k == 1 else "kept")
         else:
             chosen = qlearner.select(q_state, rng)
-            base_reason = "q_learning"
+            base_reason = _REASONS.index("q_learning")
         stagnant = sub_stall >= cfg.subswarm_stagnation
-        topo = np.where(diversity > theta, _RING, np.where(stagnant, _FULL, chosen))
-        reason = np.where(diversity > theta, "diversity", np.where(stagnant, "stagnation", base_reason))
+        diverse = diversity > theta
+        topo = np.where(diverse, _RING, np.where(stagnant, _FULL, chosen))
+        hist_reason[k] = np.where(diverse, _REASONS.index("diversity"),
+                                  np.where(stagnant, _REASONS.index("stagnation"), base_reason))
 
-        # Attractors.
-        nb = np.empty(n, dtype=int)
-        for s, idx in enumerate(slices):
-            nb[idx] = informant_best(TOPOLOGIES[topo[s]], pbest_c[idx], rng, cfg.dynamic_informants) + offsets[s]
-        nbest = pbest_x[nb]
+        # Attractors: the best informant of every particle under its subswarm's topology.
+        nb = neighbourhood_bests(topo, pbest_c, offsets, rng, cfg.dynamic_informants)
 
-        # Each proposal is computed only for the particles whose strategy uses it.
-        X_new, V_new = X.copy(), V.copy()
-        rows = np.flatnonzero(_USES_FUSION[strategy])
-        if rows.size:
-            m = rows.size
-            exemplar_x = pbest_x[exemplar[rows], np.arange(dim)]
-            personal = np.where(_USES_EXEMPLAR[strategy[rows]][:, None], exemplar_x, pbest_x[rows])
-            use_diverse = rng.random(m) < cfg.diverse_memory_probability
-            mem = np.where(use_diverse[:, None], memory.sample_diverse(m, rng), memory.sample_elite(m, rng))
-            g_quantum = memory.elite_x.mean(axis=0)
-            Xr = X[rows]
-            Vr = velocity_update(Xr, V[rows], w[rows],
-                                 [(c1[rows], personal), (c2[rows], nbest[rows]), (c3[rows], g_quantum),
-                                  (alpha[rows], mem)], rng,
-                                 perturbation=beta[rows] * levy_steps(rng, (m, dim), cfg.levy_exponent) * span)
-            Vr = clamp_velocity(Vr, vmax)
-            X_new[rows], V_new[rows] = Xr + Vr, Vr
-        rows = np.flatnonzero(_USES_QUANTUM[strategy])
-        if rows.size:
-            mbest = (np.add.reduceat(pbest_x, offsets, axis=0) / sizes[:, None])[group[rows]]
-            contraction = cfg.quantum_contraction[0] + (cfg.quantum_contraction[1] - cfg.quantum_contraction[0]) * t
-            Xq = quantum_positions(X[rows], pbest_x[rows], nbest[rows], mbest, contraction, rng)
-            # HYBRID takes each coordinate from its fusion or its quantum proposal.
-            keep_fusion = (strategy[rows] == _HYBRID)[:, None] & (rng.random(Xq.shape) < 0.5)
-            X_new[rows] = np.where(keep_fusion, X_new[rows], Xq)
-        rows = np.flatnonzero(strategy == _LEVY)
-        if rows.size:
-            X_new[rows] = levy_positions(X[rows], nbest[rows], cfg.levy_flight_scale * (1.0 - 0.9 * t), span,
-                                         rng, cfg.levy_exponent)
-        # Position-based moves get the clamped displacement as their velocity.
-        rows = np.flatnonzero(~_VELOCITY_BASED[strategy])
-        if rows.size:
-            V_new[rows] = clamp_velocity(X_new[rows] - X[rows], vmax)
-            X_new[rows] = X[rows] + V_new[rows]
-        # Restarted particles were placed at the end of the last iteration.
-        X_new[restart_pending] = X[restart_pending]
-        V_new[restart_pending] = V[restart_pending]
-        X, V = apply_bounds(X_new, V_new, lower, upper)
+        # Each proposal is drawn only for the particles whose strategy uses it; the
+        # random numbers (and the exp/log/pow inside them) come from numpy in this order,
+        # the arithmetic that combines them is one compiled call (_move).
+        fusion = np.flatnonzero(_USES_FUSION[strategy])
+        quantum = np.flatnonzero(_USES_QUANTUM[strategy])
+        levy = np.flatnonzero(strategy == _LEVY)
+        (use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws, quantum_draws, levy_pull,
+         levy_kick) = _draw_moves(fusion.size, quantum.size, levy.size, dim, memory, cfg, rng)
+        contraction = cfg.quantum_contraction[0] + (cfg.quantum_contraction[1] - cfg.quantum_contraction[0]) * t
+        X, V = _move(X, V, pbest_x, exemplar, strategy, nb, np.ascontiguousarray(params[group]), restart_pending,
+                     fusion, use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws,
+                     quantum, offsets, sizes, contraction, quantum_draws,
+                     levy, levy_pull, levy_kick, cfg.levy_flight_scale * (1.0 - 0.9 * t), span, vmax, lower, upper)
 
         cost = evaluate_population(objective, X)
         nfev += n
 
-        improved = cost < pbest_c
-        improved[restart_pending] = False
-        replace = improved | restart_pending
-        pbest_x[replace] = X[replace]
-        pbest_c[replace] = cost[replace]
-        particle_stall = np.where(improved, 0, particle_stall + 1)
-        particle_stall[restart_pending] = 0
-        restart_pending[:] = False
-
+        # Personal, subswarm and global bests, stagnation counters, success rates,
+        # diversity, rewards and the next states of both learners, in one compiled call.
+        t_next = min((k + 1) / denom, 1.0)
+        next_state = np.empty((n_sub, 4))
+        next_q_state = np.empty(n_sub, dtype=np.int64)
+        _after_evaluation(X, cost, pbest_x, pbest_c, particle_stall, restart_pending, sub_best, sub_stall,
+                          sub_success, offsets, sizes, lower, span, theta, cfg.restart_stagnation, t_next, improved,
+                          diversity, reward, next_state, next_q_state)
         best_i = int(np.argmin(pbest_c))
         new_global = None
         if pbest_c[best_i] < gbest_c:
@@ -431,21 +401,9 @@ def minimize(objective: Objective, config: Config | None = None,
             global_stall = 0
         else:
             global_stall += 1
-
-        new_sub_best = np.minimum.reduceat(pbest_c, offsets)
-        sub_improved = new_sub_best < sub_best
-        sub_stall = np.where(sub_improved, 0, sub_stall + 1)
-        sub_best = np.minimum(sub_best, new_sub_best)
-        sub_success = np.add.reduceat(improved.astype(float), offsets) / sizes
-        diversity = group_diversity(X, lower, upper, offsets)
-        reward = sub_success + sub_improved.astype(float)
-
-        t_next = min((k + 1) / denom, 1.0)
-        next_state = rl_state(t_next)
         if cfg.adapt_parameters:
             td = actor.learn(state, raw, reward, next_state, terminal=(k == max_it - 1))
             hist_td[k] = float(np.mean(td))
-        next_q_state = topology_state_index(np.full(n_sub, t_next), diversity, sub_stall, theta)
         if cfg.learn_topology:
             qlearner.update(q_state, topo, reward, next_q_state)
         state, q_state = next_state, next_q_state
@@ -468,20 +426,8 @@ def minimize(objective: Objective, config: Config | None = None,
 
         # Elite migration around the ring of subswarms (Alg. 1 line 33).
         if k % cfg.migration_interval == 0 and n_sub > 1:
-            donors = [idx[np.argmin(pbest_c[idx])] for idx in slices]
-            moved = 0
-            for s, idx in enumerate(slices):
-                d = donors[s]
-                target = slices[(s + 1) % n_sub]
-                worst = target[np.argmax(pbest_c[target])]
-                if pbest_c[d] < pbest_c[worst]:
-                    X[worst] = pbest_x[d]
-                    pbest_x[worst] = pbest_x[d]
-                    pbest_c[worst] = pbest_c[d]
-                    V[worst] = 0.0
-                    moved += 1
             migrations.append(k)
-            n_migrated += moved
+            n_migrated += _migrate(X, V, pbest_x, pbest_c, offsets, sizes)
             sub_best = np.minimum(sub_best, np.minimum.reduceat(pbest_c, offsets))
 
         # Restart of the worst particles from the elite memory (lines 35-36).
@@ -498,8 +444,7 @@ def minimize(objective: Objective, config: Config | None = None,
                 n_restarted += n_restart
             global_stall = 0
 
-        hist_topology[k] = [TOPOLOGIES[j] for j in topo]
-        hist_reason[k] = reason
+        hist_topology[k] = topo
         hist_div[k] = diversity
         hist_params[k] = params
         hist_reward[k] = reward
@@ -508,8 +453,8 @@ def minimize(objective: Objective, config: Config | None = None,
         convergence[k] = gbest_c
 
     history = {
-        "topology": hist_topology,
-        "topology_reason": hist_reason,
+        "topology": np.asarray(TOPOLOGIES, dtype="<U7")[hist_topology],
+        "topology_reason": np.asarray(_REASONS, dtype="<U10")[hist_reason],
         "topology_names": TOPOLOGIES,
         "diversity": hist_div,
         "parameters": hist_params,
@@ -528,3 +473,186 @@ def minimize(objective: Objective, config: Config | None = None,
         "elite_cost": memory.elite_cost.copy(),
     }
     return swarm_result(gbest_x, gbest_c, convergence, nfev, max_it, history)
+
+
+# --------------------------------------------------------------------------
+# One iteration's moves and bookkeeping.  The draws stay in numpy, in the order
+# the moves use them; the arithmetic combining them is compiled and repeats the
+# numpy expressions of eq. 23, QPSO and the Lévy move operation by operation.
+# --------------------------------------------------------------------------
+def _draw_moves(m: int, mq: int, ml: int, dim: int, memory: MemoryBanks, cfg: Config, rng: np.random.Generator):
+    """Random inputs of one iteration's moves, for m fusion, mq quantum and ml LEVY particles.
+
+    Fusion (eq. 23): whether m_i comes from the diverse bank, a diverse and an elite
+    pick, the Lévy kick G_i, r1..r4; QPSO: phi, ln(1/u), the sign draw and HYBRID's
+    coordinate choice; LEVY: the pull toward nbest and the kick.  Drawn in that order,
+    consecutive batches of one kind in one call (the same numbers as one call each).
+    """
+    use_diverse = np.zeros(0, dtype=bool)
+    diverse_pick = elite_pick = fusion_kick = np.zeros((0, dim))
+    g_quantum = np.zeros(dim)
+    if m:
+        use_diverse = rng.random(m) < cfg.diverse_memory_probability
+        diverse_pick = memory.sample_diverse(m, rng)
+        elite_pick = memory.sample_elite(m, rng)
+        fusion_kick = levy_from_normals(rng.standard_normal((2, m, dim)), cfg.levy_exponent)
+        g_quantum = memory.elite_x.mean(axis=0)
+    u = rng.random((4 * m + 4 * mq + ml) * dim)
+    fusion_draws = u[:4 * m * dim].reshape(4, m, dim)
+    quantum_draws = u[4 * m * dim:4 * (m + mq) * dim].reshape(4, mq, dim).copy()
+    quantum_draws[1] = np.log(1.0 / np.maximum(quantum_draws[1], 1e-300))
+    levy_pull = u[4 * (m + mq) * dim:].reshape(ml, dim)
+    levy_kick = levy_from_normals(rng.standard_normal((2, ml, dim)), cfg.levy_exponent)
+    return (use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws, quantum_draws, levy_pull,
+            levy_kick)
+
+
+@njit(cache=True)
+def _clip(x, lo, hi):
+    """np.clip of a number (NaN passes through)."""
+    if x != x:
+        return x
+    x = x if x > lo else lo
+    return x if x < hi else hi
+
+
+@njit(cache=True)
+def _move(X, V, pbest_x, exemplar, strategy, nb, P, restart_pending,
+          fusion, use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws,
+          quantum, offsets, sizes, contraction, quantum_draws,
+          levy, levy_pull, levy_kick, levy_scale, span, vmax, lower, upper):
+    """New positions and velocities ``(X, V)`` of one HAMT-AISL-PSO iteration (Alg. 1 lines 21-30).
+
+    ``P[i]`` = (w, c1, c2, c3, alpha, beta) of particle i's subswarm; ``nb[i]`` its
+    neighbourhood best.  Rows in ``fusion`` take the eq. 23 velocity, rows in ``quantum``
+    the QPSO sample (HYBRID rows mix the two per coordinate), rows in ``levy`` the Lévy
+    move; position-based moves get the clamped displacement as velocity; restarted
+    particles stay where the restart put them; then the box is applied.
+    """
+    n, dim = X.shape
+    X_new, V_new = X.copy(), V.copy()
+    for r in range(fusion.shape[0]):
+        i = fusion[r]
+        learns_from_exemplar = strategy[i] == _COMPREHENSIVE or strategy[i] == _HYBRID
+        w, c1, c2, c3, alpha, beta = P[i, 0], P[i, 1], P[i, 2], P[i, 3], P[i, 4], P[i, 5]
+        for d in range(dim):
+            x = X[i, d]
+            personal = pbest_x[exemplar[i, d], d] if learns_from_exemplar else pbest_x[i, d]
+            memory = diverse_pick[r, d] if use_diverse[r] else elite_pick[r, d]
+            v = w * V[i, d]
+            v = v + c1 * fusion_draws[0, r, d] * (personal - x)
+            v = v + c2 * fusion_draws[1, r, d] * (pbest_x[nb[i], d] - x)
+            v = v + c3 * fusion_draws[2, r, d] * (g_quantum[d] - x)
+            v = v + alpha * fusion_draws[3, r, d] * (memory - x)
+            v = v + beta * fusion_kick[r, d] * span[d]
+            v = _clip(v, -vmax[d], vmax[d])
+            X_new[i, d] = x + v
+            V_new[i, d] = v
+    if quantum.shape[0]:
+        # mbest: the mean pbest of each subswarm (np.add.reduceat / size).
+        mbest = np.empty((offsets.shape[0], dim))
+        column = np.empty(n)
+        for g in range(offsets.shape[0]):
+            for d in range(dim):
+                for i in range(offsets[g], offsets[g] + sizes[g]):
+                    column[i - offsets[g]] = pbest_x[i, d]
+                mbest[g, d] = segment_sum(column, 0, sizes[g]) / sizes[g]
+    for r in range(quantum.shape[0]):
+        i = quantum[r]
+        g = np.searchsorted(offsets, i, side="right") - 1
+        for d in range(dim):
+            x = X[i, d]
+            phi = quantum_draws[0, r, d]
+            p = phi * pbest_x[i, d] + (1.0 - phi) * pbest_x[nb[i], d]
+            sign = -1.0 if quantum_draws[2, r, d] < 0.5 else 1.0
+            sample = p + sign * contraction * abs(mbest[g, d] - x) * quantum_draws[1, r, d]
+            if not (strategy[i] == _HYBRID and quantum_draws[3, r, d] < 0.5):
+                X_new[i, d] = sample
+    for r in range(levy.shape[0]):
+        i = levy[r]
+        for d in range(dim):
+            x = X[i, d]
+            X_new[i, d] = x + levy_pull[r, d] * (pbest_x[nb[i], d] - x) + levy_scale * levy_kick[r, d] * span[d]
+    for i in range(n):
+        position_based = strategy[i] == _QUANTUM or strategy[i] == _LEVY or strategy[i] == _HYBRID
+        for d in range(dim):
+            if restart_pending[i]:
+                X_new[i, d], V_new[i, d] = X[i, d], V[i, d]
+            elif position_based:
+                V_new[i, d] = _clip(X_new[i, d] - X[i, d], -vmax[d], vmax[d])
+                X_new[i, d] = X[i, d] + V_new[i, d]
+            # apply_bounds: clip to the box, zero the velocity components that hit a wall
+            bounded = _clip(X_new[i, d], lower[d], upper[d])
+            if bounded != X_new[i, d]:
+                V_new[i, d] = 0.0
+            X_new[i, d] = bounded
+    return X_new, V_new
+
+
+@njit(cache=True)
+def _rl_state(t, diversity, sub_success, sub_stall, theta, restart_stagnation, out):
+    """F_RL's state per subswarm (eq. 24): [t, min(div / theta, 2) / 2, success, min(stall / R, 1)]."""
+    for g in range(out.shape[0]):
+        out[g, 0] = t
+        out[g, 1] = min(diversity[g] / theta, 2.0) / 2.0
+        out[g, 2] = sub_success[g]
+        out[g, 3] = min(sub_stall[g] / restart_stagnation, 1.0)
+
+
+@njit(cache=True)
+def _after_evaluation(X, cost, pbest_x, pbest_c, particle_stall, restart_pending, sub_best, sub_stall, sub_success,
+                      offsets, sizes, lower, span, theta, restart_stagnation, t_next, improved, diversity, reward,
+                      next_state, next_q_state):
+    """Bookkeeping after an evaluation, in place.
+
+    Personal bests (a restarted particle takes its new position whatever its cost and
+    does not count as improved), stagnation counters, subswarm bests, the share of
+    each subswarm that improved, diversity, the learners' reward (success + 1 if the
+    subswarm best improved) and their next states at ``t_next``.
+    """
+    n, dim = X.shape
+    for i in range(n):
+        improved[i] = cost[i] < pbest_c[i] and not restart_pending[i]
+        if improved[i] or restart_pending[i]:
+            for d in range(dim):
+                pbest_x[i, d] = X[i, d]
+            pbest_c[i] = cost[i]
+        particle_stall[i] = 0 if improved[i] or restart_pending[i] else particle_stall[i] + 1
+        restart_pending[i] = False
+    _group_diversity(X, lower, span, offsets, diversity)
+    for g in range(offsets.shape[0]):
+        lo, hi = offsets[g], offsets[g] + sizes[g]
+        best = pbest_c[lo:hi].min()
+        successes = 0
+        for i in range(lo, hi):
+            successes += improved[i]
+        sub_improved = best < sub_best[g]
+        sub_stall[g] = 0 if sub_improved else sub_stall[g] + 1
+        sub_best[g] = min(sub_best[g], best)
+        sub_success[g] = float(successes) / sizes[g]
+        reward[g] = sub_success[g] + (1.0 if sub_improved else 0.0)
+        next_q_state[g] = topology_state(t_next, diversity[g], sub_stall[g], theta)
+    _rl_state(t_next, diversity, sub_success, sub_stall, theta, restart_stagnation, next_state)
+
+
+@njit(cache=True)
+def _migrate(X, V, pbest_x, pbest_c, offsets, sizes):
+    """Alg. 1 line 33: the best particle of subswarm s replaces the worst of subswarm s + 1
+    (a ring) when it is better; the donors are the bests before any replacement.  Returns
+    how many particles moved."""
+    n_sub = offsets.shape[0]
+    donors = np.empty(n_sub, dtype=np.int64)
+    for s in range(n_sub):
+        donors[s] = offsets[s] + np.argmin(pbest_c[offsets[s]:offsets[s] + sizes[s]])
+    moved = 0
+    for s in range(n_sub):
+        d = donors[s]
+        t = (s + 1) % n_sub
+        worst = offsets[t] + np.argmax(pbest_c[offsets[t]:offsets[t] + sizes[t]])
+        if pbest_c[d] < pbest_c[worst]:
+            X[worst] = pbest_x[d]
+            pbest_x[worst] = pbest_x[d]
+            pbest_c[worst] = pbest_c[d]
+            V[worst] = 0.0
+            moved += 1
+    return moved

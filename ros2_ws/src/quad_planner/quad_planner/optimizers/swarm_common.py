@@ -1,9 +1,13 @@
 """Building blocks shared by the multi-topology / multi-strategy PSO variants.
 
 Used by :mod:`.damt_pso`, :mod:`.aisl_pso` and :mod:`.hamt_aisl_pso` (paper
-Sections 3.1-3.2, Algorithm 1).  Everything here is plain numpy, vectorised over
-a whole (sub)swarm, and draws randomness only from the ``numpy.random.Generator``
-passed in.
+Sections 3.1-3.2, Algorithm 1).  Everything here works on a whole (sub)swarm at
+once and draws randomness only from the ``numpy.random.Generator`` passed in.
+Random draws, ``exp``/``log``/``pow`` and matrix products stay in numpy; the
+bookkeeping around them (neighbourhood bests, diversity, exemplars, memory banks)
+is compiled with numba as scalar loops that repeat numpy's arithmetic in numpy's
+order (its pairwise sums included, :mod:`quad_planner.reductions`), so a seed
+gives the same numbers as the plain numpy formulation.
 
 Conventions
 -----------
@@ -15,12 +19,15 @@ Conventions
 """
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from math import gamma, pi, sin
 from typing import Sequence, Tuple
 
 import numpy as np
+from numba import njit
 
+from ..reductions import median, pairwise_sum, segment_sum
 from .base import OptimizerResult, uniform_population
 
 __all__ = [
@@ -32,9 +39,11 @@ __all__ = [
     "evaluate_population",
     "objective_box",
     "informant_best",
+    "neighbourhood_bests",
     "swarm_diversity",
     "group_diversity",
     "levy_steps",
+    "levy_from_normals",
     "comprehensive_exemplars",
     "clpso_learning_probabilities",
     "velocity_update",
@@ -48,6 +57,7 @@ __all__ = [
     "TopologyQLearner",
     "N_TOPOLOGY_STATES",
     "topology_state_index",
+    "topology_state",
 ]
 
 #: Neighbourhood structures of Algorithm 1 line 3 (paper: ring, star, fully
@@ -185,6 +195,79 @@ def informant_best(
     return _best_of(np.concatenate([idx[:, None], informants], axis=1), cost)
 
 
+def neighbourhood_bests(topologies: np.ndarray, cost: np.ndarray, offsets: np.ndarray, rng: np.random.Generator,
+                        n_informants: int = 3) -> np.ndarray:
+    """:func:`informant_best` of every contiguous subswarm at once, as swarm-wide indices.
+
+    ``topologies[s]`` is the index into :data:`TOPOLOGIES` of subswarm s, which starts at
+    row ``offsets[s]``; ``cost`` holds the personal-best costs of the whole swarm.  The
+    random informants of ``dynamic`` subswarms are drawn in subswarm order, the same
+    draws as calling :func:`informant_best` per subswarm, so the result is the same.
+    """
+    cost = np.ascontiguousarray(cost, dtype=float)
+    offsets = np.asarray(offsets, dtype=np.int64)
+    topologies = np.asarray(topologies, dtype=np.int64)
+    ends = np.append(offsets[1:], cost.shape[0])
+    k = max(1, int(n_informants))
+    informants = np.zeros((cost.shape[0], k), dtype=np.int64)
+    for s in np.flatnonzero(topologies == _DYNAMIC):
+        size = ends[s] - offsets[s]
+        if size > 1:
+            informants[offsets[s]:ends[s]] = rng.integers(0, size, size=(size, k))
+    out = np.empty(cost.shape[0], dtype=np.int64)
+    _neighbourhood_bests(topologies, cost, offsets, ends, informants, out)
+    return out
+
+
+_RING_CODE, _STAR, _FULL_CODE, _DYNAMIC, _MESH = (TOPOLOGIES.index(t) for t in ("ring", "star", "full", "dynamic",
+                                                                                  "mesh"))
+
+
+@njit(cache=True)
+def _lowest(cost, lo, candidates, count):
+    """The candidate (group index) of lowest cost, the first of equals (np.argmin's choice)."""
+    best = candidates[0]
+    for j in range(1, count):
+        if cost[lo + candidates[j]] < cost[lo + best]:
+            best = candidates[j]
+    return best
+
+
+@njit(cache=True)
+def _neighbourhood_bests(topologies, cost, offsets, ends, informants, out):
+    candidates = np.empty(max(5, informants.shape[1] + 1), dtype=np.int64)
+    for s in range(offsets.shape[0]):
+        lo, n = offsets[s], ends[s] - offsets[s]
+        topology = topologies[s]
+        if n == 1:
+            out[lo] = lo
+            continue
+        group_best = np.argmin(cost[lo:lo + n])
+        cols = int(math.ceil(math.sqrt(n)))
+        for i in range(n):
+            if topology == _FULL_CODE:
+                best = group_best
+            elif topology == _RING_CODE:
+                candidates[0], candidates[1], candidates[2] = (i - 1) % n, i, (i + 1) % n
+                best = _lowest(cost, lo, candidates, 3)
+            elif topology == _MESH:
+                candidates[0], candidates[1], candidates[2] = i, (i - 1) % n, (i + 1) % n
+                candidates[3], candidates[4] = (i - cols) % n, (i + cols) % n
+                best = _lowest(cost, lo, candidates, 5)
+            elif topology == _STAR:
+                if i == 0:
+                    best = group_best
+                else:
+                    candidates[0], candidates[1] = i, 0
+                    best = _lowest(cost, lo, candidates, 2)
+            else:  # dynamic
+                candidates[0] = i
+                for j in range(informants.shape[1]):
+                    candidates[j + 1] = informants[lo + i, j]
+                best = _lowest(cost, lo, candidates, informants.shape[1] + 1)
+            out[lo + i] = lo + best
+
+
 def swarm_diversity(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
     """Mean distance of the particles to their centroid, box-normalised.
 
@@ -201,20 +284,44 @@ def swarm_diversity(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> floa
 
 
 def group_diversity(X: np.ndarray, lower: np.ndarray, upper: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """:func:`swarm_diversity` of contiguous groups starting at ``offsets``, vectorised.
+    """:func:`swarm_diversity` of contiguous groups starting at ``offsets``.
 
     ``offsets`` are the first row of each group (increasing, starting at 0).
     Returns one value per group.
     """
-    X = np.asarray(X, dtype=float)
-    offsets = np.asarray(offsets, dtype=int)
-    sizes = np.diff(np.append(offsets, X.shape[0]))
-    Z = (X - lower) / (upper - lower)
-    centroid = np.add.reduceat(Z, offsets, axis=0) / sizes[:, None]
-    group = np.repeat(np.arange(offsets.shape[0]), sizes)
-    d = np.sqrt(np.sum((Z - centroid[group]) ** 2, axis=1))
-    out = np.add.reduceat(d, offsets) / sizes / np.sqrt(X.shape[1])
-    return np.where(sizes > 1, out, 0.0)
+    X = np.ascontiguousarray(X, dtype=float)
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+    out = np.empty(offsets.shape[0])
+    _group_diversity(X, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float) - lower, offsets, out)
+    return out
+
+
+@njit(cache=True)
+def _group_diversity(X, lower, span, offsets, out):
+    # As numpy computes it: Z = (X - lower) / span; centroids by add.reduceat / size;
+    # per particle sqrt(pairwise sum of squared deviations); per group
+    # add.reduceat / size / sqrt(dim); 0 for single-particle groups.
+    n, dim = X.shape
+    Z = (X - lower) / span
+    column = np.empty(n)
+    centroid = np.empty(dim)
+    squares = np.empty(dim)
+    distance = np.empty(n)
+    root_dim = math.sqrt(dim)
+    for g in range(offsets.shape[0]):
+        lo = offsets[g]
+        hi = offsets[g + 1] if g + 1 < offsets.shape[0] else n
+        size = hi - lo
+        for d in range(dim):
+            for i in range(lo, hi):
+                column[i - lo] = Z[i, d]
+            centroid[d] = segment_sum(column, 0, size) / size
+        for i in range(lo, hi):
+            for d in range(dim):
+                diff = Z[i, d] - centroid[d]
+                squares[d] = diff * diff
+            distance[i] = math.sqrt(pairwise_sum(squares, dim))
+        out[g] = segment_sum(distance, lo, size) / size / root_dim if size > 1 else 0.0
 
 
 # --------------------------------------------------------------------------
@@ -235,9 +342,21 @@ def levy_steps(rng: np.random.Generator, shape, exponent: float = 1.5, max_abs: 
     """
     if not 0.0 < exponent <= 2.0:
         raise ValueError(f"Lévy exponent must be in (0, 2], got {exponent}")
+    shape = (shape,) if np.ndim(shape) == 0 else tuple(shape)
+    return levy_from_normals(rng.standard_normal((2,) + shape), exponent, max_abs)
+
+
+def levy_from_normals(z: np.ndarray, exponent: float = 1.5, max_abs: float = 20.0) -> np.ndarray:
+    """:func:`levy_steps` from standard normal draws ``z`` of shape ``(2, *shape)``.
+
+    ``rng.normal(0, s, size)`` is ``0 + s * rng.standard_normal(size)``, so the steps
+    of ``levy_steps(rng, shape)`` are these from ``rng.standard_normal((2, *shape))``,
+    bit for bit; a caller drawing several batches of normals in a row can draw them
+    in one call.
+    """
     b = float(exponent)
-    u = rng.normal(0.0, _mantegna_sigma(b), size=shape)
-    v = np.abs(rng.normal(0.0, 1.0, size=shape))
+    u = 0.0 + _mantegna_sigma(b) * z[0]
+    v = np.abs(0.0 + 1.0 * z[1])
     step = u / np.maximum(v, 1e-12) ** (1 / b)
     return np.clip(step, -max_abs, max_abs)
 
@@ -289,15 +408,31 @@ def comprehensive_exemplars(
         return own
     a = rng.integers(0, n - 1, size=(m, dim))
     b = rng.integers(0, n - 1, size=(m, dim))
-    # Shifting draws >= i by one samples uniformly among the other particles.
-    a += a >= own
-    b += b >= own
-    winner = np.where(pbest_cost[a] <= pbest_cost[b], a, b)
-    learn = rng.random((m, dim)) < np.asarray(learn_prob)[rows][:, None]
+    draws = rng.random((m, dim))
     forced = rng.integers(0, dim, size=m)
-    nobody = ~learn.any(axis=1)
-    learn[nobody, forced[nobody]] = True
-    return np.where(learn, winner, own)
+    out = np.empty((m, dim), dtype=np.int64)
+    _exemplars(pbest_cost, np.ascontiguousarray(learn_prob, dtype=float), rows.astype(np.int64), a, b, draws, forced,
+               out)
+    return out
+
+
+@njit(cache=True)
+def _exemplars(pbest_cost, learn_prob, rows, a, b, draws, forced, out):
+    # Draws >= i move up by one (uniform among the other particles); the tournament
+    # winner is the lower pbest (a on ties); a dimension learns from it when its draw
+    # is below the particle's Pc; a particle learning nowhere learns its forced dimension.
+    m, dim = a.shape
+    for r in range(m):
+        own = rows[r]
+        learns_somewhere = False
+        for d in range(dim):
+            learns_somewhere |= draws[r, d] < learn_prob[own]
+        for d in range(dim):
+            x = a[r, d] + (a[r, d] >= own)
+            y = b[r, d] + (b[r, d] >= own)
+            winner = x if pbest_cost[x] <= pbest_cost[y] else y
+            learn = draws[r, d] < learn_prob[own] or (not learns_somewhere and d == forced[r])
+            out[r, d] = winner if learn else own
 
 
 # --------------------------------------------------------------------------
@@ -413,27 +548,37 @@ class StrategyLearner:
         self.min_probability = float(min_probability)
         self._uses: list = []
         self._successes: list = []
+        # Window totals (integer counts, so keeping them is exact) and the probabilities
+        # they give, recomputed only after a record.
+        self._uses_total = np.zeros(self.n_strategies, dtype=np.int64)
+        self._successes_total = np.zeros(self.n_strategies, dtype=np.int64)
+        self._probabilities = None
 
     def record(self, strategy: np.ndarray, improved: np.ndarray) -> None:
         """Account one iteration: ``strategy[i]`` used by particle i, ``improved[i]`` its outcome."""
         strategy = np.asarray(strategy, dtype=int)
         improved = np.asarray(improved, dtype=bool)
-        self._uses.append(np.bincount(strategy, minlength=self.n_strategies))
-        self._successes.append(np.bincount(strategy[improved], minlength=self.n_strategies))
+        uses = np.bincount(strategy, minlength=self.n_strategies)
+        successes = np.bincount(strategy[improved], minlength=self.n_strategies)
+        self._uses.append(uses)
+        self._successes.append(successes)
+        self._uses_total += uses
+        self._successes_total += successes
         if len(self._uses) > self.window:
-            self._uses.pop(0)
-            self._successes.pop(0)
+            self._uses_total -= self._uses.pop(0)
+            self._successes_total -= self._successes.pop(0)
+        self._probabilities = None
 
     @property
     def probabilities(self) -> np.ndarray:
         """Current selection probabilities, shape ``(n_strategies,)``, summing to 1."""
-        uses = np.sum(self._uses, axis=0) if self._uses else np.zeros(self.n_strategies)
-        succ = np.sum(self._successes, axis=0) if self._successes else np.zeros(self.n_strategies)
-        rate = (succ + 1.0) / (uses + 2.0)
-        p = rate / rate.sum()
-        # Flooring then renormalising keeps every probability >= min_probability.
-        free = 1.0 - self.min_probability * self.n_strategies
-        return self.min_probability + free * p
+        if self._probabilities is None:
+            rate = (self._successes_total + 1.0) / (self._uses_total + 2.0)
+            p = rate / rate.sum()
+            # Flooring then renormalising keeps every probability >= min_probability.
+            free = 1.0 - self.min_probability * self.n_strategies
+            self._probabilities = self.min_probability + free * p
+        return self._probabilities.copy()
 
     def reselect(
         self,
@@ -450,16 +595,106 @@ class StrategyLearner:
         ``eligible`` (bool mask) restricts who may change at all.
         """
         current = np.asarray(current, dtype=int)
-        redraw = (~np.asarray(improved, dtype=bool)) & (rng.random(current.shape[0]) < reselect_probability)
+        n = current.shape[0]
+        # One call for both uniform batches: the redraw decisions, then the draws
+        # themselves, sampled as rng.choice(k, size=n, p=p) samples (cdf search).
+        u = rng.random(2 * n)
+        redraw = (~np.asarray(improved, dtype=bool)) & (u[:n] < reselect_probability)
         if eligible is not None:
             redraw &= np.asarray(eligible, dtype=bool)
-        draws = rng.choice(self.n_strategies, size=current.shape[0], p=self.probabilities)
+        cdf = self.probabilities.cumsum()
+        cdf /= cdf[-1]
+        draws = cdf.searchsorted(u[n:], side="right")
         return np.where(redraw, draws, current)
 
 
 # --------------------------------------------------------------------------
 # Memory banks (Algorithm 1 line 5)
 # --------------------------------------------------------------------------
+@njit(cache=True)
+def _stable_order(values):
+    """``np.argsort(values, kind="stable")`` for a short array (insertion sort)."""
+    order = np.arange(values.shape[0])
+    for i in range(1, order.shape[0]):
+        j, item = i, order[i]
+        while j > 0 and values[order[j - 1]] > values[item]:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = item
+    return order
+
+
+@njit(cache=True)
+def _same_row(a, i, b, j):
+    for d in range(a.shape[1]):
+        if a[i, d] != b[j, d]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _update_banks(elite_x, elite_cost, diverse_x, diverse_cost, top_x, top_cost, span, size):
+    """Compiled body of :meth:`MemoryBanks.update`; returns the new (elite_x, elite_cost,
+    diverse_x, diverse_cost).  The same selections and arithmetic as the numpy formulation
+    it replaced (np.unique of the cost-sorted rows, the pairwise distance matrix), so the
+    banks hold the same rows, bit for bit."""
+    dim = top_x.shape[1]
+    # Elite: the first `size` distinct rows of the candidates in stable cost order
+    # (the first occurrence of each distinct row, as np.unique(..., return_index) gives).
+    cand_x = np.concatenate((elite_x, top_x))
+    cand_c = np.concatenate((elite_cost, top_cost))
+    order = _stable_order(cand_c)
+    kept = np.empty(min(size, order.shape[0]), dtype=np.int64)
+    n_kept = 0
+    for pos in range(order.shape[0]):
+        if n_kept == kept.shape[0]:
+            break
+        row = order[pos]
+        distinct = True
+        for q in range(n_kept):
+            if _same_row(cand_x, row, cand_x, kept[q]):
+                distinct = False
+                break
+        if distinct:
+            kept[n_kept] = row
+            n_kept += 1
+    new_elite_x = cand_x[kept[:n_kept]]
+    new_elite_c = cand_c[kept[:n_kept]]
+
+    # Diverse: greedy farthest-point selection (max-min distance in span-normalised
+    # coordinates) among the candidates no worse than their median.
+    pool_x = np.concatenate((diverse_x, new_elite_x, top_x))
+    pool_c = np.concatenate((diverse_cost, new_elite_c, top_cost))
+    good = np.flatnonzero(pool_c <= median(pool_c))
+    pool_x, pool_c = pool_x[good], pool_c[good]
+    n_pool = pool_c.shape[0]
+    Z = pool_x / span
+    squares = np.empty(dim)
+    chosen = np.empty(min(size, n_pool), dtype=np.int64)
+    chosen[0] = np.argmin(pool_c)
+    dmin = np.empty(n_pool)
+    n_chosen = 1
+    last = chosen[0]
+    for i in range(n_pool):
+        dmin[i] = math.inf
+    while True:
+        # Distances from the last chosen point (a row of the numpy distance matrix).
+        for i in range(n_pool):
+            for d in range(dim):
+                diff = Z[i, d] - Z[last, d]
+                squares[d] = diff * diff
+            dmin[i] = min(dmin[i], math.sqrt(pairwise_sum(squares, dim)))
+        if n_chosen >= chosen.shape[0]:
+            break
+        j = np.argmax(dmin)
+        if dmin[j] <= 1e-12:
+            break
+        chosen[n_chosen] = j
+        n_chosen += 1
+        last = j
+    return new_elite_x, new_elite_c, pool_x[chosen[:n_chosen]], pool_c[chosen[:n_chosen]]
+
+
 class MemoryBanks:
     """Elite, diverse and recent memories of good positions.
 
@@ -497,34 +732,9 @@ class MemoryBanks:
         # Only the best few candidates can enter a bank of ``size`` entries.
         k = min(X.shape[0], 2 * self.size)
         top = np.argpartition(cost, k - 1)[:k] if k < X.shape[0] else np.arange(X.shape[0])
-        cand_x = np.concatenate([self.elite_x, X[top]])
-        cand_c = np.concatenate([self.elite_cost, cost[top]])
-        order = np.argsort(cand_c, kind="stable")
-        # Exact duplicates (a particle that did not move, a migrant, an entry
-        # seen again) would crowd the bank with copies of one point.
-        _, first = np.unique(cand_x[order], axis=0, return_index=True)
-        keep = order[np.sort(first)[: self.size]]
-        self.elite_x = cand_x[keep]
-        self.elite_cost = cand_c[keep]
-
-        # Diverse bank: greedy farthest-point selection over good candidates.
-        pool_x = np.concatenate([self.diverse_x, self.elite_x, X[top]])
-        pool_c = np.concatenate([self.diverse_cost, self.elite_cost, cost[top]])
-        good = pool_c <= np.median(pool_c)
-        pool_x, pool_c = pool_x[good], pool_c[good]
-        Zp = pool_x / self.span
-        dist = np.sqrt(np.sum((Zp[:, None, :] - Zp[None, :, :]) ** 2, axis=2))
-        chosen = [int(np.argmin(pool_c))]
-        dmin = dist[chosen[0]].copy()
-        while len(chosen) < min(self.size, pool_x.shape[0]):
-            j = int(np.argmax(dmin))
-            if dmin[j] <= 1e-12:
-                break
-            chosen.append(j)
-            np.minimum(dmin, dist[j], out=dmin)
-        self.diverse_x = pool_x[chosen]
-        self.diverse_cost = pool_c[chosen]
-
+        self.elite_x, self.elite_cost, self.diverse_x, self.diverse_cost = _update_banks(
+            self.elite_x, self.elite_cost, self.diverse_x, self.diverse_cost, np.ascontiguousarray(X[top]),
+            np.ascontiguousarray(cost[top]), self.span, self.size)
         if improved_global is not None:
             self.recent_x = np.concatenate([self.recent_x, np.asarray(improved_global, float)[None, :]])[-self.size:]
 
@@ -673,17 +883,25 @@ class TopologyQLearner:
         """Epsilon-greedy action per state, shape ``(m,)``."""
         states = np.asarray(states, dtype=int)
         q = self.Q[states]
-        noise = rng.random(q.shape) * 1e-9
+        u = rng.random(q.size + states.shape[0])  # the tie-breaking noise, then the explore draws
+        noise = u[:q.size].reshape(q.shape) * 1e-9
         greedy = np.argmax(q + noise * (q == q.max(axis=1, keepdims=True)), axis=1)
-        explore = rng.random(states.shape[0]) < self.epsilon
+        explore = u[q.size:] < self.epsilon
         random_actions = rng.integers(0, self.Q.shape[1], size=states.shape[0])
         return np.where(explore, random_actions, greedy)
 
     def update(self, states, actions, rewards, next_states) -> None:
-        for s, a, r, s2 in zip(np.asarray(states, int), np.asarray(actions, int),
-                               np.asarray(rewards, float), np.asarray(next_states, int)):
-            target = r + self.discount * self.Q[s2].max()
-            self.Q[s, a] += self.learning_rate * (target - self.Q[s, a])
+        _q_update(self.Q, np.asarray(states, dtype=np.int64).reshape(-1), np.asarray(actions, dtype=np.int64).reshape(-1),
+                  np.asarray(rewards, dtype=float).reshape(-1), np.asarray(next_states, dtype=np.int64).reshape(-1),
+                  self.learning_rate, self.discount)
+
+
+@njit(cache=True)
+def _q_update(Q, states, actions, rewards, next_states, learning_rate, discount):
+    for j in range(states.shape[0]):
+        s, a = states[j], actions[j]
+        target = rewards[j] + discount * Q[next_states[j]].max()
+        Q[s, a] += learning_rate * (target - Q[s, a])
 
 
 #: Number of discrete states produced by :func:`topology_state_index`.
@@ -698,9 +916,19 @@ def topology_state_index(t, diversity, stall, theta: float) -> np.ndarray:
     {0..3} (below theta/4, theta/2, theta, above theta) and stagnation_bin in
     {0, 1, 2} (improved last iteration, stalled 1-2 iterations, stalled longer).
     """
-    t = np.asarray(t, dtype=float)
-    phase = np.minimum((t * 3).astype(int), 2)
-    dbin = np.digitize(np.asarray(diversity, dtype=float), [theta / 4, theta / 2, theta])
-    stall = np.asarray(stall)
-    sbin = np.where(stall <= 0, 0, np.where(stall <= 2, 1, 2))
-    return phase * 12 + dbin * 3 + sbin
+    t, diversity, stall = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(diversity, dtype=float),
+                                              np.asarray(stall, dtype=float))
+    out = np.empty(t.shape, dtype=np.int64)
+    flat = out.reshape(-1)
+    for i, (ti, di, si) in enumerate(zip(t.reshape(-1), diversity.reshape(-1), stall.reshape(-1))):
+        flat[i] = topology_state(ti, di, si, theta)
+    return out
+
+
+@njit(cache=True)
+def topology_state(t, diversity, stall, theta):
+    """:func:`topology_state_index` of one subswarm (compiled, for the optimisers' kernels)."""
+    phase = min(int(t * 3), 2)
+    diversity_bin = int(theta / 4 <= diversity) + int(theta / 2 <= diversity) + int(theta <= diversity)
+    stall_bin = 0 if stall <= 0 else (1 if stall <= 2 else 2)
+    return phase * 12 + diversity_bin * 3 + stall_bin
