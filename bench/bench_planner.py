@@ -39,6 +39,21 @@ Outputs (``--out``): ``planner_<map>.npz`` (per-run arrays and convergence curve
 (summary) and, with ``--png``, ``planner_<map>_convergence.png``.
 
 Quick mode: ``--runs 10``.
+
+Today's implementation side by side (issue 16): the planner as of ``--baseline`` (a git
+revision, default the commit before the compiled cost; its ``quad_planner`` package is
+extracted from this clone's history into a temporary directory and imported next to the
+current one) against the current one, in the same process:
+
+* ``--speed``: median wall (and CPU) time of a whole ``plan()`` per algorithm, old and new
+  alternating seed by seed after a warm-up, their ratio, and the goal (HAMT-AISL-PSO at the
+  paper's budget <= 40 ms); plus the numba compile time of the kernels on a cold cache, on a
+  warm one, and with a read-only package (numba's user cache).
+* ``--equivalence``: ``--runs`` seeds per algorithm planned by both; how many plans are
+  bit-identical and identical to 1e-9, and, where any differ, a two-sided Mann-Whitney U
+  test (scipy) of their costs and smoothed lengths.
+
+``--baseline numpy`` compares with this tree's numpy cost backend instead (no git needed).
 """
 from __future__ import annotations
 
@@ -51,7 +66,10 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import atexit  # noqa: E402
 import dataclasses  # noqa: E402
+import importlib  # noqa: E402
 import json  # noqa: E402
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -86,6 +104,10 @@ GOAL_VS_PSO = 0.75        # HAMT mean cost <= 75 % of PSO's
 GOAL_VS_PYSWARMS = 0.90   # <= 90 % of pyswarms at equal budget
 GOAL_VS_BEST = 1.02       # <= 102 % of the best-known cost
 GOAL_PLAN_TIME = 0.5      # s, median wall time of one HAMT plan
+GOAL_FAST_PLAN = 0.040    # s, median HAMT plan at the paper's budget with the compiled planner (issue 16)
+#: The commit before the compiled cost and swarm bookkeeping: "today's implementation" of --speed/--equivalence.
+BASELINE_REV = "485e7cc01ac10e76bb97424b85942f35b33ef971"
+PLANNER_PACKAGE = "ros2_ws/src/quad_planner/quad_planner"
 
 
 # --------------------------------------------------------------------------
@@ -398,6 +420,230 @@ def save(summary, algorithms, results, best_known, args, goal_rows):
     print(f"\nsaved {stem}.npz, {stem}_convergence.csv, {stem}.json" + (", PNG" if args.png else ""))
 
 
+# --------------------------------------------------------------------------
+# today's implementation side by side (--speed, --equivalence)
+# --------------------------------------------------------------------------
+def extract_baseline(rev: str, dest: str) -> str:
+    """Write ``quad_planner`` as of git revision ``rev`` to ``dest/quad_planner_baseline``; returns ``dest``.
+
+    The package imports itself relatively, so it runs under that name beside the current one.
+    """
+    listing = subprocess.run(["git", "-C", _ROOT, "ls-tree", "-r", "--name-only", rev, PLANNER_PACKAGE],
+                             capture_output=True, text=True)
+    if listing.returncode != 0 or not listing.stdout.strip():
+        raise SystemExit(f"--baseline {rev}: no {PLANNER_PACKAGE} at that revision in this clone "
+                         f"({listing.stderr.strip() or 'empty'}); fetch the history or use --baseline numpy")
+    for path in listing.stdout.split():
+        target = os.path.join(dest, "quad_planner_baseline", os.path.relpath(path, PLANNER_PACKAGE))
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        with open(target, "wb") as fh:
+            fh.write(subprocess.run(["git", "-C", _ROOT, "show", f"{rev}:{path}"], capture_output=True,
+                                    check=True).stdout)
+    return dest
+
+
+class Planners:
+    """``old`` and ``new`` plan functions on one map: ``plan(which, algorithm, seed) -> PlanResult``.
+
+    ``baseline_dir`` holds the extracted baseline package (None: the numpy cost backend of this
+    tree is "old").  Each implementation gets the map through its own scenario loader.
+    """
+
+    def __init__(self, map_name: str, baseline_dir: str | None):
+        from quad_planner.planning import PlannerOptions, plan
+        from quad_planner.problem import load_map
+
+        self.problem = load_map(map_name)
+        self._new = plan
+        if baseline_dir is None:
+            numpy_options = PlannerOptions(cost_backend="numpy")
+            self._old = lambda problem, algorithm, seed: plan(problem, algorithm, seed=seed, options=numpy_options)
+            self.old_problem = self.problem
+        else:
+            if baseline_dir not in sys.path:
+                sys.path.insert(0, baseline_dir)
+            old = importlib.import_module("quad_planner_baseline.planning")
+            old_problem = importlib.import_module("quad_planner_baseline.problem")
+            self._old = lambda problem, algorithm, seed: old.plan(problem, algorithm, seed=seed)
+            self.old_problem = old_problem.problem_from_dict(self.problem.to_dict(), source=map_name)
+
+    def plan(self, which: str, algorithm: str, seed: int):
+        if which == "old":
+            return self._old(self.old_problem, algorithm, seed)
+        return self._new(self.problem, algorithm, seed=seed)
+
+
+_PLANNERS = None
+
+
+def _init_pair_worker(map_name: str, baseline_dir: str | None) -> None:
+    global _PLANNERS
+    from quad_planner.planning import warm_up
+
+    _PLANNERS = Planners(map_name, baseline_dir)
+    warm_up()
+
+
+def _plan_pair_task(task):
+    which, algorithm, seed = task
+    res = _PLANNERS.plan(which, algorithm, seed)
+    return {"which": which, "algorithm": algorithm, "seed": seed, "success": bool(res.success),
+            "cost": float(res.cost), "length": float(res.length), "path": np.asarray(res.path, float),
+            "waypoints": np.asarray(res.waypoints, float)}
+
+
+def _same(a, b, rtol):
+    if a.shape != b.shape:
+        return False
+    if rtol == 0.0:
+        return bool(np.array_equal(a, b))
+    return bool(np.allclose(a, b, rtol=rtol, atol=rtol * max(1.0, float(np.abs(b).max(initial=0.0)))))
+
+
+def equivalence(args, algorithms, baseline_dir):
+    """Plan seeds seed0 .. seed0 + runs - 1 with both implementations; compare plan by plan."""
+    from scipy.stats import mannwhitneyu
+
+    tasks = [(which, name, args.seed0 + i) for i in range(args.runs) for name in algorithms for which in ("old", "new")]
+    results = {}
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.workers, initializer=_init_pair_worker,
+                             initargs=(args.map, baseline_dir)) as pool:
+        futures = [pool.submit(_plan_pair_task, t) for t in tasks]
+        step = max(len(futures) // 10, 1)
+        for k, fut in enumerate(as_completed(futures), 1):
+            r = fut.result()
+            results[(r["which"], r["algorithm"], r["seed"])] = r
+            if k % step == 0 or k == len(futures):
+                print(f"  {k}/{len(futures)} plans done, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    rows = []
+    for name in algorithms:
+        pairs = [(results[("old", name, args.seed0 + i)], results[("new", name, args.seed0 + i)])
+                 for i in range(args.runs)]
+        bit = sum(o["success"] == n["success"] and o["cost"] == n["cost"] and _same(o["path"], n["path"], 0.0)
+                  for o, n in pairs)
+        close = sum(o["success"] == n["success"] and abs(o["cost"] - n["cost"]) <= 1e-9 * abs(o["cost"])
+                    and _same(o["path"], n["path"], 1e-9) for o, n in pairs)
+        row = {"algorithm": name, "runs": args.runs, "bit_identical": bit, "identical_1e-9": close}
+        for which, k in (("old", 0), ("new", 1)):
+            ok = [p[k] for p in pairs if p[k]["success"]]
+            row[f"success_{which}"] = len(ok)
+            row[f"cost_{which}"] = [r["cost"] for r in ok]
+            row[f"length_{which}"] = [r["length"] for r in ok]
+        for key in ("cost", "length"):
+            a, b = row[f"{key}_old"], row[f"{key}_new"]
+            row[f"p_{key}"] = (float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
+                               if a and b and a != b else 1.0)
+        rows.append(row)
+    return rows
+
+
+def print_equivalence(rows, args, baseline_label):
+    print(f"\nEquivalence: '{args.map}', seeds {args.seed0}..{args.seed0 + args.runs - 1}, old = {baseline_label}, "
+          f"new = this tree (compiled)")
+    head = (f"{'algorithm':16s} {'bit-identical':>13s} {'within 1e-9':>11s} {'success old/new':>15s} "
+            f"{'mean cost old':>13s} {'new':>9s} {'MW p cost':>9s} {'MW p length':>11s}")
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        mo = np.mean(r["cost_old"]) if r["cost_old"] else float("nan")
+        mn = np.mean(r["cost_new"]) if r["cost_new"] else float("nan")
+        print(f"{LABELS.get(r['algorithm'], r['algorithm']):16s} {r['bit_identical']:>8d}/{r['runs']:<4d} "
+              f"{r['identical_1e-9']:>6d}/{r['runs']:<4d} {r['success_old']:>7d}/{r['success_new']:<7d} "
+              f"{mo:13.6f} {mn:9.6f} {r['p_cost']:9.3f} {r['p_length']:11.3f}")
+    print("MW p: two-sided Mann-Whitney U test of the successful runs' costs / smoothed lengths (1.000 where the "
+          "samples are equal)")
+
+
+def speed_table(planners, algorithms, runs):
+    """Median wall and CPU time of plan() per algorithm and implementation, alternating old/new seed by seed."""
+    times = {(w, a): ([], []) for w in ("old", "new") for a in algorithms}
+    for name in algorithms:  # one untimed plan each, so that first-call costs stay out
+        for which in ("old", "new"):
+            planners.plan(which, name, 10_000)
+    for seed in range(runs):
+        for name in algorithms:
+            order = ("old", "new") if seed % 2 == 0 else ("new", "old")
+            for which in order:
+                cpu = time.process_time()
+                res = planners.plan(which, name, seed)
+                times[(which, name)][1].append(time.process_time() - cpu)
+                times[(which, name)][0].append(res.planning_time)
+    return {key: (float(np.median(w)), float(np.median(c))) for key, (w, c) in times.items()}
+
+
+_JIT_PROBE = """import time
+t0 = time.perf_counter()
+from quad_planner.planning import warm_up
+t1 = time.perf_counter()
+print(t1 - t0, warm_up())
+"""
+
+
+def _probe(env, read_only=None):
+    """(import s, warm-up s) of a fresh interpreter; ``read_only``: a directory mounted read-only for it
+    (a private mount namespace via unshare, so nothing else sees it)."""
+    cmd = [sys.executable, "-c", _JIT_PROBE]
+    if read_only is not None:
+        cmd = ["unshare", "--mount", "sh", "-c", 'mount --bind "$1" "$1" && mount -o remount,bind,ro "$1" && '
+               'exec "$2" -c "$3"', "sh", read_only, sys.executable, _JIT_PROBE]
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900)
+    except OSError as exc:
+        return None, [str(exc)]
+    if out.returncode != 0:
+        return None, (out.stderr.strip().splitlines() or ["failed"])[-1:]
+    imp, compile_s = (float(v) for v in out.stdout.split()[-2:])
+    return (imp, compile_s), None
+
+
+def jit_times():
+    """Seconds to import quad_planner and warm every kernel (planning.warm_up) in a fresh process:
+    on a cold numba cache, on the cache that run wrote, and from a read-only copy of the package
+    (as an install under /opt would be: numba then uses its user-wide cache directory)."""
+    rows = []
+    package_root = os.path.dirname(os.path.dirname(os.path.abspath(
+        importlib.import_module("quad_planner").__file__)))
+    with tempfile.TemporaryDirectory(prefix="planner_jit_") as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "cache"))
+        env["PYTHONPATH"] = package_root + os.pathsep + env.get("PYTHONPATH", "")
+        rows.append(("cold cache (compiles)", *_probe(env)))
+        rows.append(("warm cache (loads)", *_probe(env)))
+        ro = os.path.join(tmp, "readonly")
+        shutil.copytree(os.path.join(package_root, "quad_planner"), os.path.join(ro, "quad_planner"),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(os.path.join(package_root, "config"), os.path.join(ro, "config"))
+        env_ro = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        env_ro["PYTHONPATH"] = ro + os.pathsep + env_ro.get("PYTHONPATH", "")
+        env_ro["XDG_CACHE_HOME"] = os.path.join(tmp, "user_cache")  # numba's user-wide cache goes here
+        rows.append(("read-only package, 1st run", *_probe(env_ro, read_only=ro)))
+        rows.append(("read-only package, 2nd run", *_probe(env_ro, read_only=ro)))
+    return rows
+
+
+def print_speed(speeds, algorithms, runs, baseline_label, jit):
+    print(f"\nPlan time, old = {baseline_label} vs new = this tree, {runs} seeded plans each, alternating; "
+          f"medians of the whole plan() call (wall; CPU in brackets)")
+    head = (f"{'algorithm':16s} {'old (ms)':>16s} {'new (ms)':>16s} {'old/new':>8s}  goal")
+    print(head)
+    print("-" * (len(head) + 30))
+    for name in algorithms:
+        (ow, oc), (nw, nc) = speeds[("old", name)], speeds[("new", name)]
+        goal = ""
+        if name == PROPOSED:
+            goal = (f"<= {1e3 * GOAL_FAST_PLAN:.0f} ms: {'PASS' if nw <= GOAL_FAST_PLAN else 'FAIL'} "
+                    f"(ratio to goal {nw / GOAL_FAST_PLAN:.2f})")
+        print(f"{LABELS.get(name, name):16s} {1e3 * ow:7.1f} ({1e3 * oc:6.1f}) {1e3 * nw:7.1f} ({1e3 * nc:6.1f}) "
+              f"{ow / nw:8.2f}  {goal}")
+    if jit:
+        print("\nFirst use of the compiled kernels (fresh process: import quad_planner, then planning.warm_up())")
+        for label, times, err in jit:
+            if times is None:
+                print(f"  {label:28s} failed: {err[0]}")
+            else:
+                print(f"  {label:28s} import {times[0]:5.2f} s   warm-up {times[1]:6.2f} s")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -415,6 +661,15 @@ def main(argv=None):
                         help="plans per algorithm timed one at a time after the parallel runs (0: skip)")
     parser.add_argument("--out", default=os.path.join(_ROOT, "bench", "results"), help="output directory")
     parser.add_argument("--png", action="store_true", help="also save the convergence plot")
+    parser.add_argument("--speed", action="store_true",
+                        help="only the old-vs-new plan time table and the kernels' compile times (--runs plans per "
+                             "algorithm and implementation; 20 is plenty)")
+    parser.add_argument("--equivalence", action="store_true",
+                        help="only the old-vs-new plan comparison over --runs seeds per algorithm")
+    parser.add_argument("--baseline", default=BASELINE_REV,
+                        help="git revision of the 'old' planner for --speed/--equivalence, or 'numpy' (this tree "
+                             "with the numpy cost backend); default: the commit before the compiled planner")
+    parser.add_argument("--no-jit", action="store_true", help="--speed without the compile-time probes")
     args = parser.parse_args(argv)
     if args.runs < 1 or args.workers < 1:
         parser.error("--runs and --workers must be >= 1")
@@ -423,6 +678,8 @@ def main(argv=None):
     unknown = [a for a in algorithms if a not in OPTIMIZERS]
     if unknown:
         parser.error(f"unknown algorithm(s) {unknown}; valid: {', '.join(OPTIMIZERS)}")
+    if args.speed or args.equivalence:
+        return compare_with_baseline(args, algorithms)
     use_pyswarms = not args.no_pyswarms and _have_pyswarms()
     if not args.no_pyswarms and not use_pyswarms:
         print("pyswarms not installed (requirements-bench.txt): outside baseline skipped", file=sys.stderr)
@@ -470,6 +727,40 @@ def main(argv=None):
     print_goals(goal_rows, summary, best_known)
     print(f"\ntotal wall time {time.perf_counter() - t0:.0f} s")
     save(summary, bench_algorithms, results, best_known, args, goal_rows)
+    return 0
+
+
+def compare_with_baseline(args, algorithms):
+    """The --speed / --equivalence modes."""
+    with tempfile.TemporaryDirectory(prefix="planner_baseline_") as tmp:
+        if args.baseline == "numpy":
+            baseline_dir, label = None, "this tree, numpy cost backend"
+        else:
+            baseline_dir, label = extract_baseline(args.baseline, tmp), f"git {args.baseline[:12]}"
+        os.makedirs(args.out, exist_ok=True)
+        stem = os.path.join(args.out, f"planner_{args.map}")
+        if args.speed:
+            from quad_planner.planning import warm_up
+
+            planners = Planners(args.map, baseline_dir)
+            warm_up()
+            print(f"  timing {args.runs} plans per algorithm and implementation", file=sys.stderr, flush=True)
+            speeds = speed_table(planners, algorithms, args.runs)
+            jit = [] if args.no_jit else jit_times()
+            print_speed(speeds, algorithms, args.runs, label, jit)
+            with open(stem + "_speed.json", "w") as fh:
+                json.dump({"map": args.map, "runs": args.runs, "baseline": label,
+                           "median_wall_s": {f"{w}/{a}": v[0] for (w, a), v in speeds.items()},
+                           "median_cpu_s": {f"{w}/{a}": v[1] for (w, a), v in speeds.items()},
+                           "jit": [{"case": c, "import_s": t and t[0], "warm_up_s": t and t[1], "error": e}
+                                   for c, t, e in jit]}, fh, indent=2)
+            print(f"\nsaved {stem}_speed.json")
+        if args.equivalence:
+            rows = equivalence(args, algorithms, baseline_dir)
+            print_equivalence(rows, args, label)
+            with open(stem + "_equivalence.json", "w") as fh:
+                json.dump({"map": args.map, "baseline": label, "rows": rows}, fh, indent=2)
+            print(f"\nsaved {stem}_equivalence.json")
     return 0
 
 

@@ -29,7 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .optimizers import OPTIMIZERS
-from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan
+from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan, warm_up
 from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps, load_map, load_scenario
 
 LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
@@ -102,8 +102,11 @@ class PlannerNode(Node):
         self.create_service(PlanPath, 'plan_path', self._on_plan,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.obstacles_pub.publish(obstacle_markers(self.problem, self.p['frame_id'], self.get_clock().now().to_msg()))
+        # Compile the planner's kernels now (or load them from numba's cache), not in the first request.
+        compile_time = warm_up()
         self.get_logger().info(f"planner ready: map '{self.problem.name}' with {len(self.problem.obstacles)} "
-                               f"obstacles, default algorithm {self.p['default_algorithm']}")
+                               f"obstacles, default algorithm {self.p['default_algorithm']} "
+                               f"(kernels ready in {compile_time:.2f} s)")
 
     def _problem_for(self, request: PlanPath.Request) -> tuple[PlanningProblem, bool]:
         start = [request.start.x, request.start.y, request.start.z]

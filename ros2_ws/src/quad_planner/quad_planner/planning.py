@@ -46,6 +46,7 @@ __all__ = [
     "DEFAULT_ALGORITHM",
     "MAX_ITERATIONS_CAP",
     "POPULATION_CAP",
+    "warm_up",
 ]
 
 DEFAULT_ALGORITHM = "hamt_aisl_pso"
@@ -385,3 +386,25 @@ def plan(problem: PlanningProblem, algorithm: str | None = DEFAULT_ALGORITHM, co
         convergence=np.asarray(res.convergence, dtype=float), nfev=nfev, nit=nit,
         attempts=max(int(opts.max_attempts), 1), repairs=repair, history=dict(res.history),
     )
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's on-disk cache) every compiled kernel plan() uses; returns the seconds.
+
+    The cost, the path check and the optimisers' bookkeeping are numba-compiled on
+    first use (cached on disk next to the sources, or in numba's user cache when
+    those are read-only).  A node calls this at start-up so that its first request is
+    not slowed by compilation: one tiny plan per registered algorithm on a small map.
+    """
+    from .cost import warm_up as warm_up_cost
+    from .problem import Obstacle
+
+    t0 = time.perf_counter()
+    warm_up_cost()
+    problem = PlanningProblem(start=[10.0, 10.0, 20.0], goal=[190.0, 170.0, 30.0], bounds_max=[200.0, 200.0, 100.0],
+                              obstacles=(Obstacle("cylinder", [100.0, 90.0, 0.0], 15.0, 40.0),), n_waypoints=5,
+                              name="warm-up")
+    for name in OPTIMIZERS:
+        plan(problem, name, config={"max_iterations": 3, "population_size": 20}, seed=0,
+             options=PlannerOptions(max_attempts=1, max_repairs=0))
+    return time.perf_counter() - t0

@@ -51,16 +51,56 @@ def _pairwise_split(n):
     return half - half % 8
 
 
+# Recursion levels as distinct functions: numba's on-disk cache cannot reload a recursive
+# function, and an explicit stack costs heap allocations.  Level k handles up to 128, 248,
+# 488, 968, 1928 elements (k = 1 .. 5; a split leaves halves of at most n / 2 + 8).
+@njit(cache=True)
+def _pairwise_2(a, lo, n):
+    if n <= 128:
+        return _pairwise_leaf(a, lo, n)
+    half = _pairwise_split(n)
+    return _pairwise_leaf(a, lo, half) + _pairwise_leaf(a, lo + half, n - half)
+
+
+@njit(cache=True)
+def _pairwise_3(a, lo, n):
+    if n <= 128:
+        return _pairwise_leaf(a, lo, n)
+    half = _pairwise_split(n)
+    return _pairwise_2(a, lo, half) + _pairwise_2(a, lo + half, n - half)
+
+
+@njit(cache=True)
+def _pairwise_4(a, lo, n):
+    if n <= 128:
+        return _pairwise_leaf(a, lo, n)
+    half = _pairwise_split(n)
+    return _pairwise_3(a, lo, half) + _pairwise_3(a, lo + half, n - half)
+
+
+@njit(cache=True)
+def _pairwise_5(a, lo, n):
+    if n <= 128:
+        return _pairwise_leaf(a, lo, n)
+    half = _pairwise_split(n)
+    return _pairwise_4(a, lo, half) + _pairwise_4(a, lo + half, n - half)
+
+
+_LEVELS_MAX = 1928
+
+
 @njit(cache=True)
 def pairwise_sum(a, n):
     """``np.add.reduce(a[:n])`` bit for bit: numpy's pairwise summation.
 
     Above 128 elements numpy recurses on the two halves (the first a multiple of 8
-    long) and adds their sums.  Recursion is done here with an explicit stack
-    because numba's on-disk cache cannot reload recursive functions.
+    long) and adds their sums.  Up to 1928 elements that is done by the fixed levels
+    above, beyond by an explicit stack.
     """
     if n <= 128:
         return _pairwise_leaf(a, 0, n)
+    if n <= _LEVELS_MAX:
+        return _pairwise_5(a, 0, n)
     # Frames of the recursion: first element, length, whether the left half is done, its sum.
     los = np.empty(64, dtype=np.int64)
     lens = np.empty(64, dtype=np.int64)

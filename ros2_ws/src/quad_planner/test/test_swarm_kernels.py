@@ -20,7 +20,7 @@ from quad_planner.reductions import median, pairwise_sum, segment_sum
 # ----------------------------------------------------------------- reductions
 def test_pairwise_sum_is_numpys_add_reduce():
     rng = np.random.default_rng(3)
-    for n in [*range(0, 300), 1000, 4097, 100_003]:
+    for n in [*range(0, 2100), 4097, 100_003]:
         x = rng.standard_normal(n) * 10.0 ** rng.uniform(-6, 6, n)
         assert pairwise_sum(x, n) == np.add.reduce(x), n
 
