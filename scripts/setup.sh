@@ -28,7 +28,7 @@ for arg in "$@"; do
 done
 
 STEP=0
-STEPS=5
+STEPS=6
 STEP_NAME=""
 step() { STEP=$((STEP + 1)); STEP_NAME=$1; STEP_T0=$(date +%s); printf '[setup %d/%d] %s\n' "$STEP" "$STEPS" "$1"; }
 done_step() { printf '[setup %d/%d] %s: %s (%ss)\n' "$STEP" "$STEPS" "$STEP_NAME" "$1" "$(( $(date +%s) - STEP_T0 ))"; }
@@ -129,4 +129,14 @@ build_args=(build --symlink-install --event-handlers console_cohesion- console_s
 run_logged "$LOGS/colcon.log" "$VENV/bin/colcon" "${build_args[@]}" \
   || fail "colcon build failed (log: $LOGS/colcon.log; per-package logs under $WS/log/latest_build)"
 done_step "built $(ls "$WS/install" | grep -c '^quad_') packages"
+
+# ---------------------------------------------------------------------------------------------
+step "compiling the planner's numba kernels"
+# numba compiles the path cost and the optimisers' kernels on first use and caches them beside
+# the sources; doing it here keeps the 20-80 s of a cold compile out of the first plan request
+# (and out of the graph tests).  Later runs load the cache in about a second.
+run_logged "$LOGS/numba.log" env PYTHONPATH="$WS/src/quad_planner${PYTHONPATH:+:$PYTHONPATH}" "$VPY" -c \
+  "from quad_planner.planning import warm_up; print(f'{warm_up():.1f} s')" \
+  || fail "compiling the planner's kernels failed (log: $LOGS/numba.log)"
+done_step "ready ($(tail -n 1 "$LOGS/numba.log"))"
 echo "[setup] ready: source scripts/env.sh for a shell with ros2, rclpy and quad_msgs"

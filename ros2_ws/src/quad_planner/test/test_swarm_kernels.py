@@ -90,8 +90,7 @@ class ReferenceBanks(sc.MemoryBanks):
     """MemoryBanks.update as numpy code (np.unique, the full distance matrix)."""
 
     def update(self, X, cost, improved_global=None):
-        k = min(X.shape[0], 2 * self.size)
-        top = np.argpartition(cost, k - 1)[:k] if k < X.shape[0] else np.arange(X.shape[0])
+        top = np.argsort(cost, kind="stable")[:2 * self.size]  # the candidates: the best, ties by index
         cand_x = np.concatenate([self.elite_x, X[top]])
         cand_c = np.concatenate([self.elite_cost, cost[top]])
         order = np.argsort(cand_c, kind="stable")
@@ -150,12 +149,16 @@ def test_neighbourhood_bests_equal_informant_best_per_subswarm(topologies):
     cost = np.round(np.random.default_rng(7).random(61), 1)  # many ties
     offsets = np.array([0, 13, 25, 37, 50])
     ends = np.append(offsets[1:], cost.size)
-    a, b = np.random.default_rng(8), np.random.default_rng(8)
-    got = sc.neighbourhood_bests(np.array(topologies), cost, offsets, a, n_informants=3)
-    want = np.concatenate([sc.informant_best(sc.TOPOLOGIES[t], cost[lo:hi], b, 3) + lo
-                           for t, lo, hi in zip(topologies, offsets, ends)])
-    assert np.array_equal(got, want)
-    assert a.random() == b.random()  # the same draws were made
+    draws = np.random.default_rng(8).random((61, 3))
+    got = sc.neighbourhood_bests(np.array(topologies), cost, offsets, draws)
+    for t, lo, hi in zip(topologies, offsets, ends):
+        if sc.TOPOLOGIES[t] == "dynamic":
+            # itself and three informants floor(u * size), the lowest cost, the first of equals
+            cand = np.concatenate([np.arange(hi - lo)[:, None], (draws[lo:hi] * (hi - lo)).astype(int)], axis=1)
+            want = cand[np.arange(hi - lo), np.argmin(cost[lo:hi][cand], axis=1)] + lo
+        else:
+            want = sc.informant_best(sc.TOPOLOGIES[t], cost[lo:hi], np.random.default_rng(0)) + lo
+        assert np.array_equal(got[lo:hi], want), sc.TOPOLOGIES[t]
 
 
 def test_comprehensive_exemplars_are_the_numpy_formulation():
@@ -209,13 +212,14 @@ def test_q_learner_select_and_update_are_the_numpy_formulation():
     q = sc.TopologyQLearner(36, 5, epsilon=0.3)
     q.Q[:] = np.round(np.random.default_rng(1).random(q.Q.shape), 1)
     states = np.array([3, 3, 17, 35, 0])
-    a, b = np.random.default_rng(2), np.random.default_rng(2)
-    got = q.select(states, a)
+    u = np.random.default_rng(2).random((5, q.draws_per_state))
+    got = q.select_from_uniforms(states, u.reshape(-1))
     qs = q.Q[states]
-    noise = b.random(qs.shape) * 1e-9
-    greedy = np.argmax(qs + noise * (qs == qs.max(axis=1, keepdims=True)), axis=1)
-    explore = b.random(5) < 0.3
-    assert np.array_equal(got, np.where(explore, b.integers(0, 5, size=5), greedy))
+    greedy = np.argmax(qs + u[:, :5] * 1e-9 * (qs == qs.max(axis=1, keepdims=True)), axis=1)
+    explore = u[:, 5] < 0.3
+    assert np.array_equal(got, np.where(explore, (u[:, 6] * 5).astype(int), greedy))
+    assert explore.any() and not explore.all()
+    assert np.array_equal(q.select(states, np.random.default_rng(2)), got)  # select() draws those uniforms
     ref = q.Q.copy()
     rewards, nxt = np.array([1.0, 0.5, 0.0, 2.0, 1.5]), np.array([3, 4, 17, 35, 1])
     for s, act, r, s2 in zip(states, got, rewards, nxt):

@@ -71,9 +71,22 @@ so a run makes exactly ``population_size * max_iterations`` evaluations, one
 batched ``objective.evaluate`` call per iteration, including the restarted
 particles (they are placed at the end of one iteration and evaluated in the
 next one).
+
+Implementation: the steps of an iteration are numba-compiled kernels working on the
+whole swarm (``_act``, ``_apply_topology_rules``, neighbourhood bests, ``_move``,
+``_after_evaluation``, the learners' updates, exemplars, memory banks, migration).
+Randomness comes only from the ``rng`` passed in: per iteration one batch of
+standard normals (the actor's exploration noise and the Lévy steps) and one of
+uniforms (everything else; a uniform ``u`` picks one of ``k`` items as
+``floor(u * k)``), handed out in a fixed order, plus one batch for the exemplars
+of stalled particles.  The same seed gives the same run; the draws are not the ones
+of the earlier numpy implementation, so a seed gives a different (equally
+distributed) run than it did there -- ``bench/bench_planner.py --equivalence``
+compares the two over many seeds.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Tuple
 
@@ -96,14 +109,13 @@ from .swarm_common import (
     evaluate_population,
     group_diversity,
     initial_swarm,
-    levy_from_normals,
-    neighbourhood_bests,
     objective_box,
     swarm_result,
     topology_state,
     topology_state_index,
 )
-from .swarm_common import _group_diversity
+from .swarm_common import (_actor_critic_learn, _actor_mean, _group_diversity, _mantegna_sigma,
+                           _neighbourhood_bests, _q_select, _q_update)
 
 __all__ = ["Config", "minimize", "PARAMETER_NAMES"]
 
@@ -114,11 +126,7 @@ _STANDARD, _QUANTUM, _LEVY, _COMPREHENSIVE, _HYBRID = range(5)
 _RING, _FULL = TOPOLOGIES.index("ring"), TOPOLOGIES.index("full")
 #: Why a subswarm has its topology in an iteration (history["topology_reason"]).
 _REASONS = ("initial", "kept", "q_learning", "diversity", "stagnation")
-# Which proposal each strategy code needs (indexed by code).
-_USES_FUSION = np.array([True, False, False, True, True])      # eq. 23 velocity
-_USES_EXEMPLAR = np.array([False, False, False, True, True])   # CLPSO exemplar instead of pbest
-_USES_QUANTUM = np.array([False, True, False, False, True])    # QPSO sample
-_VELOCITY_BASED = np.array([True, False, False, True, False])  # keeps the eq. 23 velocity
+_REASON_DIVERSITY, _REASON_STAGNATION = _REASONS.index("diversity"), _REASONS.index("stagnation")
 
 
 @dataclass(frozen=True)
@@ -201,6 +209,8 @@ class Config:
             raise ValueError("velocity_clamp must be > 0")
         if not 0.0 < self.diversity_threshold:
             raise ValueError("diversity_threshold must be > 0")
+        if not 0.0 < self.levy_exponent <= 2.0:
+            raise ValueError(f"levy_exponent must be in (0, 2], got {self.levy_exponent}")
         if not 0.0 <= self.restart_fraction <= 1.0:
             raise ValueError("restart_fraction must be in [0, 1]")
         if not 0.0 <= self.primary_strategy_fraction <= 1.0:
@@ -311,8 +321,16 @@ def minimize(objective: Objective, config: Config | None = None,
     diversity = group_diversity(X, lower, upper, offsets)
     restart_pending = np.zeros(n, dtype=bool)
 
+    # Work arrays of the iterations, filled in place by the compiled steps.
     improved = np.zeros(n, dtype=bool)
     reward = np.zeros(n_sub)
+    raw = np.empty((n_sub, len(PARAMETER_NAMES)))
+    params = np.empty((n_sub, len(PARAMETER_NAMES)))
+    no_noise = np.zeros((n_sub, len(PARAMETER_NAMES)))
+    chosen = np.empty(n_sub, dtype=np.int64)
+    nb = np.empty(n, dtype=np.int64)
+    td = np.empty(n_sub)
+    ends = offsets + sizes
 
     # --- history ---------------------------------------------------------
     hist_topology = np.empty((max_it, n_sub), dtype=np.int64)  # codes, named when the run ends
@@ -337,6 +355,8 @@ def minimize(objective: Objective, config: Config | None = None,
     convergence[0] = gbest_c
 
     denom = max(max_it - 1, 1)
+    n_informants = max(1, int(cfg.dynamic_informants))
+    levy_sigma = _mantegna_sigma(float(cfg.levy_exponent))
     state = np.empty((n_sub, 4))
     _rl_state(0.0, diversity, sub_success, sub_stall, theta, cfg.restart_stagnation, state)
     q_state = topology_state_index(np.zeros(n_sub), diversity, sub_stall, theta)
@@ -344,42 +364,48 @@ def minimize(objective: Objective, config: Config | None = None,
     for k in range(1, max_it):
         t = k / denom
 
-        # F_RL (eq. 24): one parameter set per subswarm.
-        if cfg.adapt_parameters:
-            raw, params = actor.act(state, rng)
-        else:
-            raw = actor.mean_action(state)
-            params = actor.to_parameters(raw)
+        # All of the iteration's randomness up to the strategy re-draw, in two calls (see
+        # _Draws): standard normals for the actor's exploration and the Lévy kicks, uniforms
+        # for everything else, handed out in the order the steps below use them.
+        counts = np.bincount(strategy, minlength=len(STRATEGIES))
+        m = counts[_STANDARD] + counts[_COMPREHENSIVE] + counts[_HYBRID]  # fusion (eq. 23) moves
+        mq = counts[_QUANTUM] + counts[_HYBRID]
+        ml = counts[_LEVY]
+        q_active = k > 1 and cfg.learn_topology
+        draws = _Draws(rng, normals=n_sub * len(PARAMETER_NAMES) * cfg.adapt_parameters + 2 * (m + ml) * dim,
+                       uniforms=n_sub * qlearner.draws_per_state * q_active + n * n_informants + 3 * m
+                       + (4 * m + 4 * mq + ml) * dim + 2 * n)
 
-        # Topology (Alg. 1 lines 18-19, eq. 25).
-        if k == 1 or not cfg.learn_topology:
-            chosen = topo.copy()
-            base_reason = _REASONS.index("initial" if k == 1 else "kept")
-        else:
-            chosen = qlearner.select(q_state, rng)
+        # F_RL (eq. 24): one parameter set per subswarm (the prior mean when not adapting).
+        _act(actor.W, state, draws.normals(n_sub, len(PARAMETER_NAMES)) if cfg.adapt_parameters else no_noise,
+             actor.sigma, actor.low, actor.high, raw, params)
+
+        # Topology (Alg. 1 lines 18-19, eq. 25): the diversity rule, then the stagnation
+        # rule, else the Q-learner's choice (iteration 1 keeps the initial topologies).
+        if q_active:
+            _q_select(qlearner.Q, q_state, draws.uniforms(n_sub * qlearner.draws_per_state), qlearner.epsilon,
+                      chosen)
             base_reason = _REASONS.index("q_learning")
-        stagnant = sub_stall >= cfg.subswarm_stagnation
-        diverse = diversity > theta
-        topo = np.where(diverse, _RING, np.where(stagnant, _FULL, chosen))
-        hist_reason[k] = np.where(diverse, _REASONS.index("diversity"),
-                                  np.where(stagnant, _REASONS.index("stagnation"), base_reason))
+        else:
+            chosen[:] = topo
+            base_reason = _REASONS.index("initial" if k == 1 else "kept")
+        _apply_topology_rules(chosen, diversity, theta, sub_stall, cfg.subswarm_stagnation, base_reason, topo,
+                              hist_reason[k])
 
         # Attractors: the best informant of every particle under its subswarm's topology.
-        nb = neighbourhood_bests(topo, pbest_c, offsets, rng, cfg.dynamic_informants)
+        _neighbourhood_bests(topo, pbest_c, offsets, ends, draws.uniforms(n, n_informants), nb)
 
-        # Each proposal is drawn only for the particles whose strategy uses it; the
-        # random numbers (and the exp/log/pow inside them) come from numpy in this order,
-        # the arithmetic that combines them is one compiled call (_move).
-        fusion = np.flatnonzero(_USES_FUSION[strategy])
-        quantum = np.flatnonzero(_USES_QUANTUM[strategy])
-        levy = np.flatnonzero(strategy == _LEVY)
-        (use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws, quantum_draws, levy_pull,
-         levy_kick) = _draw_moves(fusion.size, quantum.size, levy.size, dim, memory, cfg, rng)
+        # Each proposal is drawn only for the particles whose strategy uses it; one compiled
+        # call (_move) turns the draws into the moves.  Mantegna's Lévy steps u / |v|^(1/beta)
+        # of the fusion rows' G_i and the LEVY rows' kicks: the power in numpy (vectorised).
+        kick_u = draws.normals(m + ml, dim)
+        kick_v = np.maximum(np.abs(draws.normals(m + ml, dim)), 1e-12) ** (1.0 / cfg.levy_exponent)
         contraction = cfg.quantum_contraction[0] + (cfg.quantum_contraction[1] - cfg.quantum_contraction[0]) * t
-        X, V = _move(X, V, pbest_x, exemplar, strategy, nb, np.ascontiguousarray(params[group]), restart_pending,
-                     fusion, use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws,
-                     quantum, offsets, sizes, contraction, quantum_draws,
-                     levy, levy_pull, levy_kick, cfg.levy_flight_scale * (1.0 - 0.9 * t), span, vmax, lower, upper)
+        X, V = _move(X, V, pbest_x, exemplar, strategy, nb, params, group, restart_pending,
+                     offsets, sizes, memory.elite_x, memory.diverse_x, span, vmax, lower, upper,
+                     draws.uniforms(3, m), draws.uniforms(4, m, dim), cfg.diverse_memory_probability,
+                     draws.uniforms(4, mq, dim), contraction, draws.uniforms(ml, dim),
+                     cfg.levy_flight_scale * (1.0 - 0.9 * t), levy_sigma * kick_u, kick_v)
 
         cost = evaluate_population(objective, X)
         nfev += n
@@ -402,24 +428,24 @@ def minimize(objective: Objective, config: Config | None = None,
         else:
             global_stall += 1
         if cfg.adapt_parameters:
-            td = actor.learn(state, raw, reward, next_state, terminal=(k == max_it - 1))
+            _actor_critic_learn(actor.W, actor.theta, state, raw, reward, next_state, k == max_it - 1, actor.sigma,
+                                actor.discount, actor.critic_lr, actor.actor_lr, td)
             hist_td[k] = float(np.mean(td))
         if cfg.learn_topology:
-            qlearner.update(q_state, topo, reward, next_q_state)
+            _q_update(qlearner.Q, q_state, topo, reward, next_q_state, qlearner.learning_rate, qlearner.discount)
         state, q_state = next_state, next_q_state
 
         # Strategy credit assignment (AISL).
-        hist_counts[k] = np.bincount(strategy, minlength=len(STRATEGIES))
+        hist_counts[k] = counts
         learner.record(strategy, improved)
-        strategy = learner.reselect(strategy, improved, rng, cfg.strategy_reselect_probability,
-                                    eligible=~is_primary)
-        refresh = particle_stall >= cfg.exemplar_refresh
-        if refresh.any():
-            for idx in slices:
-                rows = idx[refresh[idx]]
-                if rows.size:
-                    exemplar[rows] = comprehensive_exemplars(pbest_c[idx], learn_prob[idx], dim, rng,
-                                                             rows=rows - idx[0]) + idx[0]
+        strategy = learner.reselect_from_uniforms(strategy, improved, draws.uniforms(2 * n),
+                                                  cfg.strategy_reselect_probability, eligible=~is_primary)
+        draws.check_used()
+        # CLPSO exemplars of the particles that stalled, all subswarms in one draw.
+        refresh = np.flatnonzero(particle_stall >= cfg.exemplar_refresh)
+        if refresh.size:
+            _refresh_exemplars(pbest_c, learn_prob, offsets, sizes, group[refresh], refresh,
+                               rng.random((refresh.size, 3 * dim + 1)), exemplar)
             particle_stall[refresh] = 0
 
         memory.update(X, cost, improved_global=new_global)
@@ -480,31 +506,61 @@ def minimize(objective: Objective, config: Config | None = None,
 # the moves use them; the arithmetic combining them is compiled and repeats the
 # numpy expressions of eq. 23, QPSO and the Lévy move operation by operation.
 # --------------------------------------------------------------------------
-def _draw_moves(m: int, mq: int, ml: int, dim: int, memory: MemoryBanks, cfg: Config, rng: np.random.Generator):
-    """Random inputs of one iteration's moves, for m fusion, mq quantum and ml LEVY particles.
+class _Draws:
+    """One iteration's random numbers: ``normals`` standard normal and ``uniforms`` U[0, 1)
+    draws made in one call each, handed out in order by :meth:`normals` and
+    :meth:`uniforms` (views of the requested shape)."""
 
-    Fusion (eq. 23): whether m_i comes from the diverse bank, a diverse and an elite
-    pick, the Lévy kick G_i, r1..r4; QPSO: phi, ln(1/u), the sign draw and HYBRID's
-    coordinate choice; LEVY: the pull toward nbest and the kick.  Drawn in that order,
-    consecutive batches of one kind in one call (the same numbers as one call each).
-    """
-    use_diverse = np.zeros(0, dtype=bool)
-    diverse_pick = elite_pick = fusion_kick = np.zeros((0, dim))
-    g_quantum = np.zeros(dim)
-    if m:
-        use_diverse = rng.random(m) < cfg.diverse_memory_probability
-        diverse_pick = memory.sample_diverse(m, rng)
-        elite_pick = memory.sample_elite(m, rng)
-        fusion_kick = levy_from_normals(rng.standard_normal((2, m, dim)), cfg.levy_exponent)
-        g_quantum = memory.elite_x.mean(axis=0)
-    u = rng.random((4 * m + 4 * mq + ml) * dim)
-    fusion_draws = u[:4 * m * dim].reshape(4, m, dim)
-    quantum_draws = u[4 * m * dim:4 * (m + mq) * dim].reshape(4, mq, dim).copy()
-    quantum_draws[1] = np.log(1.0 / np.maximum(quantum_draws[1], 1e-300))
-    levy_pull = u[4 * (m + mq) * dim:].reshape(ml, dim)
-    levy_kick = levy_from_normals(rng.standard_normal((2, ml, dim)), cfg.levy_exponent)
-    return (use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws, quantum_draws, levy_pull,
-            levy_kick)
+    def __init__(self, rng: np.random.Generator, normals: int, uniforms: int):
+        self._normals = rng.standard_normal(int(normals))
+        self._uniforms = rng.random(int(uniforms))
+        self._next_normal = self._next_uniform = 0
+
+    @staticmethod
+    def _take(pool, start, shape):
+        count = math.prod(shape)
+        if start + count > pool.size:
+            raise RuntimeError("HAMT-AISL-PSO drew fewer random numbers than its steps use")
+        return pool[start:start + count].reshape(shape), start + count
+
+    def normals(self, *shape):
+        out, self._next_normal = self._take(self._normals, self._next_normal, shape)
+        return out
+
+    def uniforms(self, *shape):
+        out, self._next_uniform = self._take(self._uniforms, self._next_uniform, shape)
+        return out
+
+    def check_used(self):
+        if self._next_normal != self._normals.size or self._next_uniform != self._uniforms.size:
+            raise RuntimeError("HAMT-AISL-PSO drew more random numbers than its steps use")
+
+
+@njit(cache=True)
+def _refresh_exemplars(pbest_cost, learn_prob, offsets, sizes, groups, rows, draws, exemplar):
+    """New CLPSO exemplars (see :func:`.swarm_common.comprehensive_exemplars`) for the particles
+    ``rows`` of subswarms ``groups``; per particle ``draws`` holds 3 dim + 1 uniforms: the two
+    tournament entrants of every dimension, the learn draws, and the forced dimension."""
+    dim = exemplar.shape[1]
+    for r in range(rows.shape[0]):
+        lo, n = offsets[groups[r]], sizes[groups[r]]
+        own = rows[r] - lo
+        if n < 3:
+            exemplar[rows[r]] = rows[r]
+            continue
+        learns_somewhere = False
+        for d in range(dim):
+            learns_somewhere |= draws[r, 2 * dim + d] < learn_prob[rows[r]]
+        forced = int(draws[r, 3 * dim] * dim)
+        for d in range(dim):
+            # An entrant uniform among the n - 1 other particles of the subswarm.
+            x = int(draws[r, d] * (n - 1))
+            y = int(draws[r, dim + d] * (n - 1))
+            x += x >= own
+            y += y >= own
+            winner = x if pbest_cost[lo + x] <= pbest_cost[lo + y] else y
+            learn = draws[r, 2 * dim + d] < learn_prob[rows[r]] or (not learns_somewhere and d == forced)
+            exemplar[rows[r], d] = lo + (winner if learn else own)
 
 
 @njit(cache=True)
@@ -517,39 +573,83 @@ def _clip(x, lo, hi):
 
 
 @njit(cache=True)
-def _move(X, V, pbest_x, exemplar, strategy, nb, P, restart_pending,
-          fusion, use_diverse, diverse_pick, elite_pick, g_quantum, fusion_kick, fusion_draws,
-          quantum, offsets, sizes, contraction, quantum_draws,
-          levy, levy_pull, levy_kick, levy_scale, span, vmax, lower, upper):
+def _act(W, states, normals, sigma, low, high, raw, params):
+    """F_RL's action per subswarm: raw = actor mean + sigma * normals (unit cube), and the
+    parameters low + (high - low) * clip(raw, 0, 1)."""
+    _actor_mean(W, states, raw)
+    for g in range(raw.shape[0]):
+        for j in range(raw.shape[1]):
+            raw[g, j] += sigma * normals[g, j]
+            params[g, j] = low[j] + (high[j] - low[j]) * min(max(raw[g, j], 0.0), 1.0)
+
+
+@njit(cache=True)
+def _apply_topology_rules(chosen, diversity, theta, sub_stall, stagnation, base_reason, topo, reason):
+    """Alg. 1 lines 18-19: RING above the diversity threshold, else FULL after ``stagnation``
+    stalled iterations, else ``chosen``; ``reason`` gets the _REASONS code of each."""
+    for g in range(topo.shape[0]):
+        if diversity[g] > theta:
+            topo[g], reason[g] = _RING, _REASON_DIVERSITY
+        elif sub_stall[g] >= stagnation:
+            topo[g], reason[g] = _FULL, _REASON_STAGNATION
+        else:
+            topo[g], reason[g] = chosen[g], base_reason
+
+
+@njit(cache=True)
+def _move(X, V, pbest_x, exemplar, strategy, nb, params, group, restart_pending, offsets, sizes, elite_x, diverse_x,
+          span, vmax, lower, upper,
+          fusion_picks, fusion_draws, diverse_probability,
+          quantum_draws, contraction,
+          levy_pull, levy_scale, kick_u, kick_v):
     """New positions and velocities ``(X, V)`` of one HAMT-AISL-PSO iteration (Alg. 1 lines 21-30).
 
-    ``P[i]`` = (w, c1, c2, c3, alpha, beta) of particle i's subswarm; ``nb[i]`` its
-    neighbourhood best.  Rows in ``fusion`` take the eq. 23 velocity, rows in ``quantum``
-    the QPSO sample (HYBRID rows mix the two per coordinate), rows in ``levy`` the Lévy
-    move; position-based moves get the clamped displacement as velocity; restarted
-    particles stay where the restart put them; then the box is applied.
+    ``params[group[i]]`` = (w, c1, c2, c3, alpha, beta) of particle i's subswarm; ``nb[i]``
+    its neighbourhood best.  The fusion rows (STANDARD, COMPREHENSIVE, HYBRID particles, in
+    index order, as every per-row draw below) take the eq. 23 velocity (``fusion_picks``:
+    per particle the draws choosing the diverse or the elite bank and the entry in each;
+    ``fusion_draws``: r1..r4); the quantum rows (QUANTUM, HYBRID) the QPSO sample (draws
+    phi, u, the sign and HYBRID's choice of the fusion or the quantum coordinate); the LEVY
+    rows the Lévy move (the pull toward nbest, then the kick).  ``kick_u / kick_v`` are the
+    Lévy steps (Mantegna's sigma * z_u / |z_v|^(1/beta), clipped to +-20 here) of the
+    fusion rows' G_i, then of the LEVY rows.  Position-based moves get the clamped
+    displacement as velocity; restarted particles stay where the restart put them; then
+    the box is applied (walls zero the velocity).
     """
     n, dim = X.shape
     X_new, V_new = X.copy(), V.copy()
+    g_quantum = np.zeros(dim)  # the quantum learning centre: mean of the elite bank
+    for e in range(elite_x.shape[0]):
+        for d in range(dim):
+            g_quantum[d] += elite_x[e, d]
+    g_quantum /= max(elite_x.shape[0], 1)
+    fusion = np.flatnonzero((strategy == _STANDARD) | (strategy == _COMPREHENSIVE) | (strategy == _HYBRID))
+    quantum = np.flatnonzero((strategy == _QUANTUM) | (strategy == _HYBRID))
+    levy = np.flatnonzero(strategy == _LEVY)
     for r in range(fusion.shape[0]):
         i = fusion[r]
         learns_from_exemplar = strategy[i] == _COMPREHENSIVE or strategy[i] == _HYBRID
-        w, c1, c2, c3, alpha, beta = P[i, 0], P[i, 1], P[i, 2], P[i, 3], P[i, 4], P[i, 5]
+        P = params[group[i]]
+        w, c1, c2, c3, alpha, beta = P[0], P[1], P[2], P[3], P[4], P[5]
+        if fusion_picks[0, r] < diverse_probability:
+            bank, entry = diverse_x, int(fusion_picks[1, r] * diverse_x.shape[0])
+        else:
+            bank, entry = elite_x, int(fusion_picks[2, r] * elite_x.shape[0])
         for d in range(dim):
             x = X[i, d]
             personal = pbest_x[exemplar[i, d], d] if learns_from_exemplar else pbest_x[i, d]
-            memory = diverse_pick[r, d] if use_diverse[r] else elite_pick[r, d]
+            kick = min(max(kick_u[r, d] / kick_v[r, d], -20.0), 20.0)
             v = w * V[i, d]
             v = v + c1 * fusion_draws[0, r, d] * (personal - x)
             v = v + c2 * fusion_draws[1, r, d] * (pbest_x[nb[i], d] - x)
             v = v + c3 * fusion_draws[2, r, d] * (g_quantum[d] - x)
-            v = v + alpha * fusion_draws[3, r, d] * (memory - x)
-            v = v + beta * fusion_kick[r, d] * span[d]
+            v = v + alpha * fusion_draws[3, r, d] * (bank[entry, d] - x)
+            v = v + beta * kick * span[d]
             v = _clip(v, -vmax[d], vmax[d])
             X_new[i, d] = x + v
             V_new[i, d] = v
     if quantum.shape[0]:
-        # mbest: the mean pbest of each subswarm (np.add.reduceat / size).
+        # mbest: the mean pbest of each subswarm.
         mbest = np.empty((offsets.shape[0], dim))
         column = np.empty(n)
         for g in range(offsets.shape[0]):
@@ -559,20 +659,22 @@ def _move(X, V, pbest_x, exemplar, strategy, nb, P, restart_pending,
                 mbest[g, d] = segment_sum(column, 0, sizes[g]) / sizes[g]
     for r in range(quantum.shape[0]):
         i = quantum[r]
-        g = np.searchsorted(offsets, i, side="right") - 1
+        g = group[i]
         for d in range(dim):
             x = X[i, d]
             phi = quantum_draws[0, r, d]
             p = phi * pbest_x[i, d] + (1.0 - phi) * pbest_x[nb[i], d]
             sign = -1.0 if quantum_draws[2, r, d] < 0.5 else 1.0
-            sample = p + sign * contraction * abs(mbest[g, d] - x) * quantum_draws[1, r, d]
+            spread = math.log(1.0 / max(quantum_draws[1, r, d], 1e-300))
+            sample = p + sign * contraction * abs(mbest[g, d] - x) * spread
             if not (strategy[i] == _HYBRID and quantum_draws[3, r, d] < 0.5):
                 X_new[i, d] = sample
     for r in range(levy.shape[0]):
         i = levy[r]
         for d in range(dim):
             x = X[i, d]
-            X_new[i, d] = x + levy_pull[r, d] * (pbest_x[nb[i], d] - x) + levy_scale * levy_kick[r, d] * span[d]
+            kick = min(max(kick_u[fusion.shape[0] + r, d] / kick_v[fusion.shape[0] + r, d], -20.0), 20.0)
+            X_new[i, d] = x + levy_pull[r, d] * (pbest_x[nb[i], d] - x) + levy_scale * kick * span[d]
     for i in range(n):
         position_based = strategy[i] == _QUANTUM or strategy[i] == _LEVY or strategy[i] == _HYBRID
         for d in range(dim):

@@ -195,27 +195,21 @@ def informant_best(
     return _best_of(np.concatenate([idx[:, None], informants], axis=1), cost)
 
 
-def neighbourhood_bests(topologies: np.ndarray, cost: np.ndarray, offsets: np.ndarray, rng: np.random.Generator,
-                        n_informants: int = 3) -> np.ndarray:
+def neighbourhood_bests(topologies: np.ndarray, cost: np.ndarray, offsets: np.ndarray,
+                        informant_draws: np.ndarray) -> np.ndarray:
     """:func:`informant_best` of every contiguous subswarm at once, as swarm-wide indices.
 
     ``topologies[s]`` is the index into :data:`TOPOLOGIES` of subswarm s, which starts at
-    row ``offsets[s]``; ``cost`` holds the personal-best costs of the whole swarm.  The
-    random informants of ``dynamic`` subswarms are drawn in subswarm order, the same
-    draws as calling :func:`informant_best` per subswarm, so the result is the same.
+    row ``offsets[s]``; ``cost`` holds the personal-best costs of the whole swarm.
+    ``informant_draws`` ``(n, k)``, uniform in [0, 1), pick the k random informants of
+    each particle of a ``dynamic`` subswarm (``floor(u * size)``, uniform over the
+    subswarm); other topologies ignore them.
     """
     cost = np.ascontiguousarray(cost, dtype=float)
     offsets = np.asarray(offsets, dtype=np.int64)
-    topologies = np.asarray(topologies, dtype=np.int64)
-    ends = np.append(offsets[1:], cost.shape[0])
-    k = max(1, int(n_informants))
-    informants = np.zeros((cost.shape[0], k), dtype=np.int64)
-    for s in np.flatnonzero(topologies == _DYNAMIC):
-        size = ends[s] - offsets[s]
-        if size > 1:
-            informants[offsets[s]:ends[s]] = rng.integers(0, size, size=(size, k))
     out = np.empty(cost.shape[0], dtype=np.int64)
-    _neighbourhood_bests(topologies, cost, offsets, ends, informants, out)
+    _neighbourhood_bests(np.asarray(topologies, dtype=np.int64), cost, offsets, np.append(offsets[1:], cost.shape[0]),
+                         np.ascontiguousarray(informant_draws, dtype=float), out)
     return out
 
 
@@ -263,7 +257,7 @@ def _neighbourhood_bests(topologies, cost, offsets, ends, informants, out):
             else:  # dynamic
                 candidates[0] = i
                 for j in range(informants.shape[1]):
-                    candidates[j + 1] = informants[lo + i, j]
+                    candidates[j + 1] = int(informants[lo + i, j] * n)
                 best = _lowest(cost, lo, candidates, informants.shape[1] + 1)
             out[lo + i] = lo + best
 
@@ -595,17 +589,33 @@ class StrategyLearner:
         ``eligible`` (bool mask) restricts who may change at all.
         """
         current = np.asarray(current, dtype=int)
-        n = current.shape[0]
-        # One call for both uniform batches: the redraw decisions, then the draws
-        # themselves, sampled as rng.choice(k, size=n, p=p) samples (cdf search).
-        u = rng.random(2 * n)
-        redraw = (~np.asarray(improved, dtype=bool)) & (u[:n] < reselect_probability)
-        if eligible is not None:
-            redraw &= np.asarray(eligible, dtype=bool)
-        cdf = self.probabilities.cumsum()
-        cdf /= cdf[-1]
-        draws = cdf.searchsorted(u[n:], side="right")
-        return np.where(redraw, draws, current)
+        return self.reselect_from_uniforms(current, improved, rng.random(2 * current.shape[0]),
+                                           reselect_probability, eligible)
+
+    def reselect_from_uniforms(self, current: np.ndarray, improved: np.ndarray, uniforms: np.ndarray,
+                               reselect_probability: float, eligible: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`reselect` with its ``2 n`` uniform draws given: the first n decide who
+        re-draws, the other n are the draws themselves, sampled as ``rng.choice(k, size=n,
+        p=p)`` samples them (a search in the cumulative probabilities)."""
+        current = np.ascontiguousarray(current, dtype=np.int64)
+        improved = np.ascontiguousarray(improved, dtype=np.bool_)
+        eligible = np.ones(current.shape[0], dtype=np.bool_) if eligible is None else np.ascontiguousarray(
+            eligible, dtype=np.bool_)
+        out = np.empty_like(current)
+        _reselect(current, improved, eligible, np.ascontiguousarray(uniforms, dtype=float), self.probabilities,
+                  float(reselect_probability), out)
+        return out
+
+
+@njit(cache=True)
+def _reselect(current, improved, eligible, uniforms, probabilities, reselect_probability, out):
+    # As numpy's rng.choice(k, p=p) samples: u searched in the normalised cumulative sum.
+    n = current.shape[0]
+    cdf = np.cumsum(probabilities)
+    cdf /= cdf[-1]
+    for i in range(n):
+        redraw = not improved[i] and uniforms[i] < reselect_probability and eligible[i]
+        out[i] = np.searchsorted(cdf, uniforms[n + i], side="right") if redraw else current[i]
 
 
 # --------------------------------------------------------------------------
@@ -633,11 +643,31 @@ def _same_row(a, i, b, j):
 
 
 @njit(cache=True)
-def _update_banks(elite_x, elite_cost, diverse_x, diverse_cost, top_x, top_cost, span, size):
+def _smallest(values, k):
+    """Indices of the k smallest values in increasing order, ties by index (a stable argsort's first k)."""
+    k = min(k, values.shape[0])
+    best = np.empty(k, dtype=np.int64)
+    count = 0
+    for i in range(values.shape[0]):
+        if count == k and not values[i] < values[best[k - 1]]:
+            continue
+        j = min(count, k - 1)
+        while j > 0 and values[best[j - 1]] > values[i]:
+            best[j] = best[j - 1]
+            j -= 1
+        best[j] = i
+        count = min(count + 1, k)
+    return best
+
+
+@njit(cache=True)
+def _update_banks(elite_x, elite_cost, diverse_x, diverse_cost, X, cost, span, size):
     """Compiled body of :meth:`MemoryBanks.update`; returns the new (elite_x, elite_cost,
-    diverse_x, diverse_cost).  The same selections and arithmetic as the numpy formulation
-    it replaced (np.unique of the cost-sorted rows, the pairwise distance matrix), so the
-    banks hold the same rows, bit for bit."""
+    diverse_x, diverse_cost).  The numpy formulation (np.unique of the cost-sorted rows,
+    the pairwise distance matrix) as loops; only the 2 * size best candidates of X can
+    enter a bank of size entries."""
+    top = _smallest(cost, 2 * size)
+    top_x, top_cost = X[top], cost[top]
     dim = top_x.shape[1]
     # Elite: the first `size` distinct rows of the candidates in stable cost order
     # (the first occurrence of each distinct row, as np.unique(..., return_index) gives).
@@ -727,14 +757,10 @@ class MemoryBanks:
 
         ``improved_global``: position that just improved the global best, if any.
         """
-        X = np.asarray(X, dtype=float)
-        cost = np.asarray(cost, dtype=float)
-        # Only the best few candidates can enter a bank of ``size`` entries.
-        k = min(X.shape[0], 2 * self.size)
-        top = np.argpartition(cost, k - 1)[:k] if k < X.shape[0] else np.arange(X.shape[0])
+        X = np.ascontiguousarray(X, dtype=float)
+        cost = np.ascontiguousarray(cost, dtype=float)
         self.elite_x, self.elite_cost, self.diverse_x, self.diverse_cost = _update_banks(
-            self.elite_x, self.elite_cost, self.diverse_x, self.diverse_cost, np.ascontiguousarray(X[top]),
-            np.ascontiguousarray(cost[top]), self.span, self.size)
+            self.elite_x, self.elite_cost, self.diverse_x, self.diverse_cost, X, cost, self.span, self.size)
         if improved_global is not None:
             self.recent_x = np.concatenate([self.recent_x, np.asarray(improved_global, float)[None, :]])[-self.size:]
 
@@ -756,8 +782,43 @@ class MemoryBanks:
 # --------------------------------------------------------------------------
 # Online learners for parameter adaptation (eq. 24) and topology choice (eq. 25)
 # --------------------------------------------------------------------------
-def _sigmoid(z: np.ndarray) -> np.ndarray:
-    return 1.0 / (1.0 + np.exp(-z))
+@njit(cache=True)
+def _actor_mean(W, states, out):
+    """out[i] = sigmoid([1, states[i]] @ W), the actor's mean in unit coordinates."""
+    for i in range(states.shape[0]):
+        for a in range(W.shape[1]):
+            z = W[0, a]
+            for j in range(states.shape[1]):
+                z += states[i, j] * W[j + 1, a]
+            out[i, a] = 1.0 / (1.0 + math.exp(-z))
+
+
+@njit(cache=True)
+def _actor_critic_learn(W, theta, states, raw, rewards, next_states, terminal, sigma, discount, critic_lr, actor_lr,
+                        delta):
+    """One batched actor-critic step in place (see :meth:`ActorCritic.learn`); fills the TD errors ``delta``."""
+    m, n_state = states.shape
+    mu = np.empty((m, W.shape[1]))
+    _actor_mean(W, states, mu)
+    for i in range(m):
+        value = theta[0]
+        next_value = theta[0]
+        for j in range(n_state):
+            value += states[i, j] * theta[j + 1]
+            next_value += next_states[i, j] * theta[j + 1]
+        delta[i] = rewards[i] + (0.0 if terminal else discount * next_value) - value
+    for j in range(n_state + 1):
+        step = 0.0
+        for i in range(m):
+            step += (1.0 if j == 0 else states[i, j - 1]) * delta[i]
+        theta[j] += critic_lr * step / m
+    for a in range(W.shape[1]):
+        for j in range(n_state + 1):
+            step = 0.0
+            for i in range(m):
+                score = (raw[i, a] - mu[i, a]) / (sigma * sigma) * mu[i, a] * (1.0 - mu[i, a])
+                step += (1.0 if j == 0 else states[i, j - 1]) * delta[i] * score
+            W[j, a] += actor_lr * step / m
 
 
 def _logit(p: np.ndarray) -> np.ndarray:
@@ -824,7 +885,10 @@ class ActorCritic:
 
     def mean_action(self, states: np.ndarray) -> np.ndarray:
         """Deterministic policy mean in unit coordinates, shape ``(m, n_action)``."""
-        return _sigmoid(self._features(states) @ self.W)
+        states = np.ascontiguousarray(np.atleast_2d(np.asarray(states, dtype=float)))
+        out = np.empty((states.shape[0], self.W.shape[1]))
+        _actor_mean(self.W, states, out)
+        return out
 
     def to_parameters(self, unit_actions: np.ndarray) -> np.ndarray:
         """Map unit-cube actions to parameter values in ``[low, high]``."""
@@ -837,8 +901,12 @@ class ActorCritic:
         Gaussian samples needed by :meth:`learn`; ``params`` are the parameter
         values to use.
         """
-        mu = self.mean_action(states)
-        raw = mu + self.sigma * rng.standard_normal(mu.shape)
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        return self.act_from_normals(states, rng.standard_normal((states.shape[0], self.W.shape[1])))
+
+    def act_from_normals(self, states: np.ndarray, normals: np.ndarray):
+        """:meth:`act` with the exploration noise given as standard normal draws ``(m, n_action)``."""
+        raw = self.mean_action(states) + self.sigma * normals
         return raw, self.to_parameters(raw)
 
     def value(self, states: np.ndarray) -> np.ndarray:
@@ -847,16 +915,13 @@ class ActorCritic:
 
     def learn(self, states, raw_actions, rewards, next_states, terminal: bool = False) -> np.ndarray:
         """One actor-critic step from ``m`` transitions; returns the TD errors ``(m,)``."""
-        phi = self._features(states)
-        phi_next = self._features(next_states)
-        rewards = np.asarray(rewards, dtype=float).reshape(-1)
-        v_next = 0.0 if terminal else phi_next @ self.theta
-        delta = rewards + self.discount * v_next - phi @ self.theta
-        mu = _sigmoid(phi @ self.W)
-        score = (np.asarray(raw_actions) - mu) / self.sigma ** 2 * mu * (1.0 - mu)
-        m = phi.shape[0]
-        self.theta += self.critic_lr * (phi.T @ delta) / m
-        self.W += self.actor_lr * (phi.T @ (delta[:, None] * score)) / m
+        states = np.ascontiguousarray(np.atleast_2d(np.asarray(states, dtype=float)))
+        next_states = np.ascontiguousarray(np.atleast_2d(np.asarray(next_states, dtype=float)))
+        raw = np.ascontiguousarray(np.atleast_2d(np.asarray(raw_actions, dtype=float)))
+        rewards = np.ascontiguousarray(rewards, dtype=float).reshape(-1)
+        delta = np.empty(states.shape[0])
+        _actor_critic_learn(self.W, self.theta, states, raw, rewards, next_states, bool(terminal), self.sigma,
+                            self.discount, self.critic_lr, self.actor_lr, delta)
         return delta
 
 
@@ -881,19 +946,43 @@ class TopologyQLearner:
 
     def select(self, states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Epsilon-greedy action per state, shape ``(m,)``."""
-        states = np.asarray(states, dtype=int)
-        q = self.Q[states]
-        u = rng.random(q.size + states.shape[0])  # the tie-breaking noise, then the explore draws
-        noise = u[:q.size].reshape(q.shape) * 1e-9
-        greedy = np.argmax(q + noise * (q == q.max(axis=1, keepdims=True)), axis=1)
-        explore = u[q.size:] < self.epsilon
-        random_actions = rng.integers(0, self.Q.shape[1], size=states.shape[0])
-        return np.where(explore, random_actions, greedy)
+        states = np.asarray(states, dtype=np.int64).reshape(-1)
+        return self.select_from_uniforms(states, rng.random(self.draws_per_state * states.shape[0]))
+
+    @property
+    def draws_per_state(self) -> int:
+        """Uniform draws :meth:`select_from_uniforms` needs per state."""
+        return self.Q.shape[1] + 2
+
+    def select_from_uniforms(self, states: np.ndarray, uniforms: np.ndarray) -> np.ndarray:
+        """:meth:`select` with its randomness given: per state, tie-breaking noise for every
+        action, the explore draw, and the draw of the random action (uniform in [0, 1))."""
+        states = np.asarray(states, dtype=np.int64).reshape(-1)
+        out = np.empty(states.shape[0], dtype=np.int64)
+        _q_select(self.Q, states, np.ascontiguousarray(uniforms, dtype=float), self.epsilon, out)
+        return out
 
     def update(self, states, actions, rewards, next_states) -> None:
         _q_update(self.Q, np.asarray(states, dtype=np.int64).reshape(-1), np.asarray(actions, dtype=np.int64).reshape(-1),
                   np.asarray(rewards, dtype=float).reshape(-1), np.asarray(next_states, dtype=np.int64).reshape(-1),
                   self.learning_rate, self.discount)
+
+
+@njit(cache=True)
+def _q_select(Q, states, uniforms, epsilon, out):
+    # Greedy with random tie-breaking among the maximal values (noise of 1e-9 on the ties
+    # only), or with probability epsilon a uniformly random action.
+    n_actions = Q.shape[1]
+    for i in range(states.shape[0]):
+        draws = uniforms[i * (n_actions + 2):(i + 1) * (n_actions + 2)]
+        q = Q[states[i]]
+        top = q.max()
+        best, best_score = 0, -math.inf
+        for a in range(n_actions):
+            score = q[a] + (draws[a] * 1e-9 if q[a] == top else 0.0)
+            if score > best_score:
+                best, best_score = a, score
+        out[i] = int(draws[n_actions + 1] * n_actions) if draws[n_actions] < epsilon else best
 
 
 @njit(cache=True)
