@@ -27,7 +27,9 @@ and with HAMT-AISL-PSO's budget (180 x 50, "equal budget").  It is optional
 
 Best-known reference: HAMT-AISL-PSO and PSO with ``--reference-factor`` (20) times the
 iterations on ``--reference-seeds`` seeds; the best cost seen anywhere in the run (reference
-or benchmark runs) is the best-known cost.
+or benchmark runs, and the map file's ``best_known`` record if it has one) is the best-known
+cost.  ``--map`` takes any map spec of ``quad_planner.maps.resolve_map`` (bundled name,
+``generated/<split>/<i>``, ``gen:<seed>`` or a YAML path).
 
 Goals (printed with pass/fail, whatever the numbers are): HAMT-AISL-PSO's mean cost at
 least 25 % below PSO's (the paper reports 25.20 %) and its cost std the lowest; at least
@@ -77,11 +79,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(_ROOT, "ros2_ws", "src", "quad_planner"))
-
+from quad_planner.maps import MAP_SPEC_HELP, resolve_map  # noqa: E402
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402
 from quad_planner.optimizers.base import OptimizerResult  # noqa: E402
+
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 PAPER_ALGORITHMS = ("pso", "damt_pso", "aisl_pso", "hamt_aisl_pso", "ga", "aco")
 PROPOSED = "hamt_aisl_pso"
@@ -194,12 +196,12 @@ def _register_plugins(use_pyswarms: bool) -> None:
 _PROBLEM = None
 
 
-def _init_worker(map_name: str, use_pyswarms: bool) -> None:
+def _init_worker(map_spec: str, use_pyswarms: bool) -> None:
     global _PROBLEM
-    from quad_planner.problem import load_map
+    from quad_planner.maps import resolve_map
 
     _register_plugins(use_pyswarms)
-    _PROBLEM = load_map(map_name)
+    _PROBLEM = resolve_map(map_spec)
 
 
 def _run_one(task):
@@ -376,9 +378,14 @@ def print_goals(rows, summary, best_known):
               f"{100 * (1 - floor):.1f} % below it (the cost's floor is the straight line, 1.0)")
 
 
+def output_stem(args) -> str:
+    """``<out>/planner_<map spec made file-name safe>``."""
+    return os.path.join(args.out, "planner_" + "".join(c if c.isalnum() or c in "-_" else "_" for c in args.map))
+
+
 def save(summary, algorithms, results, best_known, args, goal_rows):
     os.makedirs(args.out, exist_ok=True)
-    stem = os.path.join(args.out, f"planner_{args.map}")
+    stem = output_stem(args)
     arrays = {"best_known": np.array(best_known)}
     for name in algorithms:
         rows = [r for r in results if r["kind"] == "bench" and r["algorithm"] == name]
@@ -449,11 +456,10 @@ class Planners:
     tree is "old").  Each implementation gets the map through its own scenario loader.
     """
 
-    def __init__(self, map_name: str, baseline_dir: str | None):
+    def __init__(self, map_spec: str, baseline_dir: str | None):
         from quad_planner.planning import PlannerOptions, plan
-        from quad_planner.problem import load_map
 
-        self.problem = load_map(map_name)
+        self.problem = resolve_map(map_spec)
         self._new = plan
         if baseline_dir is None:
             numpy_options = PlannerOptions(cost_backend="numpy")
@@ -465,7 +471,9 @@ class Planners:
             old = importlib.import_module("quad_planner_baseline.planning")
             old_problem = importlib.import_module("quad_planner_baseline.problem")
             self._old = lambda problem, algorithm, seed: old.plan(problem, algorithm, seed=seed)
-            self.old_problem = old_problem.problem_from_dict(self.problem.to_dict(), source=map_name)
+            # best_known is a note in the map file, not part of the problem (and newer than the baseline).
+            spec = {k: v for k, v in self.problem.to_dict().items() if k != "best_known"}
+            self.old_problem = old_problem.problem_from_dict(spec, source=map_spec)
 
     def plan(self, which: str, algorithm: str, seed: int):
         if which == "old":
@@ -476,11 +484,11 @@ class Planners:
 _PLANNERS = None
 
 
-def _init_pair_worker(map_name: str, baseline_dir: str | None) -> None:
+def _init_pair_worker(map_spec: str, baseline_dir: str | None) -> None:
     global _PLANNERS
     from quad_planner.planning import warm_up
 
-    _PLANNERS = Planners(map_name, baseline_dir)
+    _PLANNERS = Planners(map_spec, baseline_dir)
     warm_up()
 
 
@@ -644,12 +652,27 @@ def print_speed(speeds, algorithms, runs, baseline_label, jit):
                 print(f"  {label:28s} import {times[0]:5.2f} s   warm-up {times[1]:6.2f} s")
 
 
+def map_and_algorithms(parser: argparse.ArgumentParser, map_spec: str, algorithms_csv: str):
+    """The problem a ``--map`` spec names and the ``--algorithms`` list, or a parser error naming what is valid."""
+    from quad_planner.problem import PlanningError
+
+    try:
+        problem = resolve_map(map_spec)
+    except (ValueError, PlanningError) as exc:
+        parser.error(f"--map {map_spec}: {exc}")
+    algorithms = [a.strip() for a in algorithms_csv.split(",") if a.strip()]
+    unknown = [a for a in algorithms if a not in OPTIMIZERS]
+    if unknown:
+        parser.error(f"unknown algorithm(s) {unknown}; valid: {', '.join(OPTIMIZERS)}")
+    return problem, algorithms
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=100, help="seeded runs per algorithm (quick mode: 10)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes")
-    parser.add_argument("--map", default="default", help="bundled map name (quad_planner/config/maps)")
+    parser.add_argument("--map", default="default", help=f"map spec: {MAP_SPEC_HELP}")
     parser.add_argument("--seed0", type=int, default=0, help="first seed")
     parser.add_argument("--algorithms", default=",".join(PAPER_ALGORITHMS),
                         help="comma-separated registry names (default: the paper's six)")
@@ -674,10 +697,7 @@ def main(argv=None):
     if args.runs < 1 or args.workers < 1:
         parser.error("--runs and --workers must be >= 1")
 
-    algorithms = [a.strip() for a in args.algorithms.split(",") if a.strip()]
-    unknown = [a for a in algorithms if a not in OPTIMIZERS]
-    if unknown:
-        parser.error(f"unknown algorithm(s) {unknown}; valid: {', '.join(OPTIMIZERS)}")
+    problem, algorithms = map_and_algorithms(parser, args.map, args.algorithms)
     if args.speed or args.equivalence:
         return compare_with_baseline(args, algorithms)
     use_pyswarms = not args.no_pyswarms and _have_pyswarms()
@@ -711,13 +731,14 @@ def main(argv=None):
 
     reference_rows = [r for r in results if r["kind"] == "reference"]
     costs = [r["cost"] for r in results if r["success"]]
+    if problem.best_known is not None:
+        # The map file's record (a longer search) counts as one more run.
+        costs.append(problem.best_known.cost)
     best_known = float(min(costs)) if costs else float("nan")
     summary = summarise(results, bench_algorithms, best_known)
     if args.timing_runs > 0:
-        from quad_planner.problem import load_map
-
         print(f"  sequential timing: {args.timing_runs} plans per algorithm", file=sys.stderr, flush=True)
-        seq = sequential_timing(load_map(args.map), bench_algorithms, args.timing_runs)
+        seq = sequential_timing(problem, bench_algorithms, args.timing_runs)
     else:
         seq = {}
     for name in bench_algorithms:
@@ -738,7 +759,7 @@ def compare_with_baseline(args, algorithms):
         else:
             baseline_dir, label = extract_baseline(args.baseline, tmp), f"git {args.baseline[:12]}"
         os.makedirs(args.out, exist_ok=True)
-        stem = os.path.join(args.out, f"planner_{args.map}")
+        stem = output_stem(args)
         if args.speed:
             from quad_planner.planning import warm_up
 

@@ -2,13 +2,14 @@
 """Recorder throughput with zero loss, and replay conversion speed.
 
 Part 1: a publisher process sends nav_msgs/Odometry on several topics at a fixed total rate
-(reliable, KEEP_LAST depth like the plant's STREAM_QOS); the recorder (scripts/record.py, its own
-process) records them; the file is read back and compared with what was sent. The rate doubles
+(reliable, volatile, KEEP_LAST depth like the plant's STREAM_QOS); the recorder (ros2 run
+quad_bringup recorder, its own process) records them into a bag folder; the file is read back
+and compared with what was sent. The rate doubles
 until messages are lost or the publisher cannot keep up; the last loss-free rate is the
 recorder's sustained rate. Goal: the graph's load, 250 Hz x 7 streamed topics = 1750 msg/s.
 
-Part 2: a 60,000-message recording of the graph's topics (quadstack.recorder.write_sample_recording)
-is decoded with quadstack.rerun_convert (column-wise CDR) and with mcap_ros2 per message, and
+Part 2: a 60,000-message recording of the graph's topics (quad_bringup.recorder.sample.write_sample_recording)
+is decoded with quad_bringup.rerun.decoder (column-wise CDR) and with mcap_ros2 per message, and
 converted to .rrd. Goal: the whole conversion within 5 s.
 
 Run:  source scripts/env.sh && python bench/bench_recorder.py [--rates 1000 2000 ...]
@@ -22,9 +23,6 @@ import tempfile
 import textwrap
 import time
 from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'scripts'))
 
 GOAL_RATE = 1750.0          # msg/s the recorder must sustain (250 Hz x 7 streams)
 GOAL_CONVERT_S = 5.0        # s for a 60,000-message recording
@@ -66,16 +64,12 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def recorder_pid(node) -> int:
-    """The recorder's python process (the venv bootstrapper re-executes it as a child)."""
-    children = Path(f'/proc/{node.pid}/task/{node.pid}/children')
-    kids = children.read_text().split() if children.exists() else []
-    return int(kids[-1]) if kids else node.pid
-
-
-def count_messages(path: Path) -> dict[str, int]:
+def count_messages(bag: Path) -> dict[str, int]:
     from mcap.reader import make_reader
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(bag)
     with open(path, 'rb') as f:
         summary = make_reader(f).get_summary()
     return {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
@@ -90,7 +84,7 @@ class StatusWatcher:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-        from quadstack.recorder import RecorderStatus
+        from quad_bringup.recorder.status import RecorderStatus
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
@@ -136,13 +130,13 @@ class StatusWatcher:
 
 
 def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Path) -> dict:
-    from quadstack.launch import DomainLease, NodeProcess, ros_environment, stop_all
-    from quadstack.recorder import recorder_command
-    from quadstack.waiting import wait_for
+    from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+    from quad_bringup.recorder.node import recorder_command
+    from quad_bringup.waiting import wait_for
 
     script = workdir / 'bench_publisher.py'
     script.write_text(PUBLISHER)
-    output = workdir / f'bench_{int(rate)}.mcap'
+    output = workdir / f'bench_{int(rate)}'
     names = [f'/stream{i}' for i in range(topics)]
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
@@ -155,7 +149,7 @@ def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Pat
             status = StatusWatcher(lease.domain_id)
             try:
                 status.spin_until(lambda s: s.covers(names), 60, 'the recorder to match the publisher')
-                pid = recorder_pid(recorder)
+                pid = recorder.node_pid()   # the recorder itself, not the ros2 run wrapper
                 cpu0, wall0 = cpu_seconds(pid), time.monotonic()
                 line = wait_for(lambda: next((x for x in publisher.log_tail(5).splitlines()
                                               if x.startswith('SENT')), None) or status.spin(0.05),
@@ -172,7 +166,7 @@ def run_level(rate: float, topics: int, seconds: float, depth: int, workdir: Pat
     recorded = sum(counts.get(n, 0) for n in names)
     return {'rate': rate, 'achieved': sent / elapsed, 'sent': sent, 'recorded': recorded,
             'lost': sent - recorded, 'cpu': (cpu1 - cpu0) / max(wall1 - wall0, 1e-9),
-            'bytes': output.stat().st_size}
+            'bytes': sum(f.stat().st_size for f in output.iterdir())}
 
 
 def bench_conversion(messages: int, workdir: Path, seed: int) -> dict:
@@ -180,8 +174,9 @@ def bench_conversion(messages: int, workdir: Path, seed: int) -> dict:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from quadstack.recorder import write_sample_recording
-    from quadstack.rerun_convert import convert, read_topics
+    from quad_bringup.recorder.sample import write_sample_recording
+    from quad_bringup.rerun.convert import convert
+    from quad_bringup.rerun.decoder import read_topics
 
     path = workdir / 'sample.mcap'
     per_second = 6 * 250 + 50 + 5          # topics of the sample at their rates
@@ -208,7 +203,9 @@ def main(argv=None) -> int:
                    help='total publish rates to try, msg/s (ascending; stops at the first loss)')
     p.add_argument('--topics', type=int, default=7, help='topics the rate is spread over')
     p.add_argument('--seconds', type=float, default=4.0, help='s of publishing per rate')
-    p.add_argument('--depth', type=int, default=1000, help="publisher KEEP_LAST depth (plant: 1000)")
+    from quad_util.qos import STREAM_QOS
+    p.add_argument('--depth', type=int, default=STREAM_QOS.depth,
+                   help=f'publisher KEEP_LAST depth (the graph\'s streams, reliable and volatile: {STREAM_QOS.depth})')
     p.add_argument('--convert-messages', type=int, default=60000)
     p.add_argument('--seed', type=int, default=7, help='seed of the sample recording')
     p.add_argument('--skip-recorder', action='store_true')
@@ -243,7 +240,7 @@ def main(argv=None) -> int:
     row = bench_conversion(args.convert_messages, workdir, args.seed)
     print(f'\nConversion of a {row["messages"]}-message recording')
     print(f'{"step":<40} {"s":>7} {"msg/s":>10} {"vs goal":>8}')
-    print(f'{"decode, column-wise (rerun_convert)":<40} {row["columnar_s"]:>7.2f} '
+    print(f'{"decode, column-wise (rerun.decoder)":<40} {row["columnar_s"]:>7.2f} '
           f'{row["messages"] / row["columnar_s"]:>10.0f}')
     print(f'{"decode, per message (mcap_ros2)":<40} {row["mcap_ros2_s"]:>7.2f} '
           f'{row["per_message_check"] / row["mcap_ros2_s"]:>10.0f}')

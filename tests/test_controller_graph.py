@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from quadstack.waiting import spin_until, wait_for
+from quad_bringup.waiting import spin_until, wait_for
 
 SPIRAL_S = 12.0
 
@@ -72,8 +72,8 @@ def test_unknown_controller_type_fails_listing_the_valid_ones(launch):
     controller = launch('quad_control', 'controller', '--ros-args', '-p', 'controller_type:=mpc')
     wait_for(lambda: controller.poll() is not None, 30.0, what='the controller to refuse mpc')
     assert controller.poll() != 0
-    assert "'controller_type' = 'mpc' is invalid: allowed values are one of 'ladrc', 'lqr', 'pid'" \
-        in controller.log_tail()
+    assert "invalid configuration: controller_type = 'mpc' is invalid: allowed values are one of 'ladrc', " \
+        "'lqr', 'pid'" in controller.log_tail()
 
 
 def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
@@ -86,7 +86,10 @@ def test_nan_odometry_never_reaches_the_command(launch, rclpy_node):
     commands = []
     rclpy_node.create_subscription(ThrustTorque, 'cmd', commands.append, qos)
     odom_pub = rclpy_node.create_publisher(Odometry, 'odom', qos)
-    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover')
+    # A long odom_timeout: on a loaded machine this process can pause longer than the default
+    # 0.5 s between two odometry messages, and the watchdog's failsafe would add a command.
+    controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover',
+                        '-p', 'odom_timeout:=30.0')
     wait_for(lambda: odom_pub.get_subscription_count() > 0, 30.0, what='the controller subscribing odom')
     for k, value in enumerate([float('nan'), 1.0, float('inf')]):
         msg = Odometry()

@@ -1,28 +1,23 @@
-"""The MCAP recorder: file format (pure) and, over DDS, nothing lost, latched topics, signals.
+"""The recorder over DDS: nothing lost, latched topics, signals, the bag folder, its parameters.
 
-Graph tests start the recorder (scripts/record.py) and a publisher helper as separate processes
-on the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
+The recorder (ros2 run quad_bringup recorder) and a publisher helper run as separate processes on
+the test's leased domain; the publisher counts what it sends, the file must hold exactly that.
+The file format and the status protocol are tested without a graph in quad_bringup/test.
 """
 from __future__ import annotations
 
+import os
 import re
 import signal
 import sys
 import textwrap
 import time
-from pathlib import Path
 
-import pytest
+from quad_bringup.mcap_schema import message_definition, parse_offered_qos_yaml
+from quad_bringup.recorder.node import recorder_command
+from quad_bringup.recorder.status import RecorderStatus
+from quad_bringup.waiting import spin_until, wait_for
 
-from quadstack.mcap_schema import (DELIMITER, QosOffer, ament_share_directory,
-                                   build_message_definition, message_definition,
-                                   offered_qos_yaml, parse_message_definition,
-                                   parse_offered_qos_yaml)
-from quadstack.recorder import (McapRecording, RecorderConfig, RecorderStatus, TopicStatus,
-                                recorder_command, request_qos, select_topics)
-from quadstack.waiting import spin_until, wait_for
-
-ROOT = Path(__file__).resolve().parents[1]
 STREAMS = {'/odom': 'nav_msgs/msg/Odometry', '/cmd': 'quad_msgs/msg/ThrustTorque',
            '/tracking_error': 'geometry_msgs/msg/Vector3Stamped'}
 LATCHED = {'/path': 'nav_msgs/msg/Path'}
@@ -91,116 +86,6 @@ PUBLISHER = textwrap.dedent('''
 ''')
 
 
-# --- pure: schema, QoS, selection ------------------------------------------------------------
-
-def test_message_definition_has_rosbag2_layout():
-    text = message_definition('geometry_msgs/msg/PoseStamped').text
-    share = {pkg: ament_share_directory(pkg) for pkg in ('geometry_msgs', 'std_msgs', 'builtin_interfaces')}
-    read = lambda pkg, name: (share[pkg] / 'msg' / f'{name}.msg').read_text()  # noqa: E731
-    # Depth-first, each level's dependencies sorted, every type once, names as written.
-    expected = read('geometry_msgs', 'PoseStamped')
-    for dep in ('geometry_msgs/Pose', 'geometry_msgs/Point', 'geometry_msgs/Quaternion',
-                'std_msgs/Header', 'builtin_interfaces/Time'):
-        pkg, name = dep.split('/')
-        expected += '\n' + '=' * 80 + '\n' + f'MSG: {dep}\n' + read(pkg, name)
-    assert text == expected
-    sections = parse_message_definition(message_definition('quad_msgs/ThrustTorque').text)
-    assert set(sections) == {'', 'std_msgs/Header', 'builtin_interfaces/Time', 'geometry_msgs/Vector3'}
-
-
-def test_message_definition_reports_missing_files():
-    with pytest.raises(LookupError, match='no_such_pkg'):
-        build_message_definition('no_such_pkg/msg/Thing')
-    with pytest.raises(ValueError, match='pkg/msg/Type'):
-        message_definition('not a type')
-    # A package-relative field type resolves in the referring package.
-    texts = {('p', 'msg', 'A'): 'B b\nuint8 K = 1\n# C comment\nstring s\n', ('p', 'msg', 'B'): 'float64 x\n'}
-    text = build_message_definition('p/A', read=lambda *key: texts[key]).text
-    assert text == texts['p', 'msg', 'A'] + '\n' + DELIMITER + 'MSG: p/B\n' + 'float64 x\n'
-
-
-def test_offered_qos_yaml_layout_and_round_trip():
-    offers = [QosOffer(), QosOffer(durability='transient_local', reliability='best_effort', depth=1,
-                                   history='keep_last', deadline_ns=1_500_000_000)]
-    text = offered_qos_yaml(offers)
-    assert text.splitlines()[:6] == ['- history: unknown', '  depth: 0', '  reliability: reliable',
-                                    '  durability: volatile', '  deadline:', '    sec: 9223372036']
-    assert '  deadline:\n    sec: 1\n    nsec: 500000000' in text
-    assert parse_offered_qos_yaml(text) == offers
-    # rosbag2 before Jazzy wrote the policies as integers.
-    old = text.replace('history: unknown', 'history: 3').replace('reliability: reliable', 'reliability: 1') \
-        .replace('durability: volatile', 'durability: 2').replace('liveliness: automatic', 'liveliness: 1')
-    assert parse_offered_qos_yaml(old)[0] == offers[0]
-    assert offered_qos_yaml([]) == '[]'
-    with pytest.raises(ValueError, match='transient_local'):
-        QosOffer(durability='latched')
-
-
-def test_request_qos_follows_every_publisher():
-    reliable, latched, best = QosOffer(), QosOffer(durability='transient_local'), QosOffer(reliability='best_effort')
-    def policies(q):
-        return q.reliability, q.durability, q.depth
-
-    assert policies(request_qos([latched, latched], 50)) == ('reliable', 'transient_local', 50)
-    assert policies(request_qos([latched, reliable], 50)) == ('reliable', 'volatile', 50)
-    assert policies(request_qos([reliable, best], 5)) == ('best_effort', 'volatile', 5)
-    assert policies(request_qos([], 5))[:2] == ('best_effort', 'volatile')
-
-
-def test_select_topics_honours_hidden_exclude_explicit_and_own():
-    graph = [('/odom', ['nav_msgs/msg/Odometry']), ('/_hidden/x', ['std_msgs/msg/String']),
-             ('/recorder/status', ['diagnostic_msgs/msg/DiagnosticStatus']),
-             ('/rosout', ['rcl_interfaces/msg/Log']), ('/pose', ['geometry_msgs/PoseStamped'])]
-    own = ['/recorder/status']
-    assert select_topics(graph, RecorderConfig(), own) == [
-        ('/odom', 'nav_msgs/msg/Odometry'), ('/rosout', 'rcl_interfaces/msg/Log'),
-        ('/pose', 'geometry_msgs/msg/PoseStamped')]
-    assert [t for t, _ in select_topics(graph, RecorderConfig(exclude='^/rosout$'), own)] == ['/odom', '/pose']
-    assert [t for t, _ in select_topics(graph, RecorderConfig(topics=('odom', '/_hidden/x')), own)] == \
-        ['/odom', '/_hidden/x']
-    with pytest.raises(ValueError, match='zstd, lz4, none'):
-        RecorderConfig(compression='gzip')
-
-
-def test_recorder_status_round_trip_and_coverage():
-    status = RecorderStatus('recording', 'run.mcap', 12, {
-        '/odom': TopicStatus('nav_msgs/msg/Odometry', 1, 10), '/path': TopicStatus('nav_msgs/msg/Path', 0, 2)})
-    assert RecorderStatus.from_key_values(status.to_key_values()) == status
-    assert status.covers(['odom'])
-    assert not status.covers(['/odom', '/path'])           # /path has no matched publisher
-    assert not status.covers(['/odom'], {'/odom': 2})
-    assert not RecorderStatus('finished', '', 0, status.topics).covers(['/odom'])
-
-
-def test_recording_writes_profile_schemas_and_channels(tmp_path):
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-    from rclpy.serialization import serialize_message
-    from std_msgs.msg import String
-
-    path = tmp_path / 'small.mcap'
-    rec = McapRecording(path, compression='lz4')
-    channel = rec.add_channel('/chatter', 'std_msgs/String', [QosOffer()], 'RIHS01_00')
-    for i in range(3):
-        rec.write(channel, serialize_message(String(data=f'hello {i}')), 1000 + i, 500 + i)
-    with pytest.raises(ValueError, match='already'):
-        rec.add_channel('/chatter', 'std_msgs/msg/String')
-    summary = rec.close()
-    assert summary.messages == 3 and summary.topics[0].messages == 3
-    with pytest.raises(FileExistsError):
-        McapRecording(path)
-    with open(path, 'rb') as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        assert reader.get_header().profile == 'ros2'
-        (schema,) = reader.get_summary().schemas.values()
-        assert (schema.name, schema.encoding) == ('std_msgs/msg/String', 'ros2msg')
-        (ch,) = reader.get_summary().channels.values()
-        assert ch.message_encoding == 'cdr' and ch.metadata['topic_type_hash'] == 'RIHS01_00'
-        assert reader.get_summary().chunk_indexes[0].compression == 'lz4'
-        got = [(m.log_time, m.publish_time, m.sequence, d.data) for _, _, m, d in reader.iter_decoded_messages()]
-    assert got == [(1000 + i, 500 + i, i + 1, f'hello {i}') for i in range(3)]
-
-
 # --- graph tests ---------------------------------------------------------------------------
 
 def _publisher(tmp_path, start, steps, rate, depth=1000, second=0, awaited=tuple(STREAMS)):
@@ -225,16 +110,19 @@ def _status_listener(rclpy_node):
     return latest
 
 
-def _recorder(tmp_path, start, name='run.mcap', *extra):
+def _recorder(tmp_path, start, name='bag', *extra):
     output = tmp_path / name
     cmd = recorder_command(output, (), '--max-chunk-age', '0.5', '--status-period', '0.2', *extra)
     return start('recorder', cmd), output
 
 
-def _messages(path):
+def _messages(folder):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(folder)
     with open(path, 'rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         return reader.get_header(), reader.get_summary(), [
@@ -287,13 +175,21 @@ def test_records_every_message_latched_topic_and_finalises_on_sigint(tmp_path, p
         assert offer.durability == ('transient_local' if topic in LATCHED else 'volatile')
     assert len(summary.chunk_indexes) > 1 and {c.compression for c in summary.chunk_indexes} == {'zstd'}
     assert summary.statistics.message_count == len(messages)
+    # The folder is a rosbag2 bag: an independent reader opens it and gets every message.
+    from quad_bringup.recorder.sample import read_with_rosbags
+    bagged, count, _ = read_with_rosbags(output)
+    assert count == len(messages) and {t: len(m) for t, m in bagged.items()} == counts
+    assert [m.step for m in bagged['/cmd']] == list(range(steps))
 
 
-def _read_prefix(path):
+def _read_prefix(folder):
     """Messages a non-seeking reader gets from a file without a summary, and why it stopped."""
     from mcap.reader import NonSeekingReader
     from mcap_ros2.decoder import DecoderFactory
 
+    from quad_bringup.recorder.bag import storage_files
+
+    (path,) = storage_files(folder)
     got, stop = [], None
     with open(path, 'rb') as f:
         try:
@@ -306,7 +202,7 @@ def _read_prefix(path):
 
 
 def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
-    from quadstack.rerun_convert import read_run
+    from quad_bringup.rerun.run_data import read_run
 
     first, second = 400, 3000
     publisher, go = _publisher(tmp_path, processes, first, rate=1000.0, second=second)
@@ -331,19 +227,27 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path, processes, rclpy_node):
     assert any(t == '/path' for t, _ in got)
     run = read_run(output)                          # the replay reads it too
     assert len(run.odom) == len(odom) and any('no summary' in n for n in run.notes)
+    # metadata.yaml, rewritten after every chunk on disk, counts no more than the file holds
+    # and is a valid bag description (ros2 bag info reads it; reindex rebuilds it exactly).
+    from quad_bringup.recorder.bag import read_metadata
+    info = read_metadata(output)
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
+    assert first <= counts['/odom'] <= len(odom)
+    assert info['message_count'] == sum(counts.values()) <= len(got)
 
 
 def test_sigterm_finalises_the_file(tmp_path, processes, rclpy_node):
     steps = 300
     publisher, _ = _publisher(tmp_path, processes, steps, rate=2000.0, awaited=['/odom'])
     status = _status_listener(rclpy_node)
-    recorder, output = _recorder(tmp_path, processes, 'term.mcap', '--topics', '/odom', '/path',
+    recorder, output = _recorder(tmp_path, processes, 'term', '--topics', '/odom', '/path',
                                  '--compression', 'lz4')
     wait_for(lambda: f'sent {steps} per topic' in publisher.log_tail(), 40, what='the burst')
     spin_until(rclpy_node.executor, lambda: 'status' in status and status['status'].topics.get('/odom')
                and status['status'].topics['/odom'].messages == steps, 20, what='all messages')
     assert set(status['status'].topics) == {'/odom', '/path'}
-    recorder.signal(signal.SIGTERM)
+    # To the recorder itself: `ros2 run`, like ros2run, dies of a SIGTERM sent to it.
+    os.kill(recorder.node_pid(), signal.SIGTERM)
     wait_for(lambda: recorder.poll() is not None, 15, what='the recorder to exit')
     assert recorder.poll() == 0
     _, summary, messages = _messages(output)
@@ -355,32 +259,53 @@ def test_sigterm_finalises_the_file(tmp_path, processes, rclpy_node):
 def test_record_cli_help_and_refuses_to_overwrite(tmp_path, ros_env):
     import subprocess
 
-    out = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'record.py'), '--help'],
+    out = subprocess.run(['ros2', 'run', 'quad_bringup', 'recorder', '--help'],
                          capture_output=True, text=True, env=ros_env, timeout=60)
     assert out.returncode == 0 and '--topics' in out.stdout and '/<node>/status' in out.stdout
-    existing = tmp_path / 'exists.mcap'
-    existing.write_bytes(b'')
+    assert 'ROS parameter' in out.stdout
+    existing = tmp_path / 'exists'
+    existing.mkdir()
+    (existing / 'keep.txt').write_text('mine')
     out = subprocess.run(recorder_command(existing), capture_output=True, text=True, env=ros_env, timeout=60)
-    assert out.returncode == 2 and '--overwrite' in out.stderr
-    assert existing.read_bytes() == b''
+    assert out.returncode == 2 and '--overwrite' in out.stderr, out.stderr
+    assert (existing / 'keep.txt').read_text() == 'mine'
+    out = subprocess.run(['ros2', 'run', 'quad_bringup', 'recorder'], capture_output=True, text=True,
+                         env=ros_env, timeout=60)
+    assert out.returncode == 2 and 'no output bag folder' in out.stderr, out.stderr
 
 
-def test_recorder_module_imports_without_rclpy():
-    import subprocess
+def test_recorder_parameters_are_declared_and_the_options_map_onto_them(tmp_path, processes, rclpy_node):
+    """`-o` and `--compression` arrive as the parameters output and compression, read-only, with
+    descriptions; `--ros-args -p` sets the others; a live one (status_period) takes a set."""
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+    from rclpy.parameter import Parameter, parameter_value_to_python
 
-    code = textwrap.dedent('''
-        import sys
-        class Block:
-            def find_spec(self, name, path=None, target=None):
-                if name == 'rclpy' or name.startswith('rclpy.'):
-                    raise ImportError('rclpy blocked')
-        sys.meta_path.insert(0, Block())
-        sys.path.insert(0, sys.argv[1])
-        import quadstack.mcap_schema, quadstack.recorder, quadstack.rerun_convert, quadstack.figures
-        import quadstack.blueprint
-        assert 'rclpy' not in sys.modules
-        print('ok')
-    ''')
-    out = subprocess.run([sys.executable, '-c', code, str(Path(ROOT) / 'scripts')], capture_output=True,
-                         text=True, timeout=60)
-    assert out.stdout.strip() == 'ok', out.stderr
+    recorder, output = _recorder(tmp_path, processes, 'bag', '--compression', 'lz4', '--ros-args',
+                                 '-p', 'progress_period:=2.5')
+    status = _status_listener(rclpy_node)
+    spin_until(rclpy_node.executor, lambda: 'status' in status, 30, what='the recorder')
+    names = ['output', 'compression', 'progress_period', 'max_chunk_age', 'topics']
+    got = _call(rclpy_node, GetParameters, '/recorder/get_parameters', GetParameters.Request(names=names))
+    values = [parameter_value_to_python(v) for v in got.values]
+    assert values[:4] == [str(output), 'lz4', 2.5, 0.5]
+    described = _call(rclpy_node, DescribeParameters, '/recorder/describe_parameters',
+                      DescribeParameters.Request(names=['output', 'max_chunk_age', 'compression']))
+    output_d, age_d, compression_d = described.descriptors
+    assert output_d.read_only and 'bag folder' in output_d.description
+    assert not age_d.read_only and age_d.floating_point_range[0].to_value == 3600.0
+    assert compression_d.additional_constraints == 'one of: zstd, lz4, none'
+    answer = _call(rclpy_node, SetParameters, '/recorder/set_parameters', SetParameters.Request(
+        parameters=[Parameter('output', value='/tmp/elsewhere').to_parameter_msg(),
+                    Parameter('status_period', value=0.5).to_parameter_msg()]))
+    assert not answer.results[0].successful and 'read-only' in answer.results[0].reason
+    assert answer.results[1].successful
+    assert recorder.stop(timeout=10.0) == 0
+
+
+def _call(node, srv_type, name, request):
+    client = node.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=30.0), name
+    future = client.call_async(request)
+    spin_until(node.executor, future.done, 30.0, what=name)
+    node.destroy_client(client)
+    return future.result()

@@ -7,8 +7,10 @@ defaults shipped in ``config/controllers.yaml`` are the config dataclasses' defa
 """
 from __future__ import annotations
 
-import dataclasses
+import math
 from dataclasses import dataclass
+
+from quad_util.config import settings_of
 
 from .base import DEFAULT_RATE_HZ, config_from
 from .ladrc import LADRCController
@@ -56,13 +58,9 @@ def parameter_table(name: str) -> list[ParameterSpec]:
     """Every config field of controller ``name`` as a :class:`ParameterSpec`, in field order."""
     _check_name(name)
     defaults = CONFIGS[name]()
-    out = []
-    for f in dataclasses.fields(CONFIGS[name]):
-        out.append(ParameterSpec(key=f"{name}.{f.name}", field=f.name,
-                                 default=getattr(defaults, f.name),
-                                 unit=f.metadata.get("unit", ""),
-                                 description=f.metadata.get("description", "")))
-    return out
+    return [ParameterSpec(key=f"{name}.{field}", field=field, default=getattr(defaults, field),
+                          unit=spec.unit, description=spec.description)
+            for field, spec in settings_of(CONFIGS[name]).items()]
 
 
 def config_from_parameters(name: str, parameters: dict):
@@ -80,6 +78,37 @@ def config_from_parameters(name: str, parameters: dict):
         elif "." not in key:
             overrides[key] = value
     return config_from(CONFIGS[name], overrides)
+
+
+def parse_switch_schedule(text: str) -> tuple[tuple[float, str], ...]:
+    """A controller switch schedule: ``'8.0:lqr, 16.0:pid'`` -> ((8.0, 'lqr'), (16.0, 'pid')),
+    times in s of simulated time (finite, >= 0, increasing), controllers by name. ValueError
+    says which entry is wrong and why."""
+    entries: list[tuple[float, str]] = []
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        when, sep, kind = item.partition(":")
+        kind = kind.strip()
+        try:
+            t = float(when)
+        except ValueError:
+            raise ValueError(f"switch_schedule entry {item!r}: expected 'time:controller', the time in s") \
+                from None
+        if not sep or kind not in CONTROLLERS:
+            raise ValueError(f"switch_schedule entry {item!r}: the controller must be one of "
+                             f"{', '.join(sorted(CONTROLLERS))}")
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ValueError(f"switch_schedule entry {item!r}: the time must be finite and >= 0 s")
+        if entries and t <= entries[-1][0]:
+            raise ValueError(f"switch_schedule entry {item!r}: times must increase")
+        entries.append((t, kind))
+    return tuple(entries)
+
+
+def format_switch_schedule(entries) -> str:
+    """The text :func:`parse_switch_schedule` reads back for ((time s, controller), ...)."""
+    return ", ".join(f"{float(t)!r}:{kind}" for t, kind in entries)
 
 
 def default_parameters_yaml(node_name: str = "controller") -> str:

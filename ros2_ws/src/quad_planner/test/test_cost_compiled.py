@@ -37,12 +37,9 @@ def swarms(obj: PathCost, n: int, seed: int) -> np.ndarray:
     near the straight line (through obstacles), near a short PSO run's optimum (feasible,
     skirting obstacles and margins), on the box faces (turn and climb limits exactly), and
     beyond the box (waypoints outside the map)."""
-    from quad_planner.optimizers import pso
-
     rng = np.random.default_rng(seed)
     span = obj.upper - obj.lower
-    detour = pso.minimize(PathCost(obj.problem), pso.Config(max_iterations=15, population_size=40),
-                          np.random.default_rng(seed)).x
+    detour = feasible_detour(obj.problem, seed)
     rows = [obj.lower + rng.random((n, obj.dim)) * span, detour[None], obj.encoding.straight_line()[None]]
     for centre, scales in ((obj.encoding.straight_line(), (0.003, 0.03)), (detour, (0.001, 0.005, 0.02))):
         for scale in scales:
@@ -54,6 +51,18 @@ def swarms(obj: PathCost, n: int, seed: int) -> np.ndarray:
     rows.append(faces)
     rows.append(obj.lower - 0.5 * span + 2.0 * rng.random((n, obj.dim)) * span)
     return np.concatenate(rows)
+
+
+def feasible_detour(problem, seed):
+    """A decision vector of a feasible path around the obstacles: a short PSO run, or
+    HAMT-AISL-PSO at the paper's budget where that is not enough (maps built to trap search)."""
+    from quad_planner.optimizers import hamt_aisl_pso, pso
+
+    cost = PathCost(problem)
+    res = pso.minimize(cost, pso.Config(max_iterations=15, population_size=40), np.random.default_rng(seed))
+    if res.cost >= cost.penalty:
+        res = hamt_aisl_pso.minimize(cost, hamt_aisl_pso.Config(), np.random.default_rng(seed))
+    return res.x
 
 
 def assert_terms_equal(ref, got, where):
