@@ -199,9 +199,11 @@ _PROBLEM = None
 def _init_worker(map_spec: str, use_pyswarms: bool) -> None:
     global _PROBLEM
     from quad_planner.maps import resolve_map
+    from quad_planner.planning import warm_up
 
     _register_plugins(use_pyswarms)
     _PROBLEM = resolve_map(map_spec)
+    warm_up()  # numba's kernels loaded before the first timed plan, as a planner node does at start-up
 
 
 def _run_one(task):
@@ -242,8 +244,9 @@ def sequential_timing(problem, algorithms, runs):
     this is how a planner node runs (one request at a time), unlike the parallel
     runs above, where two plans share the cores.
     """
-    from quad_planner.planning import plan
+    from quad_planner.planning import plan, warm_up
 
+    warm_up()
     times = {name: [] for name in algorithms}
     for seed in range(runs):
         for name in algorithms:
@@ -486,10 +489,7 @@ _PLANNERS = None
 
 def _init_pair_worker(map_spec: str, baseline_dir: str | None) -> None:
     global _PLANNERS
-    from quad_planner.planning import warm_up
-
     _PLANNERS = Planners(map_spec, baseline_dir)
-    warm_up()
 
 
 def _plan_pair_task(task):

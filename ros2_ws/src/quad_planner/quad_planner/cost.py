@@ -195,6 +195,34 @@ def _threat_term(clearance, margin):
 
 
 @njit(cache=True)
+def _near_obstacles(obstacles, ax, ay, az, bx, by, bz, keep):
+    """``keep[k]``: may the segment a -> b come within reach of obstacle k?
+
+    Branch-free over the obstacles (vectorised by LLVM).  The box test keeps every pair
+    numpy's ObstacleCores.near_pairs keeps.  The second test drops more of the pairs
+    beyond reach: the obstacle axis at a horizontal distance of at least the box
+    half-width (radius + reach + slack) from the segment's line puts the whole obstacle
+    that far; cross^2 >= width^2 h2 is that test without a division, its rounding far
+    below the slack.
+    """
+    lo_x, hi_x = min(ax, bx), max(ax, bx)
+    lo_y, hi_y = min(ay, by), max(ay, by)
+    lo_z, hi_z = min(az, bz), max(az, bz)
+    dx, dy = bx - ax, by - ay
+    h2 = dx * dx + dy * dy
+    sloped = h2 > 0.0
+    box_x_lo, box_x_hi = obstacles[_BOX_X_LO], obstacles[_BOX_X_HI]
+    box_y_lo, box_y_hi = obstacles[_BOX_Y_LO], obstacles[_BOX_Y_HI]
+    box_z_lo, box_z_hi = obstacles[_BOX_Z_LO], obstacles[_BOX_Z_HI]
+    axis_x, axis_y, half_width_sq = obstacles[_CX], obstacles[_CY], obstacles[_HALF_WIDTH_SQ]
+    for k in range(obstacles.shape[1]):
+        cross = dx * (axis_y[k] - ay) - dy * (axis_x[k] - ax)
+        keep[k] = ((lo_x <= box_x_hi[k]) & (hi_x >= box_x_lo[k]) & (lo_y <= box_y_hi[k])
+                   & (hi_y >= box_y_lo[k]) & (lo_z <= box_z_hi[k]) & (hi_z >= box_z_lo[k])
+                   & ~(sloped & (cross * cross >= half_width_sq[k] * h2)))
+
+
+@njit(cache=True)
 def _scratch_size(n_points, n_obstacles):
     n_seg = n_points - 1
     return 3 * n_seg + n_obstacles + n_seg * n_obstacles + 3 * n_points
@@ -232,30 +260,12 @@ def _polyline_terms(W, n_points, p, obstacles, hills, samples, exact_min_clearan
         any_inside = False
         for k in range(g):
             per_obstacle[k] = math.inf
-        box_x_lo, box_x_hi = obstacles[_BOX_X_LO], obstacles[_BOX_X_HI]
-        box_y_lo, box_y_hi = obstacles[_BOX_Y_LO], obstacles[_BOX_Y_HI]
-        box_z_lo, box_z_hi = obstacles[_BOX_Z_LO], obstacles[_BOX_Z_HI]
-        axis_x, axis_y, half_width_sq = obstacles[_CX], obstacles[_CY], obstacles[_HALF_WIDTH_SQ]
         for i in range(n_seg):
             ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
             bx, by, bz = W[i + 1, 0], W[i + 1, 1], W[i + 1, 2]
-            lo_x, hi_x = min(ax, bx), max(ax, bx)
-            lo_y, hi_y = min(ay, by), max(ay, by)
-            lo_z, hi_z = min(az, bz), max(az, bz)
             dx, dy, dz = bx - ax, by - ay, bz - az
-            h2 = dx * dx + dy * dy
-            sloped = h2 > 0.0
-            # Branch-free over the obstacles (vectorised by LLVM).  The box test keeps every
-            # pair numpy keeps.  The second test drops more of the pairs beyond reach: the
-            # obstacle axis at a horizontal distance of at least the box half-width (radius +
-            # reach + slack) from the segment's line puts the whole obstacle that far;
-            # cross^2 >= width^2 h2 is that test without a division, its rounding far below
-            # the slack.  Dropped pairs add neither threat nor violation.
-            for k in range(g):
-                cross = dx * (axis_y[k] - ay) - dy * (axis_x[k] - ax)
-                keep[k] = ((lo_x <= box_x_hi[k]) & (hi_x >= box_x_lo[k]) & (lo_y <= box_y_hi[k])
-                           & (hi_y >= box_y_lo[k]) & (lo_z <= box_z_hi[k]) & (hi_z >= box_z_lo[k])
-                           & ~(sloped & (cross * cross >= half_width_sq[k] * h2)))
+            # Pairs beyond reach add neither threat nor violation.
+            _near_obstacles(obstacles, ax, ay, az, bx, by, bz, keep)
             for k in range(g):
                 if not keep[k]:
                     continue
@@ -395,30 +405,37 @@ def _nearest_pair(P, obstacles, limit):
 
     Ties go to the first pair in (chord, obstacle) order, as an argmin over the dense
     clearances would.  Pairs pruned at ``limit`` are skipped; when nothing comes closer
-    than ``limit`` every pair is computed.
+    than ``limit``, every pair is considered, those that cannot beat the best so far
+    skipped by a lower bound.
     """
     g = obstacles.shape[1]
+    keep = np.ones(g, dtype=np.bool_)
     best, best_chord, best_obstacle = math.inf, -1, -1
-    for dense in (False, True):
+    for everything in (False, True):
         for j in range(P.shape[0] - 1):
             ax, ay, az = P[j, 0], P[j, 1], P[j, 2]
             bx, by, bz = P[j + 1, 0], P[j + 1, 1], P[j + 1, 2]
-            dx, dy, dz = bx - ax, by - ay, bz - az
-            h2 = dx * dx + dy * dy
+            if not everything:
+                _near_obstacles(obstacles, ax, ay, az, bx, by, bz, keep)
             for k in range(g):
-                if not dense:
-                    if not (min(ax, bx) <= obstacles[_BOX_X_HI, k] and max(ax, bx) >= obstacles[_BOX_X_LO, k]
-                            and min(ay, by) <= obstacles[_BOX_Y_HI, k] and max(ay, by) >= obstacles[_BOX_Y_LO, k]
-                            and min(az, bz) <= obstacles[_BOX_Z_HI, k] and max(az, bz) >= obstacles[_BOX_Z_LO, k]):
+                if not keep[k]:
+                    continue
+                if everything:
+                    # The distance between the chord's box and the core's (a vertical segment)
+                    # bounds the clearance from below; a pair whose bound exceeds the best
+                    # clearance so far (with a micrometre for the bound's rounding) can be
+                    # neither the minimum nor tie with it.
+                    gx = max(min(ax, bx) - obstacles[_CX, k], obstacles[_CX, k] - max(ax, bx), 0.0)
+                    gy = max(min(ay, by) - obstacles[_CY, k], obstacles[_CY, k] - max(ay, by), 0.0)
+                    gz = max(min(az, bz) - obstacles[_Z1, k], obstacles[_Z0, k] - max(az, bz), 0.0)
+                    if math.sqrt(gx * gx + gy * gy + gz * gz) - obstacles[_RADIUS, k] > best + _PRUNE_SLACK:
                         continue
-                    cross = dx * (obstacles[_CY, k] - ay) - dy * (obstacles[_CX, k] - ax)
-                    if h2 > 0.0 and cross * cross >= obstacles[_HALF_WIDTH_SQ, k] * h2:
-                        continue
-                clear = _pair_clearance(obstacles, k, ax, ay, az, dx, dy, dz)
+                clear = _pair_clearance(obstacles, k, ax, ay, az, bx - ax, by - ay, bz - az)
                 if clear < best:
                     best, best_chord, best_obstacle = clear, j, k
         if best < limit:
             break
+        keep[:] = True
     return best_chord, best_obstacle, best
 
 
