@@ -550,15 +550,15 @@ def print_equivalence(rows, args, baseline_label):
     print(f"\nEquivalence: '{args.map}', seeds {args.seed0}..{args.seed0 + args.runs - 1}, old = {baseline_label}, "
           f"new = this tree (compiled)")
     head = (f"{'algorithm':16s} {'bit-identical':>13s} {'within 1e-9':>11s} {'success old/new':>15s} "
-            f"{'mean cost old':>13s} {'new':>9s} {'MW p cost':>9s} {'MW p length':>11s}")
+            f"{'cost old (mean +- std)':>22s} {'new':>19s} {'MW p cost':>9s} {'MW p length':>11s}")
     print(head)
     print("-" * len(head))
     for r in rows:
-        mo = np.mean(r["cost_old"]) if r["cost_old"] else float("nan")
-        mn = np.mean(r["cost_new"]) if r["cost_new"] else float("nan")
+        def stats(values):
+            return f"{np.mean(values):.5f} +- {np.std(values):.4f}" if values else "n/a"
         print(f"{LABELS.get(r['algorithm'], r['algorithm']):16s} {r['bit_identical']:>8d}/{r['runs']:<4d} "
               f"{r['identical_1e-9']:>6d}/{r['runs']:<4d} {r['success_old']:>7d}/{r['success_new']:<7d} "
-              f"{mo:13.6f} {mn:9.6f} {r['p_cost']:9.3f} {r['p_length']:11.3f}")
+              f"{stats(r['cost_old']):>22s} {stats(r['cost_new']):>19s} {r['p_cost']:9.3f} {r['p_length']:11.3f}")
     print("MW p: two-sided Mann-Whitney U test of the successful runs' costs / smoothed lengths (1.000 where the "
           "samples are equal)")
 

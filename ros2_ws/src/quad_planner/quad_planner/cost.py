@@ -223,6 +223,17 @@ def _near_obstacles(obstacles, ax, ay, az, bx, by, bz, keep):
 
 
 @njit(cache=True)
+def _longer_than_1e9(horiz_sq, dx, dy):
+    """``hypot(dx, dy) > 1e-9`` (numpy's test of a defined heading), decided from
+    horiz_sq = dx^2 + dy^2 away from the threshold and by hypot only near it."""
+    if horiz_sq > 4e-18:
+        return True
+    if horiz_sq < 2.5e-19:
+        return False
+    return math.hypot(dx, dy) > 1e-9
+
+
+@njit(cache=True)
 def _scratch_size(n_points, n_obstacles):
     n_seg = n_points - 1
     return 3 * n_seg + n_obstacles + n_seg * n_obstacles + 3 * n_points
@@ -238,7 +249,7 @@ def _polyline_terms(W, n_points, p, obstacles, hills, samples, exact_min_clearan
     n_seg = n_points - 1
     g = obstacles.shape[1]
     seg_len = scratch[0:n_seg]
-    horiz = scratch[n_seg:2 * n_seg]
+    horiz_sq = scratch[n_seg:2 * n_seg]  # dx^2 + dy^2 (the horizontal length only where needed)
     terms = scratch[2 * n_seg:3 * n_seg]
     per_obstacle = scratch[3 * n_seg:3 * n_seg + g]
     depth = scratch[3 * n_seg + g:3 * n_seg + g + n_seg * g]
@@ -248,7 +259,7 @@ def _polyline_terms(W, n_points, p, obstacles, hills, samples, exact_min_clearan
         dy = W[i + 1, 1] - W[i, 1]
         dz = W[i + 1, 2] - W[i, 2]
         seg_len[i] = math.sqrt((dx * dx + dy * dy) + dz * dz)
-        horiz[i] = math.hypot(dx, dy)
+        horiz_sq[i] = dx * dx + dy * dy
     length = _pairwise_sum(seg_len, n_seg)
     threat = 0.0
     violation = 0.0
@@ -320,14 +331,16 @@ def _polyline_terms(W, n_points, p, obstacles, hills, samples, exact_min_clearan
         violation += _pairwise_sum(excess, 3 * n_points) / p[_P_DISTANCE]
 
     # Climb and turn limits.  Where a cheap test proves the angle at least tol / 2 inside
-    # its limit, the term is exactly 0 (atan2's error is ~1e-16 rad), so atan2 is skipped.
-    tan_climb = p[_P_TAN_CLIMB]
+    # its limit, the term is exactly 0 (atan2's error is ~1e-16 rad), so atan2 is skipped,
+    # and so is hypot where it decides nothing.
+    tan_climb_sq = p[_P_TAN_CLIMB] * p[_P_TAN_CLIMB]
     for i in range(n_seg):
         dz = W[i + 1, 2] - W[i, 2]
-        if abs(dz) <= horiz[i] * tan_climb:
+        if dz * dz <= horiz_sq[i] * tan_climb_sq:
             terms[i] = 0.0
         else:
-            terms[i] = max((abs(math.atan2(dz, horiz[i])) - p[_P_MAX_CLIMB]) - _ANGLE_TOL, 0.0)
+            horiz = math.hypot(W[i + 1, 0] - W[i, 0], W[i + 1, 1] - W[i, 1])
+            terms[i] = max((abs(math.atan2(dz, horiz)) - p[_P_MAX_CLIMB]) - _ANGLE_TOL, 0.0)
     violation += _pairwise_sum(terms, n_seg)
     if n_points > 2:
         cos_turn = p[_P_COS_TURN]
@@ -335,11 +348,11 @@ def _polyline_terms(W, n_points, p, obstacles, hills, samples, exact_min_clearan
         known_heading = 0.0
         for i in range(n_seg - 1):
             terms[i] = 0.0
-            if not (horiz[i + 1] > 1e-9 and horiz[i] > 1e-9):
-                continue
             ux, uy = W[i + 1, 0] - W[i, 0], W[i + 1, 1] - W[i, 1]
             vx, vy = W[i + 2, 0] - W[i + 1, 0], W[i + 2, 1] - W[i + 1, 1]
-            if ux * vx + uy * vy >= (horiz[i] * horiz[i + 1]) * cos_turn:
+            if not (_longer_than_1e9(horiz_sq[i + 1], vx, vy) and _longer_than_1e9(horiz_sq[i], ux, uy)):
+                continue
+            if ux * vx + uy * vy >= (math.sqrt(horiz_sq[i]) * math.sqrt(horiz_sq[i + 1])) * cos_turn:
                 continue
             before = known_heading if known == i else math.atan2(uy, ux)
             after = math.atan2(vy, vx)
@@ -542,8 +555,8 @@ class PathCost:
         params[_P_PENALTY] = self.penalty
         params[_P_MAX_CLIMB] = p.max_climb_angle
         params[_P_MAX_TURN] = p.max_turn_angle
-        # Thresholds of the atan2-free angle tests in _polyline_terms.  |dz| <= horiz *
-        # tan(max_climb) puts the climb within rounding (~1e-16 rad) of the limit; the dot
+        # Thresholds of the atan2-free angle tests in _polyline_terms.  dz^2 <= horiz^2 *
+        # tan(max_climb)^2 puts the climb within rounding (~1e-15 rad) of the limit; the dot
         # product test u.v >= |u||v| cos(max_turn + tol / 2) bounds the turn by the limit +
         # tol / 2 + (1e-15 / sin of that angle) -- taken only where that sine is >= 1e-3, so
         # its rounding stays far below tol / 2 (NaN fails every test; -inf passes every one:
