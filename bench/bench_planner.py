@@ -69,6 +69,7 @@ import argparse  # noqa: E402
 import atexit  # noqa: E402
 import dataclasses  # noqa: E402
 import importlib  # noqa: E402
+import importlib.util  # noqa: E402
 import json  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
@@ -452,6 +453,17 @@ def extract_baseline(rev: str, dest: str) -> str:
     return dest
 
 
+def _import_package(name: str, directory: str):
+    """Import the package in ``directory`` as ``name`` (its submodules import relatively)."""
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, os.path.join(directory, "__init__.py"),
+                                                      submodule_search_locations=[directory])
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
 class Planners:
     """``old`` and ``new`` plan functions on one map: ``plan(which, algorithm, seed) -> PlanResult``.
 
@@ -469,8 +481,7 @@ class Planners:
             self._old = lambda problem, algorithm, seed: plan(problem, algorithm, seed=seed, options=numpy_options)
             self.old_problem = self.problem
         else:
-            if baseline_dir not in sys.path:
-                sys.path.insert(0, baseline_dir)
+            _import_package("quad_planner_baseline", os.path.join(baseline_dir, "quad_planner_baseline"))
             old = importlib.import_module("quad_planner_baseline.planning")
             old_problem = importlib.import_module("quad_planner_baseline.problem")
             self._old = lambda problem, algorithm, seed: old.plan(problem, algorithm, seed=seed)

@@ -139,6 +139,6 @@ def test_setup_names_a_missing_tool_and_changes_nothing(tmp_path):
     result = subprocess.run(['bash', str(project / 'scripts' / 'setup.sh')], capture_output=True, text=True,
                             env=env, timeout=60)
     assert result.returncode != 0
-    assert 'FAILED at step 1/5 (checking prerequisites)' in result.stderr
+    assert 'FAILED at step 1/6 (checking prerequisites)' in result.stderr
     assert 'cmake (Debian/Ubuntu: apt-get install cmake)' in result.stderr
     assert not (project / '.venv').exists()

@@ -20,8 +20,7 @@ from quad_planner.cost import (
     nearest_chord_obstacle,
     warm_up,
 )
-from quad_planner.planning import _nearest_chord
-from quad_planner.problem import Hill, Obstacle, PlanningProblem, Terrain, available_maps, load_map, obstacle_clearance
+from quad_planner.problem import Hill, Obstacle, PlanningProblem, Terrain, available_maps, load_map
 
 RTOL = 1e-12
 # Absolute slack per term, 1e-12 of its scale: a violation that is itself the excess of an
@@ -167,28 +166,12 @@ def test_angles_on_their_limits():
     assert_terms_equal(ref, evaluate_polylines(problem, W), "angles on their limits")
 
 
-@pytest.mark.parametrize("name", ["default", "small"])
-def test_nearest_chord_is_the_dense_argmin(name):
-    problem = load_map(name)
-    enc = PathCost(problem).encoding
-    rng = np.random.default_rng(5)
-    for scale in (0.0, 0.02, 0.2):
-        x = np.clip(enc.straight_line() + scale * rng.standard_normal(enc.dim) * (enc.upper - enc.lower),
-                    enc.lower, enc.upper)
-        W = enc.decode(x)
-        pts = np.concatenate([np.linspace(W[i], W[i + 1], 40, endpoint=False) for i in range(len(W) - 1)] + [W[-1:]])
-        dense = obstacle_clearance(problem, pts[:-1], pts[1:])
-        k = np.unravel_index(int(np.argmin(dense)), dense.shape)
-        for limit in (0.0, 10.0, 50.0):
-            (chord, obstacle), clear = nearest_chord_obstacle(problem, pts, limit)
-            assert (chord, obstacle) == tuple(k) and clear == dense[k]
-            assert _nearest_chord(problem, pts, limit) == _nearest_chord(problem, pts, limit, backend="numpy")
-    far = np.array([[500.0, 950.0, 170.0], [520.0, 960.0, 170.0], [540.0, 970.0, 170.0]])
-    dense = obstacle_clearance(problem, far[:-1], far[1:])
-    k = np.unravel_index(int(np.argmin(dense)), dense.shape)
-    assert nearest_chord_obstacle(problem, far, 0.0) == (tuple(int(i) for i in k), float(dense[k]))
+def test_nearest_chord_needs_a_chord_and_an_obstacle():
+    """(test_cost_reference.py holds the pair and clearance to the dense argmin, both backends.)"""
     with pytest.raises(ValueError, match="need points"):
-        nearest_chord_obstacle(problem, far[:1], 0.0)
+        nearest_chord_obstacle(load_map("small"), np.zeros((1, 3)), 0.0)
+    with pytest.raises(ValueError, match="need points"):
+        nearest_chord_obstacle(load_map("empty"), np.zeros((3, 3)), 0.0)
 
 
 def test_backend_choice_and_errors():

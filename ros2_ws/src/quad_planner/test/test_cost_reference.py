@@ -228,14 +228,16 @@ def test_path_check_nearest_pair_is_the_dense_argmin(name):
         pts = np.concatenate([np.linspace(W[i], W[i + 1], 40, endpoint=False) for i in range(len(W) - 1)] + [W[-1:]])
         dense = obstacle_clearance(problem, pts[:-1], pts[1:])
         k = np.unravel_index(int(np.argmin(dense)), dense.shape)
-        for required in (0.0, 50.0):
-            got_k, got = _nearest_chord(problem, pts, required)
-            assert tuple(got_k) == tuple(k) and got == dense[k]
+        for required in (0.0, 10.0, 50.0):
+            for backend in ("compiled", "numpy"):
+                got_k, got = _nearest_chord(problem, pts, required, backend)
+                assert tuple(got_k) == tuple(k) and got == dense[k], backend
     # far from everything: the dense fallback
     far = np.array([[500.0, 950.0, 170.0], [520.0, 960.0, 170.0], [540.0, 970.0, 170.0]])
     if name == "default":
         dense = obstacle_clearance(problem, far[:-1], far[1:])
         k = np.unravel_index(int(np.argmin(dense)), dense.shape)
         assert dense[k] > problem.safety_margin
-        got_k, got = _nearest_chord(problem, far, 0.0)
-        assert tuple(got_k) == tuple(k) and got == dense[k]
+        for backend in ("compiled", "numpy"):
+            got_k, got = _nearest_chord(problem, far, 0.0, backend)
+            assert tuple(got_k) == tuple(k) and got == dense[k], backend
