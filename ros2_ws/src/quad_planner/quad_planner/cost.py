@@ -43,8 +43,8 @@ Two backends compute the same numbers (``PathCost(problem, backend=...)``):
   it keeps -- with the same IEEE operations in the same order as the numpy
   code, sums included (numpy's pairwise summation is replicated).  The only
   differences left are the last bit of ``arctan2`` and ``exp`` where numpy
-  uses its own SIMD versions instead of the C library's: relative differences
-  of about 1e-16 in the violation of infeasible paths and on terrain maps.
+  uses its own SIMD versions instead of the C library's (in the violation of
+  infeasible paths and on terrain maps): costs agree to about 5e-16, relative.
 * ``"numpy"``: the vectorised reference, array operations over the whole
   batch, kept so that tests and ``bench/bench_planner.py`` compare the two in
   one process.
