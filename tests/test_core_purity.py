@@ -29,6 +29,8 @@ EXPECTED = {
                      'quad_bringup.figures',
                      'quad_bringup.rerun.decoder', 'quad_bringup.rerun.run_data',
                      'quad_bringup.rerun.convert', 'quad_bringup.rerun.blueprint', 'quad_bringup.mission'},
+    'quad_campaign': {'quad_campaign.spec', 'quad_campaign.trials', 'quad_campaign.engine',
+                      'quad_campaign.results', 'quad_campaign.figures', 'quad_campaign.cli'},
 }
 BLOCKED = ['rclpy', 'rclpy.node', 'rcl_interfaces', 'ament_index_python', 'quad_msgs', 'geometry_msgs',
            'nav_msgs', 'std_msgs', 'rosgraph_msgs', 'visualization_msgs', 'std_srvs', 'builtin_interfaces',
