@@ -207,7 +207,10 @@ def test_tf_namespaced_per_vehicle_at_a_live_rate(launch, rclpy_node):
     from tf2_msgs.msg import TFMessage
 
     tf, static, odom = [], [], {}
-    rclpy_node.create_subscription(TFMessage, '/tf', tf.append, TF_QOS)
+    # A deep reader queue: a probe slowed down by a loaded machine must not drop /tf samples
+    # (gaps would read as another rate). TF_QOS's writer side is what the plant offers.
+    rclpy_node.create_subscription(TFMessage, '/tf', tf.append,
+                                   QoSProfile(depth=10000, reliability=TF_QOS.reliability))
     rclpy_node.create_subscription(TFMessage, '/tf_static', static.append, TF_STATIC_QOS)
     rclpy_node.create_subscription(Odometry, '/uav1/odom', lambda m: odom.setdefault(stamp_ns(m), m),
                                    QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
@@ -233,5 +236,7 @@ def test_tf_namespaced_per_vehicle_at_a_live_rate(launch, rclpy_node):
     assert set_parameter(rclpy_node, '/uav1/plant', 'tf_rate_hz', 25.0).successful
     count = len(tf)
     spin_until(rclpy_node.executor, lambda: len(tf) > count + 30, 120.0, what='/tf at the new rate')
-    later = [stamp_ns(m.transforms[0]) for m in tf[-20:]]
-    assert set(np.diff(later)) == {40_000_000}, '25 Hz of simulated time'
+    later = np.diff([stamp_ns(m.transforms[0]) for m in tf[-20:]])
+    # 25 Hz of simulated time: consecutive stamps 40 ms apart (a sample lost in transport
+    # would leave a multiple of 40 ms, never the 20 ms of the old rate).
+    assert later.min() == 40_000_000 and np.all(later % 40_000_000 == 0), later
