@@ -28,7 +28,7 @@ for arg in "$@"; do
 done
 
 STEP=0
-STEPS=5
+STEPS=6
 STEP_NAME=""
 step() { STEP=$((STEP + 1)); STEP_NAME=$1; STEP_T0=$(date +%s); printf '[setup %d/%d] %s\n' "$STEP" "$STEPS" "$1"; }
 done_step() { printf '[setup %d/%d] %s: %s (%ss)\n' "$STEP" "$STEPS" "$STEP_NAME" "$1" "$(( $(date +%s) - STEP_T0 ))"; }
@@ -152,4 +152,14 @@ for pkg in "${packages[@]}"; do
 done
 [ ${#not_built[@]} -eq 0 ] || fail "colcon build left out ${not_built[*]} (log: $LOGS/colcon.log)"
 done_step "built ${#packages[@]} packages: ${packages[*]}${skipped[*]:+ (skipped ${skipped[*]}: an installed ROS 2 provides it)}"
+
+# ---------------------------------------------------------------------------------------------
+step "compiling the planner's numba kernels"
+# numba compiles the path cost and the optimisers' kernels on first use and caches them beside
+# the sources; doing it here keeps the 20-80 s of a cold compile out of the first plan request
+# (and out of the graph tests).  Later runs load the cache in about a second.
+run_logged "$LOGS/numba.log" env PYTHONPATH="$WS/src/quad_planner${PYTHONPATH:+:$PYTHONPATH}" "$VPY" -c \
+  "from quad_planner.planning import warm_up; print(f'{warm_up():.1f} s')" \
+  || fail "compiling the planner's kernels failed (log: $LOGS/numba.log)"
+done_step "ready ($(tail -n 1 "$LOGS/numba.log"))"
 echo "[setup] ready: source scripts/env.sh for a shell with ros2, rclpy and quad_msgs"
