@@ -28,9 +28,12 @@ import numpy as np
 import yaml
 
 from quad_bringup.launch import DomainLease, NodeProcess, exit_reason, ros_environment, stop_all
-from quad_bringup.scenario import MissionScenario
+from quad_bringup.scenario import MissionScenario, VehicleSpec
 
 PLANT_TOPICS = ('odom', '/clock', 'disturbance', 'pose', 'status', '/tf', '/tf_static')
+#: A vehicle's own topics in a world of several (under its namespace); /clock, /tf, /tf_static are shared.
+VEHICLE_TOPICS = ('odom', 'disturbance', 'pose', 'status')
+SHARED_TOPICS = ('/clock', '/tf', '/tf_static')
 CONTROLLER_TOPICS = ('cmd', 'reference', 'tracking_error', 'controller_switch')
 #: The run folder's rosbag2 bag (metadata.yaml + bag_0.mcap); `ros2 bag info <run>/bag`.
 BAG_FOLDER = 'bag'
@@ -48,6 +51,38 @@ class Interrupted(MissionError):
 
 
 @dataclass
+class VehicleResult:
+    """One vehicle of a multi-vehicle flight: its plan, tracking errors (m) and fate."""
+
+    name: str
+    controller: str
+    departure: float = 0.0
+    mae: tuple = (math.nan,) * 3
+    max_error: tuple = (math.nan,) * 3
+    plan: dict | None = None
+    crashed: bool = False
+    figures: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {'name': self.name, 'controller': self.controller, 'departure': self.departure,
+                'mae': list(self.mae), 'max_error': list(self.max_error), 'plan': self.plan,
+                'crashed': self.crashed, 'figures': self.figures, 'notes': self.notes}
+
+
+@dataclass
+class Leg:
+    """What the orchestrator prepares for one vehicle before the flight."""
+
+    namespace: str                      # '' for the lone, un-namespaced plant
+    result: VehicleResult
+    controller_params: dict = field(default_factory=dict)
+    plant_params: dict = field(default_factory=dict)
+    duration: float = 0.0               # s of simulated time its reference needs
+    path: np.ndarray | None = None
+
+
+@dataclass
 class FlightResult:
     controller: str
     output: Path
@@ -62,6 +97,7 @@ class FlightResult:
     rrd: str = ''
     crashed: bool = False
     notes: list = field(default_factory=list)
+    vehicles: list = field(default_factory=list)   # VehicleResult per vehicle of a world of several
 
     @property
     def real_time_factor(self) -> float:
@@ -72,7 +108,7 @@ class FlightResult:
                 'sim_time': self.sim_time, 'wall_time': self.wall_time, 'real_time_factor': self.real_time_factor,
                 'mae': list(self.mae), 'max_error': list(self.max_error), 'plan': self.plan,
                 'topics': self.topics, 'figures': self.figures, 'rrd': self.rrd, 'crashed': self.crashed,
-                'notes': self.notes}
+                'notes': self.notes, 'vehicles': [v.to_dict() for v in self.vehicles]}
 
 
 class Progress:
@@ -120,13 +156,46 @@ class Probe:
         self.node = rclpy.create_node('orchestrator', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.status = None
+        self._SimStatus, self._status_qos, self._latched_qos = SimStatus, QoSProfile(depth=100), LATCHED_QOS
+        self.statuses: dict = {}
+        self._vehicle_endpoints: list = []
         self.recorder = None
-        self.node.create_subscription(SimStatus, 'status', self._on_status, QoSProfile(depth=100))
         self.node.create_subscription(DiagnosticStatus, '/recorder/status', self._on_recorder, LATCHED_QOS)
 
-    def _on_status(self, msg) -> None:
-        self.status = msg
+    def watch_vehicles(self, namespaces: list[str]) -> None:
+        """Follow the status of these vehicles ('' is the lone plant's ``/status``): ``statuses[ns]``."""
+        self.statuses = {ns: None for ns in namespaces}
+        for ns in namespaces:
+            self._vehicle_endpoints.append(self.node.create_subscription(
+                self._SimStatus, _in(ns, 'status'), lambda msg, ns=ns: self.statuses.__setitem__(ns, msg),
+                self._status_qos))
+
+    def latch_path(self, namespace: str, points: np.ndarray) -> None:
+        """Publish a vehicle's planned path on ``/<ns>/path`` (latched: its controller follows it,
+        the recorder records it)."""
+        from nav_msgs.msg import Path as PathMsg
+        from geometry_msgs.msg import PoseStamped
+
+        message = PathMsg()
+        message.header.frame_id = 'world'
+        for x, y, z in points:
+            pose = PoseStamped()
+            pose.header.frame_id = 'world'
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = float(x), float(y), float(z)
+            pose.pose.orientation.w = 1.0
+            message.poses.append(pose)
+        publisher = self.node.create_publisher(PathMsg, _in(namespace, 'path'), self._latched_qos)
+        publisher.publish(message)
+        self._vehicle_endpoints.append(publisher)
+
+    def forget_vehicles(self) -> None:
+        """Drop the subscriptions and latched paths of the last flight."""
+        for endpoint in self._vehicle_endpoints:
+            if hasattr(endpoint, 'publish'):
+                self.node.destroy_publisher(endpoint)
+            else:
+                self.node.destroy_subscription(endpoint)
+        self._vehicle_endpoints, self.statuses = [], {}
 
     def _on_recorder(self, msg) -> None:
         from quad_bringup.recorder.status import RecorderStatus
@@ -171,6 +240,8 @@ class Flight:
         self.interrupted = interrupted
         self.nodes: list[NodeProcess] = []
         self.result = FlightResult(controller, out, out / BAG_FOLDER)
+        # The summary's name for this flight: the controller, or 'N vehicles' for a world of several.
+        self.label = controller if not scenario.vehicles else f'{len(scenario.vehicles)} vehicles'
 
     # -- processes ----------------------------------------------------------------------
     def start(self, name: str, command: list[str]) -> NodeProcess:
@@ -178,10 +249,15 @@ class Flight:
         self.nodes.append(node)
         return node
 
-    def ros2_run(self, name: str, package: str, executable: str, params: dict) -> NodeProcess:
+    def ros2_run(self, name: str, package: str, executable: str, params: dict, namespace: str = '',
+                 params_file: Path | None = None) -> NodeProcess:
         args = ['--ros-args']
+        if namespace:
+            args += ['-r', f'__ns:=/{namespace}']
         for key, value in params.items():
             args += ['-p', f'{key}:={_param_text(value)}']
+        if params_file is not None:
+            args += ['--params-file', str(params_file)]
         return self.start(name, ['ros2', 'run', package, executable, *args])
 
     def watch(self) -> None:
@@ -209,7 +285,6 @@ class Flight:
         return self.result
 
     def _fly(self) -> None:
-        from quad_msgs.srv import PlanPath
         from std_srvs.srv import Trigger
 
         from quad_bringup.recorder.node import recorder_command
@@ -219,94 +294,87 @@ class Flight:
         probe.wait(lambda: probe.recorder is not None and probe.recorder.state == 'recording', 60.0,
                    'the recorder', self.watch)
         rate = s.tracking.control_rate_hz
-        vehicle_file = self.out / 'vehicle.yaml'
-        vehicle_file.write_text(yaml.safe_dump(_vehicle_dict(s.tracking.vehicle), sort_keys=False))
-        pulses_file = self.out / 'disturbances.yaml'
-        pulses_file.write_text(yaml.safe_dump({'pulses': [
-            {'start': p.start, 'duration': p.duration, 'force': list(p.force), 'torque': list(p.torque)}
-            for p in s.tracking.pulses]}, sort_keys=False))
-        controller_params = {'controller_type': self.controller, 'control_rate_hz': rate,
-                             'vehicle_file': str(vehicle_file)}
-        if s.switch:
-            controller_params['switch_schedule'] = s.switch_schedule
-        topics = list(PLANT_TOPICS + CONTROLLER_TOPICS)
-
+        vehicles = s.vehicles or (VehicleSpec('', self.controller, s.tracking.vehicle, s.tracking.schedule),)
+        alone = not s.vehicles
+        topics = [] if alone else ['/clock', '/tf', '/tf_static']
         if s.plan is not None:
-            from quad_control.references import PathReference
             self.ros2_run('planner', 'quad_planner', 'planner', {'map': s.plan.map})
-            topics += PLANNER_TOPICS
-            request = PlanPath.Request(algorithm=s.plan.algorithm, seed=self.seed)
-            start, goal = self._plan_endpoints()
-            request.start.x, request.start.y, request.start.z = start
-            request.goal.x, request.goal.y, request.goal.z = goal
-            answer = probe.call(PlanPath, 'plan_path', request, 120.0, self.watch)
-            if not answer.success:
-                raise MissionError(f'planning failed: error {answer.error_code}: {answer.message}')
-            points = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in answer.path.poses])
-            reference = PathReference(points, s.path.max_speed, s.path.max_acceleration)
-            duration = reference.duration + s.path.settle_time
-            initial, yaw = points[0], 0.0
-            self.result.plan = {'algorithm': s.plan.algorithm, 'seed': self.seed, 'cost': answer.cost,
-                                'length': answer.length, 'planning_time': answer.planning_time,
-                                'min_clearance': answer.min_clearance, 'max_curvature': answer.max_curvature,
-                                'evaluations': answer.evaluations, 'convergence': list(answer.convergence)}
-            controller_params.update({'reference': 'path', 'path.max_speed': s.path.max_speed,
-                                      'path.max_acceleration': s.path.max_acceleration})
-        else:
-            spiral = s.tracking.reference()
-            duration = spiral.duration
-            first = spiral(0.0)
-            initial, yaw = first.position, first.yaw
-            c = s.tracking.spiral
-            controller_params.update({'reference': 'spiral', 'spiral.radius': c.radius, 'spiral.turns': c.turns,
-                                      'spiral.z_start': c.z_start, 'spiral.z_end': c.z_end,
-                                      'spiral.duration': c.duration, 'spiral.ramp_time': c.ramp_time,
-                                      'spiral.center': list(c.center), 'yaw': c.yaw})
-        duration = self.duration_override or s.duration or duration
+            topics += list(PLANNER_TOPICS)
+        legs = [self._prepare(index, spec, alone) for index, spec in enumerate(vehicles)]
+        for leg in legs:
+            topics += [_in(leg.namespace, t) for t in (PLANT_TOPICS if alone else VEHICLE_TOPICS) + CONTROLLER_TOPICS]
+            if leg.path is not None and not alone:
+                topics.append(_in(leg.namespace, 'path'))
+        duration = self.duration_override or s.duration or max(leg.duration for leg in legs)
         steps = round(duration * rate)
-        self.ros2_run('plant', 'quad_sim', 'plant', {
-            'vehicle_file': str(vehicle_file), 'mass_scale': s.tracking.vehicle.mass_scale,
-            'inertia_scale': s.tracking.vehicle.inertia_scale, 'control_rate_hz': rate,
-            'disturbance_file': str(pulses_file), 'initial_position': [float(v) for v in initial],
-            'initial_yaw': float(yaw), 'autostart': False, 'stop_time': steps / rate})
-        self.ros2_run('controller', 'quad_control', 'controller', controller_params)
+        clock = {'control_rate_hz': rate, 'autostart': False, 'stop_time': steps / rate}
+        if alone:
+            self.ros2_run('plant', 'quad_sim', 'plant', {**legs[0].plant_params, **clock})
+        else:
+            params_file = self.out / 'world.yaml'
+            params_file.write_text(yaml.safe_dump({f'/{leg.namespace}/plant': {'ros__parameters': leg.plant_params}
+                                                   for leg in legs}, sort_keys=False))
+            self.ros2_run('world', 'quad_sim', 'world', {'vehicles': [leg.namespace for leg in legs], **clock},
+                          params_file=params_file)
+        for leg in legs:
+            self.ros2_run(_node_name('controller', leg.namespace), 'quad_control', 'controller',
+                          leg.controller_params, namespace=leg.namespace)
+        namespaces = [leg.namespace for leg in legs]
+        probe.watch_vehicles(namespaces)
 
         # Matched endpoints as the plant itself sees them (graph discovery alone can run ahead
         # of matching), and the recorder subscribed to every topic of the run.
-        probe.wait(lambda: probe.status is not None and probe.status.odom_subscribers >= 2
-                   and probe.status.cmd_publishers >= 1
-                   and probe.recorder is not None and probe.recorder.covers(topics),
-                   60.0, 'the plant, controller and recorder to be connected', self.watch)
+        def connected() -> bool:
+            return (all(st is not None and st.odom_subscribers >= 2 and st.cmd_publishers >= 1
+                        for st in probe.statuses.values())
+                    and probe.recorder is not None and probe.recorder.covers(topics))
+
+        probe.wait(connected, 60.0, 'the ' + ('plant' if alone else 'world') + ', controllers and recorder '
+                   'to be connected', self.watch)
         answer = probe.call(Trigger, 'start', Trigger.Request(), 30.0, self.watch)
         if not answer.success:
             raise MissionError(f'the plant refused to start: {answer.message}')
 
-        bar = Progress(f'{self.s.name}/{self.controller}', steps / rate, enabled=self.progress)
+        bar = Progress(f'{self.s.name}/{self.label}', steps / rate, enabled=self.progress)
         wall0 = time.monotonic()
-        deadline = wall0 + 120.0 + 20.0 * duration
+        deadline = wall0 + 120.0 + 20.0 * duration * len(legs)
         while True:
             self.watch()
             probe.spin(0.1)
-            st = probe.status
-            if st is not None:
-                bar.update(st.sim_time, st.real_time_factor)
-                if st.finished:
+            statuses = list(probe.statuses.values())
+            if all(st is not None for st in statuses):
+                slowest = min(statuses, key=lambda st: st.sim_time)
+                bar.update(slowest.sim_time, slowest.real_time_factor)
+                if all(st.finished for st in statuses):
                     break
             if time.monotonic() > deadline:
                 raise MissionError(f'the flight did not finish within {deadline - wall0:.0f} s of wall time')
         self.result.wall_time = time.monotonic() - wall0
         bar.close()
-        self.result.sim_time = st.sim_time
-        self.result.crashed = st.crashed
-        if st.crashed:
-            self.result.notes.append(f'the vehicle crashed: {st.crash_reason}')
-        if st.rejected_commands:
-            n = st.rejected_commands
-            self.result.notes.append(f'{n} command{"s" if n != 1 else ""} rejected by the plant (unreadable, '
-                                     'non-finite, or for a step ahead of the pending one); see '
-                                     'logs/plant.log')
+        self.result.sim_time = min(st.sim_time for st in statuses)
+        for leg in legs:
+            st = probe.statuses[leg.namespace]
+            who = 'the vehicle' if alone else f'vehicle {leg.namespace}'
+            log = 'logs/plant.log' if alone else 'logs/world.log'
+            leg.result.crashed = st.crashed
+            if st.crashed:
+                leg.result.notes.append(f'{who} crashed: {st.crash_reason}')
+            if st.rejected_commands:
+                n = st.rejected_commands
+                leg.result.notes.append(f'{n} command{"s" if n != 1 else ""} of {who} rejected by the plant '
+                                        '(unreadable, non-finite, or for a step ahead of the pending one); '
+                                        f'see {log}')
+        self.result.crashed = any(leg.result.crashed for leg in legs)
+        if alone:
+            self.result.plan = legs[0].result.plan
+            self.result.notes += legs[0].result.notes
+        else:
+            self.result.vehicles = [leg.result for leg in legs]
         # Every step's messages must be in the file before the recorder stops.
-        need = {'/odom': steps + 1, '/cmd': steps, '/disturbance': steps, '/reference': steps}
+        need = {}
+        for ns in namespaces:
+            need.update({_in(ns, '/odom'): steps + 1, _in(ns, '/cmd'): steps, _in(ns, '/disturbance'): steps,
+                         _in(ns, '/reference'): steps})
 
         def recorded() -> dict:
             topics = probe.recorder.topics if probe.recorder is not None else {}
@@ -318,12 +386,80 @@ class Flight:
         except MissionError as exc:
             raise MissionError(f'{exc}: recorded {recorded()}, expected at least {need}') from None
 
-    def _plan_endpoints(self):
+    def _prepare(self, index: int, spec: VehicleSpec, alone: bool) -> 'Leg':
+        """One vehicle's reference (planned or spiral), plant and controller parameters."""
+        s = self.s
+        leg = Leg(spec.name, VehicleResult(spec.name or 'vehicle', spec.controller if not alone else self.controller,
+                                           departure=spec.departure))
+        suffix = '' if alone else f'_{spec.name.replace("/", "_")}'
+        vehicle_file = self.out / f'vehicle{suffix}.yaml'
+        vehicle_file.write_text(yaml.safe_dump(_vehicle_dict(spec.vehicle), sort_keys=False))
+        pulses_file = self.out / f'disturbances{suffix}.yaml'
+        pulses_file.write_text(yaml.safe_dump({'pulses': [
+            {'start': p.start, 'duration': p.duration, 'force': list(p.force), 'torque': list(p.torque)}
+            for p in spec.pulses]}, sort_keys=False))
+        leg.controller_params = {'controller_type': leg.result.controller,
+                                 'control_rate_hz': s.tracking.control_rate_hz, 'vehicle_file': str(vehicle_file)}
+        if s.switch:
+            leg.controller_params['switch_schedule'] = s.switch_schedule
+        if s.plan is not None:
+            from quad_control.references import PathReference
+            seed = self.seed if alone else (spec.seed if spec.seed is not None else (self.seed + index) % 2 ** 32)
+            points, leg.result.plan = self._plan(spec, seed)
+            reference = PathReference(points, s.path.max_speed, s.path.max_acceleration)
+            leg.duration = spec.departure + reference.duration + s.path.settle_time
+            initial, yaw = points[0], 0.0
+            leg.path = points
+            leg.controller_params.update({'reference': 'path', 'path.max_speed': s.path.max_speed,
+                                          'path.max_acceleration': s.path.max_acceleration})
+            if spec.departure:
+                leg.controller_params['path.departure_time'] = spec.departure
+            if not alone:
+                self.probe.latch_path(spec.name, points)
+        else:
+            c = s.tracking.spiral
+            center = (c.center[0] + spec.offset[0], c.center[1] + spec.offset[1])
+            z_shift = spec.offset[2]
+            spiral = s.tracking.reference(center=center, z_start=c.z_start + z_shift, z_end=c.z_end + z_shift)
+            leg.duration = spiral.duration
+            first = spiral(0.0)
+            initial, yaw = first.position, first.yaw
+            leg.controller_params.update({'reference': 'spiral', 'spiral.radius': c.radius, 'spiral.turns': c.turns,
+                                          'spiral.z_start': c.z_start + z_shift, 'spiral.z_end': c.z_end + z_shift,
+                                          'spiral.duration': c.duration, 'spiral.ramp_time': c.ramp_time,
+                                          'spiral.center': list(center), 'yaw': c.yaw})
+        leg.plant_params = {
+            'vehicle_file': str(vehicle_file), 'mass_scale': spec.vehicle.mass_scale,
+            'inertia_scale': spec.vehicle.inertia_scale, 'disturbance_file': str(pulses_file),
+            'initial_position': [float(v) for v in initial], 'initial_yaw': float(yaw)}
+        return leg
+
+    def _plan(self, spec: VehicleSpec, seed: int):
+        """Plan one vehicle's path through the planner's ``plan_path`` (one request per vehicle)."""
+        from quad_msgs.srv import PlanPath
+
+        s = self.s
+        request = PlanPath.Request(algorithm=s.plan.algorithm, seed=seed)
+        start, goal = self._plan_endpoints(spec)
+        request.start.x, request.start.y, request.start.z = start
+        request.goal.x, request.goal.y, request.goal.z = goal
+        answer = self.probe.call(PlanPath, 'plan_path', request, 120.0, self.watch)
+        who = f' for {spec.name}' if spec.name else ''
+        if not answer.success:
+            raise MissionError(f'planning{who} failed: error {answer.error_code}: {answer.message}')
+        points = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in answer.path.poses])
+        plan = {'algorithm': s.plan.algorithm, 'seed': seed, 'cost': answer.cost,
+                'length': answer.length, 'planning_time': answer.planning_time,
+                'min_clearance': answer.min_clearance, 'max_curvature': answer.max_curvature,
+                'evaluations': answer.evaluations, 'convergence': list(answer.convergence)}
+        return points, plan
+
+    def _plan_endpoints(self, spec: VehicleSpec | None = None):
         from quad_planner.maps import resolve_map
         plan = self.s.plan
         problem = resolve_map(plan.map)
-        start = plan.start if plan.start is not None else tuple(problem.start)
-        goal = plan.goal if plan.goal is not None else tuple(problem.goal)
+        start = next((p for p in (spec and spec.start, plan.start) if p is not None), tuple(problem.start))
+        goal = next((p for p in (spec and spec.goal, plan.goal) if p is not None), tuple(problem.goal))
         return [float(v) for v in start], [float(v) for v in goal]
 
     def _stop(self) -> None:
@@ -344,6 +480,9 @@ class Flight:
         if not self.result.recording.exists():
             self.result.notes.append('no recording was written')
             return
+        if self.result.vehicles:
+            self._analyse_vehicles()
+            return
         run = read_run(self.result.recording)
         self.result.topics = dict(run.topics)
         metrics = tracking_metrics(run)
@@ -355,6 +494,32 @@ class Flight:
         self.result.figures = figures.paths
         rrd = self.out / 'run.rrd'
         converted = convert(self.result.recording, rrd, run=run)
+        self.result.rrd = str(rrd) if converted.success else ''
+        if not converted.success:
+            self.result.notes.append(f'rerun conversion: {converted.message}')
+
+
+    def _analyse_vehicles(self) -> None:
+        """Per vehicle: its tracking metrics and figures (in a subfolder named after it); one Rerun
+        recording with every vehicle."""
+        from quad_bringup.figures import make_figures, tracking_metrics
+        from quad_bringup.rerun.convert import convert_vehicles
+        from quad_bringup.rerun.run_data import read_vehicle_runs
+
+        runs = read_vehicle_runs(self.result.recording, [v.name for v in self.result.vehicles])
+        self.result.topics = {t: n for run in runs.values() for t, n in run.topics.items()}
+        for vehicle in self.result.vehicles:
+            run = runs[vehicle.name]
+            metrics = tracking_metrics(run)
+            if metrics:
+                vehicle.mae = tuple(metrics[a]['mae'] for a in 'xyz')
+                vehicle.max_error = tuple(metrics[a]['max_abs'] for a in 'xyz')
+            convergence = vehicle.plan['convergence'] if vehicle.plan else None
+            folder = self.out / vehicle.name
+            folder.mkdir(parents=True, exist_ok=True)
+            vehicle.figures = make_figures(run, folder, convergence=convergence).paths
+        rrd = self.out / 'run.rrd'
+        converted = convert_vehicles(self.result.recording, rrd, runs)
         self.result.rrd = str(rrd) if converted.success else ''
         if not converted.success:
             self.result.notes.append(f'rerun conversion: {converted.message}')
@@ -374,8 +539,23 @@ def _param_text(value) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, (list, tuple)):
+        if value and all(isinstance(v, str) for v in value):
+            return '[' + ', '.join(value) + ']'     # names: a YAML list of plain words
         return '[' + ', '.join(_param_text(float(v)) for v in value) + ']'
     return str(value)
+
+
+def _in(namespace: str, topic: str) -> str:
+    """``topic`` of the vehicle in ``namespace``: relative names under it, absolute ones as they are
+    ('' is the root namespace: the name unchanged)."""
+    if not namespace or topic in SHARED_TOPICS:
+        return topic
+    return f'/{namespace}/{topic.lstrip("/")}'
+
+
+def _node_name(base: str, namespace: str) -> str:
+    """Process (and log file) name of a vehicle's node: ``controller`` or ``controller_uav1``."""
+    return base if not namespace else f'{base}_{namespace.replace("/", "_")}'
 
 
 def _indent(text: str) -> str:
@@ -413,8 +593,10 @@ def run(scenario: MissionScenario, controllers: list[str], output: Path, seed: i
             out = output / controller if len(controllers) > 1 else output
             flight = Flight(scenario, controller, out, env, probe, seed, duration, progress,
                             lambda: bool(stop_requested))
-            results.append(flight.run())
-            probe.status = None
+            try:
+                results.append(flight.run())
+            finally:
+                probe.forget_vehicles()
     finally:
         if probe is not None:
             probe.close()
@@ -426,6 +608,20 @@ def run(scenario: MissionScenario, controllers: list[str], output: Path, seed: i
     return results
 
 
+def vehicle_table(result: FlightResult) -> list[str]:
+    """The per-vehicle lines of a flight of several vehicles: MAE and max error per axis (m)."""
+    lines = [f'{len(result.vehicles)} vehicles in one world: {result.sim_time:.1f} s simulated in '
+             f'{result.wall_time:.1f} s wall (x{result.real_time_factor:.2f} real time)',
+             f'{"vehicle":<10} {"ctrl":<6} {"depart":>6} {"MAE x":>8} {"MAE y":>8} {"MAE z":>8} {"max x":>8} '
+             f'{"max y":>8} {"max z":>8} {"path m":>7}  fate']
+    for v in result.vehicles:
+        length = f'{v.plan["length"]:7.1f}' if v.plan else f'{"-":>7}'
+        lines.append(f'{v.name:<10} {v.controller:<6} {v.departure:6.1f} '
+                     + ' '.join(f'{x:8.4f}' for x in (*v.mae, *v.max_error))
+                     + f' {length}  ' + ('CRASHED' if v.crashed else 'ok'))
+    return lines
+
+
 def summary_text(scenario: MissionScenario, results: list[FlightResult]) -> str:
     lines = [f'scenario {scenario.name} ({scenario.kind}): {scenario.description}']
     plan = next((r.plan for r in results if r.plan), None)
@@ -433,17 +629,23 @@ def summary_text(scenario: MissionScenario, results: list[FlightResult]) -> str:
         lines.append(f"planning ({plan['algorithm']}, seed {plan['seed']}): cost {plan['cost']:.4f}, length "
                      f"{plan['length']:.1f} m, {plan['planning_time']:.3f} s, min clearance {plan['min_clearance']:.1f} m, "
                      f"max curvature {plan['max_curvature']:.4f} 1/m")
-    lines.append(f'{"controller":<10} {"MAE x":>8} {"MAE y":>8} {"MAE z":>8} {"max x":>8} {"max y":>8} {"max z":>8}'
-                 f' {"sim s":>7} {"wall s":>7} {"RTF":>6}')
+    if any(not r.vehicles for r in results):
+        lines.append(f'{"controller":<10} {"MAE x":>8} {"MAE y":>8} {"MAE z":>8} {"max x":>8} {"max y":>8} '
+                     f'{"max z":>8} {"sim s":>7} {"wall s":>7} {"RTF":>6}')
     for r in results:
+        if r.vehicles:
+            continue
         lines.append(f'{r.controller:<10} ' + ' '.join(f'{v:8.4f}' for v in (*r.mae, *r.max_error))
                      + f' {r.sim_time:7.1f} {r.wall_time:7.1f} {r.real_time_factor:6.2f}')
+    for r in results:
+        if r.vehicles:
+            lines += vehicle_table(r)
     if len(results) > 1 and scenario.plan is None:
         lines.append('paper Table 4 (MAE x / y / z, m): ' + '; '.join(
             f'{name} {x:.4f}/{y:.4f}/{z:.4f}' for name, (x, y, z) in PAPER_MAE.items()))
     for r in results:
-        lines.append(f'{r.controller}: recording {r.recording}' + (f', rerun {r.rrd}' if r.rrd else '')
-                     + (f", figures in {r.output}" if r.figures else ''))
-        for note in r.notes:
+        lines.append(f'{r.controller if not r.vehicles else "world"}: recording {r.recording}' + (f', rerun {r.rrd}' if r.rrd else '')
+                     + (f", figures in {r.output}" if r.figures or r.vehicles else ''))
+        for note in r.notes + [n for v in r.vehicles for n in v.notes]:
             lines.append(f'  note: {note}')
     return '\n'.join(lines)

@@ -41,6 +41,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--force', action='store_true', help='replace an existing output folder')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID to use (default: a free one leased for this run)')
+    parser.add_argument('--vehicles', type=int, default=None, metavar='N',
+                        help='fly N vehicles uav1..uavN together in one world (quad_sim world: one clock, '
+                             'lockstep), one controller each, one recording; a planned mission plans a path '
+                             'per vehicle (seeds seed+0..N-1), a spiral is flown side by side. A scenario '
+                             "may list its vehicles instead (vehicles: in quad_bringup/scenario.py)")
+    parser.add_argument('--departure-spacing', type=float, default=0.0, metavar='S',
+                        help='with --vehicles on a planned mission: vehicle i hovers at its start until '
+                             'i*S s of simulated time, then its path starts (default 0: all at once)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     return parser
 
@@ -50,12 +58,24 @@ def main(argv=None) -> int:
     try:
         from quad_bringup import mission
         scenario = scenarios.load(args.scenario)
+        if args.vehicles is not None:
+            scenario = scenarios.numbered_vehicles(scenario, args.vehicles, args.departure_spacing)
+        elif args.departure_spacing:
+            raise scenarios.ScenarioError('--departure-spacing needs --vehicles N')
+        if scenario.vehicles and args.controller == 'all':
+            raise scenarios.ScenarioError("--controller all flies one vehicle per controller in turn; with "
+                                          'several vehicles give each its controller (vehicles: in the scenario)')
+        if scenario.vehicles and args.controller:
+            scenario = scenarios.with_controller(scenario, args.controller)
         controllers = ['pid', 'lqr', 'ladrc'] if args.controller == 'all' else [args.controller or scenario.controller]
         if args.duration is not None and not args.duration > 0:
             raise scenarios.ScenarioError(f'--duration must be positive, got {args.duration}')
         output = args.output or Path('runs') / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
         mission.prepare_output(output, args.force)
-        print(f'quadstack: {scenario.name} with {", ".join(controllers)} -> {output}', flush=True)
+        flying = (', '.join(controllers) if not scenario.vehicles else
+                  f'{len(scenario.vehicles)} vehicles (' + ', '.join(f'{v.name}: {v.controller}' for v in scenario.vehicles)
+                  + ')')
+        print(f'quadstack: {scenario.name} with {flying} -> {output}', flush=True)
         results = mission.run(scenario, controllers, output, seed=args.seed, duration=args.duration,
                               domain_id=args.domain_id, progress=not args.no_progress)
     except scenarios.ScenarioError as exc:

@@ -128,6 +128,10 @@ class PathParameters(Checked):
                                'path received)', 'm/s', ge=0.1, le=100.0)
     max_acceleration: float = setting(3.0, 'acceleration limit along the path (applies to the next path '
                                       'received)', 'm/s^2', ge=0.1, le=50.0)
+    departure_time: float = setting(0.0, "simulated time before which the vehicle holds the path's first "
+                                    "point; the path's clock starts then (or at the first step answered, "
+                                    'if later): departures spaced in a multi-vehicle mission', 's',
+                                    ge=0.0, le=1e6, change=ON_RESET)
 
 
 #: Parameter groups: prefix -> config dataclass (the gains are the cores' own configs).
@@ -365,7 +369,7 @@ class ControllerNode(Node):
         self.last_step, self.last_stamp_ns, self.last_stamp = step, stamp_ns, stamp
         t = stamp_ns * 1e-9
         if isinstance(self.reference, PathReference) and self.path_t0 is None:
-            self.path_t0 = t
+            self.path_t0 = max(t, self.params['path'].departure_time)
         reference = self._reference_at(stamp_ns)
         state = self._state(values)
         if stamp_ns >= self._next_switch_ns:

@@ -53,26 +53,47 @@ def _columns(rr, t: np.ndarray, log_ns: np.ndarray):
     return [rr.TimeColumn(SIM_TIME, duration=t), rr.TimeColumn(LOG_TIME, timestamp=log_ns * 1e-9)]
 
 
-def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> list[str]:
-    """Send `run` to a Rerun RecordingStream with send_columns; returns the entity paths."""
+def vehicle_entity(entity: str, vehicle: str) -> str:
+    """Where a vehicle's entity goes in a recording of several: its scene objects under
+    ``/world/<vehicle>/``, its plots and events one level below their single-vehicle path
+    (``/plots/position/x/actual/<vehicle>``), so the replay layout's views show every vehicle."""
+    if not vehicle or entity in ('/world', '/logs') or entity.startswith('/world/obstacles'):
+        return entity
+    if entity.startswith('/world/'):
+        return f'/world/{vehicle}/' + entity[len('/world/'):]
+    return f'{entity}/{vehicle}'
+
+
+def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig(), vehicle: str = '',
+            shared: bool = True) -> list[str]:
+    """Send `run` to a Rerun RecordingStream with send_columns; returns the entity paths.
+
+    ``vehicle``: the run is one vehicle of several (its entities at :func:`vehicle_entity`, its
+    series named after it); ``shared``: also log what all vehicles share (the world's axes, the
+    obstacles, the node logs), once per recording.
+    """
     import rerun as rr
 
     entities: list[str] = []
+    at = lambda entity: vehicle_entity(entity, vehicle)   # noqa: E731
+    tag = f' ({vehicle})' if vehicle else ''
 
     def static(entity: str, *archetypes) -> None:
+        entity = at(entity)
         for archetype in archetypes:
             recording.log(entity, archetype, static=True)
         entities.append(entity)
 
     def scalars(entity: str, series: Series, values: np.ndarray, name: str, color) -> None:
-        static(entity, rr.SeriesLines(names=name, colors=[color], widths=1.5))
-        rr.send_columns(entity, indexes=_columns(rr, series.t, series.log_time),
+        static(entity, rr.SeriesLines(names=name + tag, colors=[color], widths=1.5))
+        rr.send_columns(at(entity), indexes=_columns(rr, series.t, series.log_time),
                         columns=rr.Scalars.columns(scalars=values.astype(np.float64)),
                         recording=recording)
 
-    static('/world', rr.ViewCoordinates.RIGHT_HAND_Z_UP)
+    if shared:
+        static('/world', rr.ViewCoordinates.RIGHT_HAND_Z_UP)
     by_kind: dict[str, list[Shape]] = {}
-    for shape in run.obstacles:
+    for shape in run.obstacles if shared else ():
         by_kind.setdefault(shape.kind, []).append(shape)
     for kind, shapes in by_kind.items():
         centers = np.array([s.center for s in shapes])
@@ -102,7 +123,7 @@ def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> l
                                                         radii=config.line_radius / 2))
         static('/world/reference', rr.Points3D.from_fields(colors=[COLORS['reference']],
                                                             radii=config.point_radius))
-        rr.send_columns('/world/reference', indexes=_columns(rr, ref.t, ref.log_time),
+        rr.send_columns(at('/world/reference'), indexes=_columns(rr, ref.t, ref.log_time),
                         columns=rr.Points3D.columns(positions=ref.values['position']),
                         recording=recording)
         for i, axis in enumerate('xyz'):
@@ -114,7 +135,7 @@ def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> l
                                                     colors=[COLORS['trajectory']],
                                                     radii=config.line_radius))
         static('/world/vehicle', rr.TransformAxes3D(axis_length=config.axis_length))
-        rr.send_columns('/world/vehicle', indexes=_columns(rr, od.t, od.log_time),
+        rr.send_columns(at('/world/vehicle'), indexes=_columns(rr, od.t, od.log_time),
                         columns=rr.Transform3D.columns(translation=od.values['position'],
                                                        quaternion=od.values['quaternion']),
                         recording=recording)
@@ -142,7 +163,7 @@ def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> l
                     f'force {axis} N ({run.disturbance_frame})', COLORS[axis])
             scalars(f'/plots/disturbance/torque/{axis}', di, di.values['torque'][:, i],
                     f'torque {axis} N·m', COLORS[axis])
-        entities += _log_disturbance_arrows(rr, run, recording, config)
+        entities += _log_disturbance_arrows(rr, run, recording, config, at)
     if run.status is not None and len(run.status):
         scalars('/plots/status/real_time_factor', run.status,
                 run.status.values['real_time_factor'].astype(np.float64), 'real-time factor',
@@ -150,13 +171,13 @@ def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> l
     if run.switches:
         # Controller switches as a text log on simulated time, where the plots show their effect.
         sw = run.switches
-        rr.send_columns('/events/controller_switch',
+        rr.send_columns(at('/events/controller_switch'),
                         indexes=[rr.TimeColumn(SIM_TIME, duration=np.array([s.t for s in sw])),
                                  rr.TimeColumn(LOG_TIME, timestamp=np.array([s.log_time for s in sw]) * 1e-9)],
                         columns=rr.TextLog.columns(text=[s.text() for s in sw], level=['INFO'] * len(sw)),
                         recording=recording)
-        entities.append('/events/controller_switch')
-    if run.logs:
+        entities.append(at('/events/controller_switch'))
+    if run.logs and shared:
         levels = {10: 'DEBUG', 20: 'INFO', 30: 'WARN', 40: 'ERROR', 50: 'FATAL'}
         log_ns = np.array([entry[0] for entry in run.logs], dtype=np.int64)
         rr.send_columns('/logs', indexes=[rr.TimeColumn(LOG_TIME, timestamp=log_ns * 1e-9)],
@@ -168,7 +189,7 @@ def log_run(run: RunData, recording, config: ReplayConfig = ReplayConfig()) -> l
     return sorted(set(entities))
 
 
-def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig) -> list[str]:
+def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig, at=lambda e: e) -> list[str]:
     """Force and torque arrows while a pulse acts; an empty row ends each pulse so it vanishes.
 
     Wrenches in base_link are drawn under the vehicle's transform (so in the body frame, from its
@@ -196,6 +217,7 @@ def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig) -
             if run.odom is not None and len(run.odom):
                 idx = np.clip(np.searchsorted(run.odom.t, di.t[rows][on]), 0, len(run.odom) - 1)
                 origins = run.odom.values['position'][idx]
+        entity = at(entity)
         recording.log(entity, rr.Arrows3D.from_fields(colors=[color], radii=0.03), static=True)
         columns = rr.Arrows3D.columns(vectors=shown, origins=origins)
         rr.send_columns(entity, indexes=_columns(rr, di.t[rows], di.log_time[rows]),
@@ -243,6 +265,29 @@ def convert(mcap_path: str | Path, rrd_path: str | Path | None = None,
     message = '; '.join(run.notes + ([f'missing: {", ".join(missing)}'] if missing else [])) or 'ok'
     return ConvertResult(str(rrd_path) if rrd_path else '', tuple(entities), samples, read_seconds,
                          log_seconds, success=not missing, message=message)
+
+
+def convert_vehicles(mcap_path: str | Path, rrd_path: str | Path, runs: dict[str, RunData],
+                     config: ReplayConfig = ReplayConfig(), application_id: str = APPLICATION_ID) -> ConvertResult:
+    """Convert a recording of several vehicles (``runs``: namespace -> its RunData, e.g.
+    run_data.read_vehicle_runs) into one .rrd: every vehicle's entities beside the others'
+    (:func:`vehicle_entity`), the shared scene once, the replay layout embedded."""
+    started = time.perf_counter()
+    recording = _open_recording(application_id, mcap_path, rrd_path, False, 'convert_vehicles')
+    recording.send_blueprint(replay_blueprint(), make_active=True, make_default=True)
+    entities: list[str] = []
+    for index, (vehicle, run) in enumerate(runs.items()):
+        entities += log_run(run, recording, config, vehicle=vehicle, shared=index == 0)
+    recording.flush()
+    recording.disconnect()
+    samples = sum(len(s) for run in runs.values() for s in (run.odom, run.reference, run.tracking_error, run.cmd,
+                                                             run.disturbance, run.status) if s is not None)
+    missing = [f'{vehicle} {n}' for vehicle, run in runs.items()
+               for n, s in (('odometry', run.odom), ('reference', run.reference)) if s is None]
+    notes = [f'{vehicle}: {note}' for vehicle, run in runs.items() for note in run.notes]
+    message = '; '.join(notes + ([f'missing: {", ".join(missing)}'] if missing else [])) or 'ok'
+    return ConvertResult(str(rrd_path), tuple(sorted(set(entities))), samples, 0.0,
+                         time.perf_counter() - started, success=not missing, message=message)
 
 
 def rrd_entities(rrd_path: str | Path) -> dict[str, int]:

@@ -241,6 +241,30 @@ def shapes_from_markers(markers, notes: list[str] | None = None) -> list[Shape]:
     return list(shapes.values())
 
 
+#: Streams every vehicle of a world shares: in a recording of several, each vehicle's RunData has them.
+SHARED_STREAMS = ('obstacles', 'rosout')
+
+
+def vehicle_topics(topics: dict[str, TopicData], namespace: str) -> dict[str, TopicData]:
+    """The topics of the vehicle in ``namespace`` (``/uav1/odom`` ...) and the shared ones."""
+    prefix = f'/{namespace.strip("/")}/'
+    return {t: d for t, d in topics.items()
+            if t.startswith(prefix) or t.rsplit('/', 1)[-1] in SHARED_STREAMS}
+
+
+def read_vehicle_runs(path: str | Path, namespaces, names: TopicNames = TopicNames()) -> dict[str, RunData]:
+    """{namespace: RunData} of a recording of several vehicles, the file read once; each run is
+    made of that vehicle's topics (its namespace) and the shared streams."""
+    notes: list[str] = []
+    topics = read_topics(path, notes=notes)
+    runs = {}
+    for namespace in namespaces:
+        run = run_from_topics(vehicle_topics(topics, namespace), str(path), names)
+        run.notes[:0] = notes
+        runs[namespace] = run
+    return runs
+
+
 def read_run(path: str | Path, names: TopicNames = TopicNames()) -> RunData:
     """RunData of a recording, a bag folder or an MCAP file (see the module doc for times and
     decoding)."""
