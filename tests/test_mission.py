@@ -226,3 +226,49 @@ def test_spiral_with_two_scheduled_switches(ros_env, ros_domain, tmp_path):
     entities = rrd_entities(out / 'run.rrd')
     assert entities.get('/events/controller_switch') == 2
     assert 'switched ladrc -> lqr at step 375' in (out / 'logs' / 'controller.log').read_text()
+
+
+def test_three_vehicles_in_one_world_one_crashing(ros_env, ros_domain, tmp_path):
+    """A scenario's vehicles: list: one world, one bag; every vehicle's odometry (and /clock)
+    carries the same stamps from the recording; per-vehicle MAE in the summary; the knocked
+    vehicle crashes while the others fly to the end; the Rerun recording has every vehicle."""
+    import yaml
+
+    from quad_bringup.paths import scenario_directory
+    from quad_bringup.recorder.sample import read_with_rosbags
+    from quad_bringup.rerun.convert import rrd_entities
+
+    smoke = yaml.safe_load((scenario_directory() / 'smoke.yaml').read_text())
+    scenario = tmp_path / 'three.yaml'
+    knock = {'pulses': [{'start': 1.0, 'duration': 0.3, 'torque': [6.0, 0.0, 0.0]}]}
+    scenario.write_text(yaml.safe_dump({**smoke, 'description': 'three vehicles, the second knocked over',
+                                        'vehicles': [{'name': 'uav1', 'controller': 'pid'},
+                                                     {'name': 'uav2', 'controller': 'lqr', 'disturbances': knock,
+                                                      'offset': [0.0, 6.0, 0.0]},
+                                                     {'name': 'uav3', 'offset': [0.0, 12.0, 0.0],
+                                                      'vehicle': {'mass_scale': 1.2}}]}))
+    out = tmp_path / 'three'
+    proc = start_mission(ros_env, ros_domain, out, '--scenario', str(scenario))
+    stdout, stderr = proc.communicate(timeout=600)
+    assert proc.returncode == 1, 'a crashed vehicle fails the mission\n' + stderr + stdout
+    rows = {line.split()[0]: line.split() for line in stdout.splitlines() if line.startswith('uav')}
+    assert rows['uav2'][-1] == 'CRASHED' and rows['uav1'][-1] == rows['uav3'][-1] == 'ok', stdout
+    assert [rows[v][1] for v in ('uav1', 'uav2', 'uav3')] == ['pid', 'lqr', 'ladrc']
+    for v in ('uav1', 'uav3'):
+        assert all(0.0 <= float(x) < 0.05 for x in rows[v][3:6]), f'{v} tracked: {rows[v]}'
+
+    bagged, _, _ = read_with_rosbags(out / 'bag')
+    stamps = {t: [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in bagged[t]]
+              for t in ('/uav1/odom', '/uav2/odom', '/uav3/odom')}
+    steps = [k * 4_000_000 for k in range(1001)]
+    for topic, seq in stamps.items():
+        assert sorted(set(seq)) == steps, f'{topic}: every step once on the world clock'
+    assert sorted({m.clock.sec * 10**9 + m.clock.nanosec for m in bagged['/clock']}) == steps
+    assert len(bagged['/clock']) == 1001, 'one /clock message per step for the whole world'
+    frames = {t.child_frame_id for m in bagged['/tf'] for t in m.transforms}
+    assert frames == {'uav1/base_link', 'uav2/base_link', 'uav3/base_link'}
+    entities = rrd_entities(out / 'run.rrd')
+    for v in ('uav1', 'uav2', 'uav3'):
+        assert f'/world/{v}/vehicle' in entities and f'/plots/position/x/actual/{v}' in entities
+        assert (out / v / 'tracking.png').stat().st_size > 1000
+    assert processes_on_domain(ros_domain) == []

@@ -619,6 +619,11 @@ def vehicle_table(result: FlightResult) -> list[str]:
         lines.append(f'{v.name:<10} {v.controller:<6} {v.departure:6.1f} '
                      + ' '.join(f'{x:8.4f}' for x in (*v.mae, *v.max_error))
                      + f' {length}  ' + ('CRASHED' if v.crashed else 'ok'))
+    for v in result.vehicles:
+        if v.plan:
+            p = v.plan
+            lines.append(f"{v.name} planning ({p['algorithm']}, seed {p['seed']}): cost {p['cost']:.4f}, "
+                         f"{p['planning_time']:.3f} s, min clearance {p['min_clearance']:.1f} m")
     return lines
 
 
