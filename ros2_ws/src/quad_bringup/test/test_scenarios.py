@@ -13,7 +13,7 @@ from quad_bringup.scenario import ScenarioError, available_scenarios, load
 from quad_control.scenario import SCENARIO_KEYS, load_scenario
 
 
-@pytest.mark.parametrize('name', ['paper_spiral', 'planned_mission', 'smoke'])
+@pytest.mark.parametrize('name', ['paper_spiral', 'planned_mission', 'smoke', 'three_vehicles'])
 def test_bundled_scenarios_load(name):
     assert name in available_scenarios()
     scenario = load(name)
@@ -21,7 +21,7 @@ def test_bundled_scenarios_load(name):
 
 
 def test_unknown_scenario_names_the_bundled_ones():
-    with pytest.raises(ScenarioError, match='bundled: paper_spiral, planned_mission, smoke'):
+    with pytest.raises(ScenarioError, match='bundled: paper_spiral, planned_mission, smoke, three_vehicles'):
         load('no_such_scenario')
 
 
@@ -104,3 +104,46 @@ def test_a_switch_schedule_becomes_the_controller_parameter(tmp_path):
     scenario = load(str(path))
     assert scenario.switch == ((1.5, 'lqr'), (3.0, 'pid'))
     assert scenario.switch_schedule == '1.5:lqr, 3.0:pid'
+
+
+def test_a_vehicles_list_gives_each_vehicle_its_own_plant_and_plan():
+    scenario = load('three_vehicles')
+    uav1, uav2, uav3 = scenario.vehicles
+    assert [v.name for v in scenario.vehicles] == ['uav1', 'uav2', 'uav3']
+    assert [v.controller for v in scenario.vehicles] == ['pid', 'lqr', 'ladrc']
+    assert [v.departure for v in scenario.vehicles] == [0.0, 4.0, 8.0]
+    assert uav2.start == (20.0, 30.0, 5.0) and uav1.start is None and uav1.seed is None
+    assert uav3.vehicle.mass_scale == 1.3 and uav3.vehicle.inertia_scale == 1.15
+    assert uav1.vehicle == scenario.tracking.vehicle and uav1.pulses == scenario.tracking.pulses
+    assert [p.start for p in uav3.pulses] == [14.0]
+
+
+def test_numbered_vehicles_for_the_command_line():
+    from quad_bringup.scenario import numbered_vehicles
+    planned = numbered_vehicles(load('planned_mission'), 3, departure_spacing=2.5)
+    assert [(v.name, v.departure) for v in planned.vehicles] == [('uav1', 0.0), ('uav2', 2.5), ('uav3', 5.0)]
+    spiral = numbered_vehicles(load('smoke'), 2)
+    assert [v.offset for v in spiral.vehicles] == [(0.0, 0.0, 0.0), (0.0, 6.0, 0.0)]
+    with pytest.raises(ScenarioError, match='planned missions'):
+        numbered_vehicles(load('smoke'), 2, departure_spacing=1.0)
+    with pytest.raises(ScenarioError, match='lists its own vehicles'):
+        numbered_vehicles(load('three_vehicles'), 2)
+
+
+@pytest.mark.parametrize('vehicles, message', [
+    ([{'name': 'uav1'}, {'name': 'uav1'}], 'used twice'),
+    ([{'name': '1uav'}], 'not a ROS namespace'),
+    ([{'controller': 'pid'}], 'needs a name'),
+    ([{'name': 'uav1', 'offset': [1, 0, 0]}], 'only for a spiral mission'),
+    ([{'name': 'uav1', 'departure': -1}], 'departure'),
+    ([{'name': 'uav1', 'vehicle': {'mass_scael': 1.2}}], 'mass_scael'),
+    ([{'name': 'uav1', 'vehicle': {'mass_scale': -1.0}}], 'mass_scale'),
+    ([{'name': 'uav1', 'wings': 2}], 'wings'),
+    ([], 'non-empty list'),
+])
+def test_bad_vehicle_lists_are_refused_naming_the_field(tmp_path, vehicles, message):
+    data = yaml.safe_load(open(paths.scenario_directory() / 'three_vehicles.yaml'))
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump({**data, 'vehicles': vehicles}))
+    with pytest.raises(ScenarioError, match=message):
+        load(str(path))
