@@ -88,7 +88,9 @@ def ping_pong(env: dict, n: int) -> float:
         NodeProcess('pong', [], Path('/dev/null'), env, pong).stop()
 
 
-def lockstep(env: dict, n: int, log_dir: Path) -> float:
+def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path, topic: str = 'status') -> float:
+    """Start ``nodes`` and return the steps per second the plant's SimStatus on ``topic`` shows
+    over ``n`` steps (from step 100 on, skipping the start-up); every node is stopped after."""
     import rclpy
     from quad_msgs.msg import SimStatus
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -102,20 +104,21 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
         if msg.started and msg.step >= 100:
             marks.append((time.perf_counter(), msg.step))
 
-    node.create_subscription(SimStatus, 'status', on_status,
+    node.create_subscription(SimStatus, topic, on_status,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    nodes = [NodeProcess.ros2_run('plant', 'quad_sim', 'plant',
-                                  ['--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]'], log_dir, env).start(),
-             NodeProcess.ros2_run('controller', 'quad_control', 'controller',
-                                  ['--ros-args', '-p', 'spiral.duration:=600.0'], log_dir, env).start()]
+    for process in nodes:
+        process.start()
     try:
         deadline = time.monotonic() + 300
         # The probe may match the plant after the loop has begun: time n steps from the first
         # status it sees past step 100.
         while (len(marks) < 2 or marks[-1][1] - marks[0][1] < n) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
+            for process in nodes:
+                if process.poll() is not None:
+                    raise RuntimeError(f'{process.name} died: {process.log_tail(10)}')
         if len(marks) < 2:
             raise RuntimeError(f'no plant status seen past step 100 (logs in {log_dir})')
         (t0, s0), (t1, s1) = marks[0], marks[-1]
@@ -125,6 +128,14 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def lockstep(env: dict, n: int, log_dir: Path) -> float:
+    return status_step_rate(env, [
+        NodeProcess.ros2_run('plant', 'quad_sim', 'plant', ['--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]'],
+                             log_dir, env),
+        NodeProcess.ros2_run('controller', 'quad_control', 'controller', ['--ros-args', '-p', 'spiral.duration:=600.0'],
+                             log_dir, env)], n, log_dir)
 
 
 def main() -> int:

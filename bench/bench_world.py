@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
 from pathlib import Path
 
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
@@ -57,40 +56,18 @@ def graph(count: int, env: dict, log_dir: Path) -> list[NodeProcess]:
 
 def measure(count: int, env: dict, steps: int, log_dir: Path) -> float:
     """World steps per second (= each vehicle's step rate) over ``steps`` steps."""
-    import rclpy
-    from quad_msgs.msg import SimStatus
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    return _lockstep_bench().status_step_rate(env, graph(count, env, log_dir), steps, log_dir,
+                                              topic='status' if count == 1 else '/uav1/status')
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
-    node = rclpy.create_node('bench_probe', context=context)
-    marks = []   # (receive time, step) from step 100 on (skips the start-up)
 
-    def on_status(msg):
-        if msg.started and msg.step >= 100:
-            marks.append((time.perf_counter(), msg.step))
+def _lockstep_bench():
+    """bench_lockstep.py beside this file (bench/ is no package): its status-rate probe."""
+    import importlib.util
 
-    topic = 'status' if count == 1 else '/uav1/status'
-    node.create_subscription(SimStatus, topic, on_status, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    nodes = [n.start() for n in graph(count, env, log_dir)]
-    try:
-        deadline = time.monotonic() + 300
-        while (len(marks) < 2 or marks[-1][1] - marks[0][1] < steps) and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.1)
-            for n in nodes:
-                if n.poll() is not None:
-                    raise RuntimeError(f'{n.name} died: {n.log_tail(10)}')
-        if len(marks) < 2:
-            raise RuntimeError(f'no status seen past step 100 (logs in {log_dir})')
-        (t0, s0), (t1, s1) = marks[0], marks[-1]
-        return (s1 - s0) / (t1 - t0)
-    finally:
-        stop_all(nodes)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+    spec = importlib.util.spec_from_file_location('bench_lockstep', Path(__file__).with_name('bench_lockstep.py'))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def main() -> int:

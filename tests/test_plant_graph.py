@@ -6,15 +6,9 @@ import math
 import numpy as np
 import pytest
 from quad_bringup.waiting import spin_until, wait_for
+from quad_sim.testing import odom_row
 
 HOVER = ['--ros-args', '-p', 'initial_position:=[0.0, 0.0, 2.0]']
-
-
-def odom_row(msg) -> tuple:
-    p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    v, w = msg.twist.twist.linear, msg.twist.twist.angular
-    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-    return (stamp, p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z)
 
 
 class Responder:

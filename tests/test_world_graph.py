@@ -7,17 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from quad_bringup.waiting import spin_until, wait_for
+from quad_sim.testing import odom_row
 
 VEHICLES = ('uav1', 'uav2', 'uav3')
 CONTROLLERS = {'uav1': 'pid', 'uav2': 'lqr', 'uav3': 'ladrc'}
 START = '[5.0, 0.0, 3.0]'   # the default spiral's first point
-
-
-def odom_row(msg) -> tuple:
-    p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    v, w = msg.twist.twist.linear, msg.twist.twist.angular
-    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-    return (stamp, p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z)
 
 
 class Watcher:

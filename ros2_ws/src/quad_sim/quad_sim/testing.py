@@ -22,3 +22,12 @@ def compiled_and_interpreted(script: str, out_dir: Path) -> tuple[np.ndarray, np
                        env=dict(os.environ, NUMBA_DISABLE_JIT=disable))
         runs.append(np.load(out))
     return runs[0], runs[1]
+
+
+def odom_row(msg) -> tuple:
+    """A nav_msgs/Odometry as one row: (stamp ns, position m, quaternion [x, y, z, w], body
+    velocity m/s, body rates rad/s), every float as published, for bit-for-bit comparisons."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    return (stamp, p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z)
