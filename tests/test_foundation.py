@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # Long-running node executables of each package (plan_client is a one-shot client).
 NODE_EXECUTABLES = [('quad_sim', 'plant', 'plant'),
+                    ('quad_sim', 'world', 'world'),
                     ('quad_control', 'controller', 'controller'),
                     ('quad_planner', 'planner', 'planner')]
 
@@ -95,7 +96,7 @@ def test_ros2_pkg_executables_lists_every_node():
     expected = {f'{p} {e}' for p, e, _ in NODE_EXECUTABLES} | {'quad_planner plan_client'} | {
         f'quad_bringup {e}' for e in ('mission', 'recorder', 'replay')}
     assert expected <= listed
-    assert run_ros2('pkg', 'executables', 'quad_sim').stdout.split() == ['quad_sim', 'plant']
+    assert run_ros2('pkg', 'executables', 'quad_sim').stdout.split() == ['quad_sim', 'plant', 'quad_sim', 'world']
 
 
 def test_env_sh_does_not_shadow_a_real_ros2(tmp_path):

@@ -252,6 +252,7 @@ def test_three_vehicles_in_one_world_one_crashing(ros_env, ros_domain, tmp_path)
     stdout, stderr = proc.communicate(timeout=600)
     assert proc.returncode == 1, 'a crashed vehicle fails the mission\n' + stderr + stdout
     rows = {line.split()[0]: line.split() for line in stdout.splitlines() if line.startswith('uav')}
+    assert {'uav1', 'uav2', 'uav3'} <= set(rows), stderr + stdout
     assert rows['uav2'][-1] == 'CRASHED' and rows['uav1'][-1] == rows['uav3'][-1] == 'ok', stdout
     assert [rows[v][1] for v in ('uav1', 'uav2', 'uav3')] == ['pid', 'lqr', 'ladrc']
     for v in ('uav1', 'uav3'):

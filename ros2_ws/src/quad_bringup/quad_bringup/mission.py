@@ -371,10 +371,15 @@ class Flight:
         else:
             self.result.vehicles = [leg.result for leg in legs]
         # Every step's messages must be in the file before the recorder stops.
+        # A crashed vehicle of a world of several is no longer waited for: its controller answers
+        # the odometry it happens to read (its lockstep reader is best-effort), so only the
+        # world's own streams of it are complete.
         need = {}
-        for ns in namespaces:
-            need.update({_in(ns, '/odom'): steps + 1, _in(ns, '/cmd'): steps, _in(ns, '/disturbance'): steps,
-                         _in(ns, '/reference'): steps})
+        for leg in legs:
+            ns = leg.namespace
+            need.update({_in(ns, '/odom'): steps + 1, _in(ns, '/disturbance'): steps})
+            if alone or not leg.result.crashed:
+                need.update({_in(ns, '/cmd'): steps, _in(ns, '/reference'): steps})
 
         def recorded() -> dict:
             topics = probe.recorder.topics if probe.recorder is not None else {}
