@@ -272,4 +272,5 @@ def test_three_vehicles_in_one_world_one_crashing(ros_env, ros_domain, tmp_path)
     for v in ('uav1', 'uav2', 'uav3'):
         assert f'/world/{v}/vehicle' in entities and f'/plots/position/x/actual/{v}' in entities
         assert (out / v / 'tracking.png').stat().st_size > 1000
+    assert (out / 'vehicles_top_view.png').stat().st_size > 1000
     assert processes_on_domain(ros_domain) == []

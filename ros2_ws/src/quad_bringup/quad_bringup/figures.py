@@ -8,7 +8,9 @@ make_figures(run) writes, beside the recording (headless, Agg backend):
   errors.png      tracking error per axis, disturbance pulses shaded, MAE in the legend (Fig. 16)
   convergence.png best cost per iteration, when the planner's result is passed    (Fig. 8)
 and metrics.json with the numbers the figures show (MAE/RMSE/max error per axis, path lengths,
-pulse intervals), so no figure goes without its numbers.
+pulse intervals), so no figure goes without its numbers. For a recording of several vehicles,
+vehicles_figure(runs) draws every vehicle's plan and flight in one top view
+(vehicles_top_view.png), each vehicle's own figures coming from make_figures per vehicle.
 """
 from __future__ import annotations
 
@@ -245,3 +247,33 @@ def make_figures(run: RunData | str | Path, out_dir: str | Path | None = None,
     paths['metrics'] = str(metrics_path)
     message = f'skipped (no data): {", ".join(skipped)}' if skipped else 'ok'
     return FigureResult(paths, metrics, success=bool(set(paths) - {'metrics'}), message=message)
+
+
+def vehicles_figure(runs: Mapping[str, RunData], out_dir: str | Path, config: FigureConfig = FigureConfig()) -> str:
+    """Every vehicle of a world in one top view (world ENU, m): obstacles, each vehicle's planned
+    path (thin) and flown trajectory (thick) in its own colour, its start marked; the file written."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=config.size)
+    first = next(iter(runs.values()), None)
+    for s in first.obstacles if first is not None else ():
+        ax.add_patch(plt.Circle(s.center[:2], s.size[:2].mean() / 2, color=tuple(s.color[:3]), alpha=0.5))
+    colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    for k, (name, run) in enumerate(runs.items()):
+        color = colors[k % len(colors)]
+        if run.path is not None and len(run.path):
+            ax.plot(run.path[:, 0], run.path[:, 1], ':', color=color, linewidth=1.0)
+        if run.odom is not None and len(run.odom):
+            flown = run.odom.values['position']
+            ax.plot(flown[:, 0], flown[:, 1], '-', color=color, linewidth=2.0, label=name)
+            ax.plot(flown[0, 0], flown[0, 1], 'o', color=color)
+    ax.set(xlabel='x (m, east)', ylabel='y (m, north)', aspect='equal',
+           title='every vehicle from above (dotted: plan, solid: flown, dot: start)')
+    ax.autoscale_view()
+    ax.legend()
+    path = Path(out_dir) / 'vehicles_top_view.png'
+    fig.savefig(path, dpi=config.dpi, bbox_inches='tight')
+    plt.close(fig)
+    return str(path)

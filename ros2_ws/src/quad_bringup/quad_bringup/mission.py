@@ -507,7 +507,7 @@ class Flight:
     def _analyse_vehicles(self) -> None:
         """Per vehicle: its tracking metrics and figures (in a subfolder named after it); one Rerun
         recording with every vehicle."""
-        from quad_bringup.figures import make_figures, tracking_metrics
+        from quad_bringup.figures import make_figures, tracking_metrics, vehicles_figure
         from quad_bringup.rerun.convert import convert_vehicles
         from quad_bringup.rerun.run_data import read_vehicle_runs
 
@@ -523,6 +523,7 @@ class Flight:
             folder = self.out / vehicle.name
             folder.mkdir(parents=True, exist_ok=True)
             vehicle.figures = make_figures(run, folder, convergence=convergence).paths
+        self.result.figures = {'vehicles_top_view': vehicles_figure(runs, self.out)}
         rrd = self.out / 'run.rrd'
         converted = convert_vehicles(self.result.recording, rrd, runs)
         self.result.rrd = str(rrd) if converted.success else ''
