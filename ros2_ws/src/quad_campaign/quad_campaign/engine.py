@@ -11,7 +11,8 @@ Engine facts (README "Engine" has the user view):
   caps the trials in flight (default: the cluster's CPUs / the kind's ``num_cpus``). A trial
   that needs more CPUs than the largest node has is refused before anything is submitted.
 * Each trial is one Ray task with the kind's ``num_cpus`` (scheduling strategy SPREAD on a
-  cluster, so every node gets trials). Ray's own task retries are off
+  cluster, so every node gets trials); the embedded driver keeps twice as many in flight as
+  there are slots, so no worker idles between trials. Ray's own task retries are off
   (``max_retries=0``): the driver retries instead, up to ``retries`` more attempts, both for
   application errors (the trial raised; recorded with its traceback) and for lost tasks (the
   worker or its node died: ``WorkerCrashedError``, ``NodeDiedError``, ...), so that every
@@ -356,9 +357,15 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
                 raise ValueError(f"trials of kind {camp.kind.name} need {camp.kind.num_cpus:g} CPUs; the "
                                  f"largest Ray node has {largest:g}: Ray would wait for ever")
             slots = max(1, int(cpus // camp.kind.num_cpus)) if cpus else 1
-            # --workers caps the trials in flight; without it Ray's CPUs do, with a queue of
-            # one more trial per slot so no worker waits for the driver.
-            in_flight = int(workers) if workers else 2 * slots
+            # The embedded instance has exactly the CPUs --workers asked for, so Ray itself caps
+            # the trials running at once and the driver keeps one more queued per slot: a worker
+            # that finishes starts its next trial at once instead of waiting for the driver's
+            # round trip (1 -> 2 workers scaled 1.1x without it). On a cluster --workers is the
+            # cap on trials in flight (the cluster may have many more CPUs).
+            if addr_text == "embedded" or not workers:
+                in_flight = 2 * slots
+            else:
+                in_flight = int(workers)
             # On a cluster, SPREAD hands the trials to every node instead of packing them onto
             # the driver's node first.
             strategy = "DEFAULT" if addr_text == "embedded" else "SPREAD"
