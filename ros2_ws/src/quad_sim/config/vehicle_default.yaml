@@ -15,4 +15,7 @@ gravity: 9.81                   # m/s^2
 rotor_layout: x                 # "x" (rotor 1 front-left) or "+" (rotor 1 front)
 mass_scale: 1.0                 # true plant mass = mass * mass_scale (model uncertainty)
 inertia_scale: 1.0              # true plant inertia = inertia * inertia_scale
-motor_time_constant_scale: 1.0   # true plant rotor lag = motor_time_constant * scale
+motor_time_constant_scale: 1.0  # true plant rotor lag = motor_time_constant * scale
+thrust_coefficient_scale: 1.0   # true plant k_f = thrust_coefficient * scale
+drag_coefficient_scale: 1.0     # true plant k_m = drag_coefficient * scale
+com_offset: [0.0, 0.0, 0.0]     # m, true centre of mass - geometric centre, body FLU

@@ -39,7 +39,7 @@ from numba import njit
 
 from .disturbance import DisturbanceSchedule, Pulse
 from .state import QuadState, WrenchCommand
-from .vehicle import Mixer, VehicleParams, _allocation
+from .vehicle import Mixer, VehicleParams, _true_allocation
 
 
 @dataclass(frozen=True)
@@ -92,8 +92,10 @@ class StepInfo:
         disturbance_torque: (3,) N*m body FLU, disturbance torque averaged over the step.
         saturated: the command did not fit the rotor limits and was reduced by the mixer.
         rotor_setpoints: (4,) rad/s, setpoints the rotors were driven toward.
-        applied_thrust: N, thrust the setpoints produce in steady state (after saturation).
-        applied_torque: (3,) N*m body FLU, torque the setpoints produce in steady state.
+        applied_thrust: N, thrust the setpoints produce on the true plant in steady state (after
+            saturation; the true k_f).
+        applied_torque: (3,) N*m body FLU, torque the setpoints produce in steady state about the
+            true centre of mass.
         on_ground: resting on the ground plane at the end of the step.
         crashed: latched crash flag at the end of the step.
         crash_reason: empty unless crashed.
@@ -115,7 +117,7 @@ class StepInfo:
 # Packed constants of the jitted kernel (``_kernel_constants``): one float64 array, indices below.
 (_INV_M, _INV_IXX, _INV_IYY, _INV_IZZ, _C_YZ, _C_ZX, _C_XY, _DXB, _DYB, _DZB, _KF,
  _A10, _A11, _A12, _A13, _A20, _A21, _A22, _A23, _A30, _A31, _A32, _A33,
- _JR, _INV_TAU, _K_REACT, _H, _SMALL_ANGLE, _N_CONSTANTS) = range(29)
+ _JR, _INV_TAU, _K_REACT, _H, _SMALL_ANGLE, _COM_X, _COM_Y, _COM_Z, _N_CONSTANTS) = range(32)
 # Per-step inputs (``_kernel_inputs``): rotor setpoints, disturbance accelerations.
 (_C1, _C2, _C3, _C4, _GX, _GY, _GZ, _EX, _EY, _EZ, _N_INPUTS) = range(11)
 
@@ -128,7 +130,8 @@ def _kernel_constants(params: VehicleParams, config: PlantConfig) -> np.ndarray:
     k[_INV_IXX], k[_INV_IYY], k[_INV_IZZ] = 1.0 / ixx, 1.0 / iyy, 1.0 / izz
     k[_C_YZ], k[_C_ZX], k[_C_XY] = iyy - izz, izz - ixx, ixx - iyy
     k[_DXB], k[_DYB], k[_DZB] = params.linear_drag
-    a = _allocation(params)
+    # The plant's own rotors: true k_f, k_m and arms about the true centre of mass.
+    a = _true_allocation(params)
     k[_KF] = a[0, 0]
     k[_A10:_A33 + 1] = a[1:4].reshape(-1)
     k[_JR] = params.rotor_inertia
@@ -138,6 +141,7 @@ def _kernel_constants(params: VehicleParams, config: PlantConfig) -> np.ndarray:
     k[_K_REACT] = k[_JR] * k[_INV_TAU] * k[_INV_IZZ]
     k[_H] = config.dt
     k[_SMALL_ANGLE] = 1.0 if config.small_angle else 0.0
+    k[_COM_X], k[_COM_Y], k[_COM_Z] = params.com_offset
     return k
 
 
@@ -165,6 +169,7 @@ def deriv(p, u, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4):
     c_yz, c_zx, c_xy = p[_C_YZ], p[_C_ZX], p[_C_XY]
     dxb, dyb, dzb = p[_DXB], p[_DYB], p[_DZB]
     kf, jr, inv_tau, k_react = p[_KF], p[_JR], p[_INV_TAU], p[_K_REACT]
+    cx, cy, cz = p[_COM_X], p[_COM_Y], p[_COM_Z]
     a10, a11, a12, a13 = p[_A10], p[_A11], p[_A12], p[_A13]
     a20, a21, a22, a23 = p[_A20], p[_A21], p[_A22], p[_A23]
     a30, a31, a32, a33 = p[_A30], p[_A31], p[_A32], p[_A33]
@@ -202,15 +207,21 @@ def deriv(p, u, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, o1, o2, o3, o4):
     r21 = yz + wxq
     r22 = 1.0 - xx - yy
     # Body-frame forces: drag on the body-axis velocity, thrust along body +z.
-    fbx = -dxb * (r00 * vx + r10 * vy + r20 * vz)
-    fby = -dyb * (r01 * vx + r11 * vy + r21 * vz)
-    fbz = thrust - dzb * (r02 * vx + r12 * vy + r22 * vz)
-    dvx = (r00 * fbx + r01 * fby + r02 * fbz) * inv_m + gx
-    dvy = (r10 * fbx + r11 * fby + r12 * fbz) * inv_m + gy
-    dvz = (r20 * fbx + r21 * fby + r22 * fbz) * inv_m + gz
-    dwx = (tx + c_yz * wy * wz - jw * wy) * inv_ixx + ex
-    dwy = (ty + c_zx * wz * wx + jw * wx) * inv_iyy + ey
-    dwz = (tz + c_xy * wx * wy) * inv_izz + k_react * (o1 - o2 + o3 - o4) + ez
+    dragx = -dxb * (r00 * vx + r10 * vy + r20 * vz)
+    dragy = -dyb * (r01 * vx + r11 * vy + r21 * vz)
+    dragz = -dzb * (r02 * vx + r12 * vy + r22 * vz)
+    fbz = thrust + dragz
+    dvx = (r00 * dragx + r01 * dragy + r02 * fbz) * inv_m + gx
+    dvy = (r10 * dragx + r11 * dragy + r12 * fbz) * inv_m + gy
+    dvz = (r20 * dragx + r21 * dragy + r22 * fbz) * inv_m + gz
+    # The drag acts at the geometric centre, -com_offset from the CoM: its moment about the CoM
+    # is (-c) x drag (zero without an offset). The thrust's moment is in the allocation rows.
+    mdx = cz * dragy - cy * dragz
+    mdy = cx * dragz - cz * dragx
+    mdz = cy * dragx - cx * dragy
+    dwx = (tx + mdx + c_yz * wy * wz - jw * wy) * inv_ixx + ex
+    dwy = (ty + mdy + c_zx * wz * wx + jw * wx) * inv_iyy + ey
+    dwz = (tz + mdz + c_xy * wx * wy) * inv_izz + k_react * (o1 - o2 + o3 - o4) + ez
     if small_angle:
         # Paper eq. 15: Euler rates equal (p, q, r); map them back to the body rate that
         # produces those Euler rates, then use exact quaternion kinematics with it.
@@ -569,7 +580,7 @@ class Simulator:
             self._crash("non-finite state (numerical blow-up)", t0 + n)
         self._s = s
         inv_n = 1.0 / n
-        thrust, torque = self._mixer.wrench(setpoints)
+        thrust, torque = self._mixer.true_wrench(setpoints)
         return StepInfo(
             time=self.time, physics_steps=n,
             disturbance_force=np.array(fsum) * inv_n, disturbance_torque=np.array(tsum) * inv_n,

@@ -87,11 +87,24 @@ class VehicleParams:
     propellers, thrust-to-weight about 2.4, hover near 550 rad/s). The values are
     representative of that class, not a measured airframe.
 
-    ``mass``, ``inertia`` and ``motor_time_constant`` are the *nominal* values that controllers
-    should use. The true plant uses ``true_mass = mass * mass_scale``, ``true_inertia = inertia *
-    inertia_scale`` and ``true_motor_time_constant = motor_time_constant *
-    motor_time_constant_scale``, so model uncertainty is expressed by the scales without the
-    controller seeing it (a scale of 1.5 on the lag: motors slower than the controllers' model).
+    ``mass``, ``inertia``, ``motor_time_constant``, ``thrust_coefficient``, ``drag_coefficient``
+    and the rotor geometry are the *nominal* values that controllers (and the plant's mixer, the
+    flight stack's own allocation) use. The true plant uses
+
+    * ``true_mass = mass * mass_scale``, ``true_inertia = inertia * inertia_scale`` (principal
+      moments about the true centre of mass);
+    * ``true_motor_time_constant = motor_time_constant * motor_time_constant_scale`` (1.5: motors
+      slower than the controllers' model);
+    * ``true_thrust_coefficient = thrust_coefficient * thrust_coefficient_scale`` and
+      ``true_drag_coefficient = drag_coefficient * drag_coefficient_scale`` (k_f, the rotor
+      thrust, and k_m, the rotor reaction torque: a commanded thrust or yaw torque is realised
+      scaled by them, e.g. worn propellers or a different battery voltage);
+    * ``com_offset``: the centre of mass relative to the geometric centre (the centre of the
+      rotor plane, where the allocation puts the thrust and torques), body FLU, m. The body
+      frame's origin, and the odometry's position, is the true centre of mass; the rotor hubs
+      sit at ``rotor_positions - com_offset`` from it (``true_rotor_positions``).
+
+    so model uncertainty is expressed without the controller seeing it (``nominal()`` drops it).
     """
 
     mass: float = 1.5                                   # kg, nominal
@@ -109,12 +122,16 @@ class VehicleParams:
     mass_scale: float = 1.0                             # true mass / nominal mass
     inertia_scale: float = 1.0                          # true inertia / nominal inertia
     motor_time_constant_scale: float = 1.0              # true rotor lag / nominal rotor lag
+    thrust_coefficient_scale: float = 1.0               # true k_f / nominal k_f
+    drag_coefficient_scale: float = 1.0                 # true k_m / nominal k_m
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, CoM - geometric centre, body FLU
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "inertia", _finite_tuple(self.inertia, 3, "inertia"))
         object.__setattr__(self, "linear_drag", _finite_tuple(self.linear_drag, 3, "linear_drag"))
+        object.__setattr__(self, "com_offset", _finite_tuple(self.com_offset, 3, "com_offset"))
         for f in dataclasses.fields(self):
-            if f.name in ("inertia", "linear_drag", "rotor_layout"):
+            if f.name in _VECTOR_FIELDS + ("rotor_layout",):
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
@@ -126,7 +143,7 @@ class VehicleParams:
 
         positive = ("mass", "arm_length", "thrust_coefficient", "drag_coefficient",
                     "rotor_speed_max", "motor_time_constant", "mass_scale", "inertia_scale",
-                    "motor_time_constant_scale")
+                    "motor_time_constant_scale", "thrust_coefficient_scale", "drag_coefficient_scale")
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
@@ -148,10 +165,22 @@ class VehicleParams:
         if self.rotor_layout not in ROTOR_LAYOUTS:
             raise ValueError(f"rotor_layout: unknown layout {self.rotor_layout!r}; "
                              f"valid: {sorted(ROTOR_LAYOUTS)}")
-        if self.max_thrust <= self.true_mass * self.gravity:
+        if self.true_max_thrust <= self.true_mass * self.gravity:
             raise ValueError(
-                f"thrust_coefficient/rotor_speed_max: max thrust {self.max_thrust:.3g} N cannot "
+                f"thrust_coefficient/rotor_speed_max: max thrust {self.true_max_thrust:.3g} N cannot "
                 f"lift the true weight {self.true_mass * self.gravity:.3g} N")
+        offset_xy = math.hypot(self.com_offset[0], self.com_offset[1])
+        if offset_xy >= 0.5 * self.arm_length or abs(self.com_offset[2]) >= self.arm_length:
+            raise ValueError(f"com_offset: {list(self.com_offset)} m is implausibly far from the geometric "
+                             f"centre: need |(x, y)| < arm_length / 2 = {0.5 * self.arm_length:g} m and "
+                             f"|z| < arm_length = {self.arm_length:g} m")
+        if self.mass_scale != 1.0 or any(self.com_offset) or self.thrust_coefficient_scale != 1.0:
+            low, high = self.rotor_speed_min ** 2, self.rotor_speed_max ** 2
+            squares = _hover_squares(self)
+            if squares.min() < low or squares.max() > high:
+                raise ValueError(f"com_offset / thrust_coefficient_scale: hovering the true plant needs rotor "
+                                 f"speeds {np.sqrt(np.maximum(squares, 0.0)).round(1).tolist()} rad/s, outside "
+                                 f"[{self.rotor_speed_min:g}, {self.rotor_speed_max:g}]")
 
     # --- derived quantities -------------------------------------------------------------
     @property
@@ -170,6 +199,16 @@ class VehicleParams:
         return self.motor_time_constant * self.motor_time_constant_scale
 
     @property
+    def true_thrust_coefficient(self) -> float:
+        """N/(rad/s)^2, rotor thrust coefficient k_f of the simulated plant."""
+        return self.thrust_coefficient * self.thrust_coefficient_scale
+
+    @property
+    def true_drag_coefficient(self) -> float:
+        """N*m/(rad/s)^2, rotor reaction-torque coefficient k_m of the simulated plant."""
+        return self.drag_coefficient * self.drag_coefficient_scale
+
+    @property
     def hover_thrust(self) -> float:
         """N, nominal hover thrust m*g (what a controller believes)."""
         return self.mass * self.gravity
@@ -181,8 +220,13 @@ class VehicleParams:
 
     @property
     def max_thrust(self) -> float:
-        """N, collective thrust with every rotor at rotor_speed_max."""
+        """N, collective thrust with every rotor at rotor_speed_max (nominal model)."""
         return 4.0 * self.thrust_coefficient * self.rotor_speed_max ** 2
+
+    @property
+    def true_max_thrust(self) -> float:
+        """N, collective thrust of the simulated plant with every rotor at rotor_speed_max."""
+        return 4.0 * self.true_thrust_coefficient * self.rotor_speed_max ** 2
 
     @property
     def min_thrust(self) -> float:
@@ -192,7 +236,13 @@ class VehicleParams:
     def nominal(self) -> "VehicleParams":
         """The same vehicle without model uncertainty (every ``*_scale`` = 1)."""
         return dataclasses.replace(self, mass_scale=1.0, inertia_scale=1.0,
-                                   motor_time_constant_scale=1.0)
+                                   motor_time_constant_scale=1.0, thrust_coefficient_scale=1.0,
+                                   drag_coefficient_scale=1.0, com_offset=(0.0, 0.0, 0.0))
+
+    @property
+    def uncertain(self) -> bool:
+        """The true plant differs from the nominal model (some scale != 1 or a CoM offset)."""
+        return self != self.nominal()
 
     def replace(self, **changes) -> "VehicleParams":
         """Copy with some fields changed (validated like the constructor)."""
@@ -202,9 +252,13 @@ class VehicleParams:
     def to_dict(self) -> dict:
         """Plain mapping (lists for vectors), the YAML format of ``load_vehicle``."""
         d = dataclasses.asdict(self)
-        d["inertia"] = list(self.inertia)
-        d["linear_drag"] = list(self.linear_drag)
+        for name in _VECTOR_FIELDS:
+            d[name] = list(getattr(self, name))
         return d
+
+
+#: Fields holding 3-vectors (lists in YAML, tuples here).
+_VECTOR_FIELDS = ("inertia", "linear_drag", "com_offset")
 
 
 def _field_names() -> list[str]:
@@ -256,27 +310,60 @@ def rotor_positions(params: VehicleParams) -> np.ndarray:
     return out
 
 
+def true_rotor_positions(params: VehicleParams) -> np.ndarray:
+    """(4, 3) rotor hub positions relative to the true centre of mass, body FLU, m: the nominal
+    geometry shifted by ``-com_offset``."""
+    return rotor_positions(params) - np.asarray(params.com_offset, dtype=float)
+
+
 def allocation_matrix(params: VehicleParams) -> np.ndarray:
-    """(4, 4) matrix A with [thrust, tau_x, tau_y, tau_z] = A @ rotor_speeds**2.
+    """(4, 4) matrix A with [thrust, tau_x, tau_y, tau_z] = A @ rotor_speeds**2 of the *nominal*
+    model (what the mixer inverts).
 
     Units: N and N*m per (rad/s)^2; body FLU axes; rows as in the module docstring.
     """
     return _allocation(params).copy()
 
 
-@lru_cache(maxsize=64)
-def _allocation(params: VehicleParams) -> np.ndarray:
-    pos = rotor_positions(params)
-    kf, km = params.thrust_coefficient, params.drag_coefficient
+def true_allocation_matrix(params: VehicleParams) -> np.ndarray:
+    """(4, 4) allocation of the simulated plant: the true k_f and k_m, torques about the true
+    centre of mass (hubs at ``true_rotor_positions``). Equal to ``allocation_matrix`` without
+    model uncertainty."""
+    return _true_allocation(params).copy()
+
+
+def _allocation_of(positions: np.ndarray, kf: float, km: float) -> np.ndarray:
     a = np.zeros((4, 4))
     for i in range(4):
         a[0, i] = kf
-        a[1, i] = kf * pos[i, 1]
-        a[2, i] = -kf * pos[i, 0]
+        a[1, i] = kf * positions[i, 1]
+        a[2, i] = -kf * positions[i, 0]
         a[3, i] = -km * ROTOR_SPIN[i]
     # Rounded geometry (cos 90 deg = 6e-17) would leak tiny cross-coupling otherwise.
     a[np.abs(a) < 1e-15 * np.abs(a).max()] = 0.0
     return a
+
+
+@lru_cache(maxsize=64)
+def _allocation(params: VehicleParams) -> np.ndarray:
+    return _allocation_of(rotor_positions(params), params.thrust_coefficient, params.drag_coefficient)
+
+
+@lru_cache(maxsize=64)
+def _true_allocation(params: VehicleParams) -> np.ndarray:
+    if not any(params.com_offset) and params.thrust_coefficient_scale == 1.0 \
+            and params.drag_coefficient_scale == 1.0:
+        return _allocation(params)
+    return _allocation_of(true_rotor_positions(params), params.true_thrust_coefficient,
+                          params.true_drag_coefficient)
+
+
+def _hover_squares(params: VehicleParams) -> np.ndarray:
+    """(4,) squared rotor speeds (rad/s)^2 whose true wrench is the true weight along body +z and
+    no torque about the true centre of mass."""
+    a = _allocation_of(true_rotor_positions(params), params.true_thrust_coefficient,
+                       params.true_drag_coefficient)
+    return np.linalg.solve(a, np.array([params.true_hover_thrust, 0.0, 0.0, 0.0]))
 
 
 @lru_cache(maxsize=64)
@@ -289,7 +376,8 @@ def _mixer_columns(params: VehicleParams) -> tuple:
 
 
 def rotor_wrench(params: VehicleParams, rotor_speeds) -> tuple[float, np.ndarray]:
-    """Thrust (N, body +z) and torque (3,) N*m (body FLU) produced by ``rotor_speeds`` (rad/s)."""
+    """Thrust (N, body +z) and torque (3,) N*m (body FLU) produced by ``rotor_speeds`` (rad/s)
+    under the nominal model (``true_allocation_matrix`` for the simulated plant's)."""
     w = np.asarray(rotor_speeds, dtype=float)
     u = _allocation(params) @ (w * w)
     return float(u[0]), u[1:].copy()
@@ -302,15 +390,28 @@ def net_rotor_speed(rotor_speeds) -> float:
 
 
 def hover_rotor_speed(params: VehicleParams, true_plant: bool = True) -> float:
-    """rad/s per rotor for hover: of the true plant (default) or of the nominal model."""
-    weight = params.true_hover_thrust if true_plant else params.hover_thrust
-    return math.sqrt(weight / (4.0 * params.thrust_coefficient))
+    """rad/s per rotor for hover: of the true plant (default; its true k_f) or of the nominal
+    model. With a centre-of-mass offset the true plant needs unequal speeds
+    (:func:`hover_rotor_speeds`); this is then their root-mean-square."""
+    if not true_plant:
+        return math.sqrt(params.hover_thrust / (4.0 * params.thrust_coefficient))
+    return math.sqrt(params.true_hover_thrust / (4.0 * params.true_thrust_coefficient))
+
+
+def hover_rotor_speeds(params: VehicleParams) -> tuple[float, float, float, float]:
+    """rad/s of the four rotors that hold the true plant in hover: total true thrust equal to
+    the true weight and no torque about the true centre of mass (unequal with a CoM offset:
+    the rotors nearer the CoM carry more)."""
+    if not any(params.com_offset):
+        return (hover_rotor_speed(params),) * 4
+    return tuple(float(math.sqrt(v)) for v in _hover_squares(params))
 
 
 def torque_authority(params: VehicleParams) -> np.ndarray:
     """(3,) N*m: the largest torque about each body axis (x, y, z) the rotors can add while the
     collective thrust holds the true plant in hover and the other torques stay zero, each rotor
-    within [rotor_speed_min, rotor_speed_max]. The yardstick of disturbance sizes."""
+    within [rotor_speed_min, rotor_speed_max], under the nominal rotor model (k_f, k_m, geometry).
+    The yardstick of disturbance sizes."""
     per_rotor = np.linalg.inv(_allocation(params) / params.thrust_coefficient)  # wrench -> rotor thrusts
     hover = params.true_hover_thrust / 4.0
     low = params.thrust_coefficient * params.rotor_speed_min ** 2
@@ -324,7 +425,12 @@ def torque_authority(params: VehicleParams) -> np.ndarray:
 
 
 class Mixer:
-    """Precomputed saturating mixer for one vehicle (see ``mix`` for the limiting rules)."""
+    """Precomputed saturating mixer for one vehicle (see ``mix`` for the limiting rules).
+
+    It inverts the *nominal* allocation, as a flight stack's mixer does: with model uncertainty
+    (``thrust_coefficient_scale``, ``com_offset``, ...) the plant realises another wrench from the
+    same rotor speeds (``true_wrench``).
+    """
 
     def __init__(self, params: VehicleParams) -> None:
         self.params = params
@@ -334,19 +440,23 @@ class Mixer:
         self._fmax = self._kf * params.rotor_speed_max ** 2
         a = _allocation(params)
         self._rows = tuple(tuple(float(v) for v in a[r]) for r in range(4))
+        true = _true_allocation(params)
+        self._true_rows = (self._rows if true is a
+                           else tuple(tuple(float(v) for v in true[r]) for r in range(4)))
+
+    def true_wrench(self, speeds) -> tuple[float, tuple[float, float, float]]:
+        """(thrust N, torque N*m about the true centre of mass) the simulated plant's rotors
+        produce at ``speeds`` (rad/s) in steady state; ``wrench`` is the nominal model's."""
+        return _wrench(self._true_rows, speeds)
 
     def __call__(self, thrust: float, torque) -> tuple[np.ndarray, bool]:
         speeds, saturated = self.speeds(thrust, torque)
         return np.array(speeds), saturated
 
     def wrench(self, speeds) -> tuple[float, tuple[float, float, float]]:
-        """(thrust N, (tau_x, tau_y, tau_z) N*m) of rotor speeds (rad/s), plain floats."""
-        s1, s2, s3, s4 = (w * w for w in speeds)
-        r0, r1, r2, r3 = self._rows
-        return (r0[0] * s1 + r0[1] * s2 + r0[2] * s3 + r0[3] * s4,
-                (r1[0] * s1 + r1[1] * s2 + r1[2] * s3 + r1[3] * s4,
-                 r2[0] * s1 + r2[1] * s2 + r2[2] * s3 + r2[3] * s4,
-                 r3[0] * s1 + r3[1] * s2 + r3[2] * s3 + r3[3] * s4))
+        """(thrust N, (tau_x, tau_y, tau_z) N*m) of rotor speeds (rad/s) under the nominal
+        model, plain floats."""
+        return _wrench(self._rows, speeds)
 
     def speeds(self, thrust: float, torque) -> tuple[tuple[float, float, float, float], bool]:
         """Like ``__call__`` but returns the speeds as a tuple of floats (cheaper in loops)."""
@@ -358,6 +468,15 @@ class Mixer:
         w1, w2, w3, w4, saturated = _mix(self._columns, self._fmin, self._fmax, self._kf,
                                          thrust, tx, ty, tz)
         return (w1, w2, w3, w4), saturated
+
+
+def _wrench(rows, speeds) -> tuple[float, tuple[float, float, float]]:
+    s1, s2, s3, s4 = (w * w for w in speeds)
+    r0, r1, r2, r3 = rows
+    return (r0[0] * s1 + r0[1] * s2 + r0[2] * s3 + r0[3] * s4,
+            (r1[0] * s1 + r1[1] * s2 + r1[2] * s3 + r1[3] * s4,
+             r2[0] * s1 + r2[1] * s2 + r2[2] * s3 + r2[3] * s4,
+             r3[0] * s1 + r3[1] * s2 + r3[2] * s3 + r3[3] * s4))
 
 
 # Compiled (numba, no fast-math) because the plant mixes every control step.
