@@ -20,7 +20,8 @@ ROS_MODULES = {'quad_util': {'params', 'qos', 'executor', 'node'}, 'quad_planner
 # Modules that must be among the pure ones (so a rename cannot silently shrink the check).
 EXPECTED = {
     'quad_util': {'quad_util.cdr', 'quad_util.config'},
-    'quad_sim': {'quad_sim.state', 'quad_sim.vehicle', 'quad_sim.dynamics', 'quad_sim.disturbance'},
+    'quad_sim': {'quad_sim.state', 'quad_sim.vehicle', 'quad_sim.dynamics', 'quad_sim.disturbance',
+                 'quad_sim.odometry'},
     'quad_control': {'quad_control.pid', 'quad_control.lqr', 'quad_control.ladrc', 'quad_control.scenario'},
     'quad_planner': {'quad_planner.planning', 'quad_planner.cost', 'quad_planner.optimizers.hamt_aisl_pso'},
     'quad_bringup': {'quad_bringup.scenario', 'quad_bringup.paths', 'quad_bringup.mcap_schema',
