@@ -61,14 +61,24 @@ Kinds
     torque), ``pulse_timing`` (``scaled``: pulse start times scale with the spiral duration
     relative to the scenario's; ``absolute``), ``pulse_jitter`` (s: each pulse start moves by a
     uniform draw in [-jitter, +jitter] from the trial's seed); odometry ``noise`` (a level of
-    :data:`NOISE_LEVELS`) and ``noise.<field>`` (SensorNoise overrides, per-sample sigma).
-    Metrics: mae_x/y/z, rmse_x/y/z, max_x/y/z, itae_x/y/z (m, m, m, m*s^2), crashed,
-    samples, pulse<i>_peak (m, largest error norm in pulse i's window), pulse<i>_recovery (s,
-    NaN = not recovered before the next pulse), pulse_peak_max, pulse_recovery_max,
-    pulses_unrecovered, max_tilt (rad, largest |roll| or |pitch|), final_error (m, error norm at
-    the last sample), path_length (m, path references) and flight_time (s, simulated).
-    The vehicle starts at rest, hovering, on the reference's first point (``reference.start``:
-    a step's initial set-point).
+     ``none``, ``mocap``, ``gps_imu``: ``quad_sim.odometry.NOISE_LEVELS``) and ``noise.<field>``
+    (SensorNoise overrides, per-sample sigma), ``latency_steps`` (odometry delay in whole
+    control steps); both are the plant's odometry model (``quad_sim.odometry.Odometer``), the one
+    the plant node publishes with.
+    Metrics (``quad_control.closed_loop.error_metrics``; pulse windows, band and recovery as
+    ``quad_control.closed_loop.RecoveryBand`` defines them: window = pulse start to its end + 2 s,
+    cut at the next pulse; band = 95th percentile of the error norm over the second before, at
+    least 1 mm; recovered = back within 2x the band for good): over the whole flight
+    mae_x/y/z, rmse_x/y/z, max_x/y/z, itae_x/y/z (m, m, m, m*s^2); inside the pulse windows
+    pulse_mae_x/y/z and outside them quiet_mae_x/y/z (m); crashed, samples, pulse<i>_peak (m,
+    peak deviation: largest error norm in pulse i's window), pulse<i>_recovery (s, NaN = not
+    recovered within the window), pulse<i>_mean_error (m, mean error norm in the window),
+    pulse_peak_max, pulse_peak_mean, pulse_recovery_max and pulse_recovery_mean (NaN unless
+    every pulse recovered), pulses_unrecovered, max_tilt (rad, largest |roll| or |pitch|),
+    final_error (m, error norm at the last sample), path_length (m, path references) and
+    flight_time (s, simulated).
+    The vehicle starts at rest, hovering (rotor speeds trimmed for the true plant), on the
+    reference's first point (``reference.start``: a step's initial set-point).
 """
 from __future__ import annotations
 
@@ -85,7 +95,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 __all__ = [
-    "ParamError", "TrialKind", "KINDS", "get_kind", "code_version", "NOISE_LEVELS",
+    "ParamError", "TrialKind", "KINDS", "get_kind", "code_version",
     "TIMING_METRICS", "resolve_map", "resolve_tracking_scenario", "noise_level",
 ]
 
@@ -347,42 +357,23 @@ def plan_inputs(params: Mapping) -> list:
 
 # --- track -----------------------------------------------------------------------------------
 def noise_level(name: str, rate_hz: float):
-    """The :class:`quad_control.closed_loop.SensorNoise` of a named odometry noise level.
+    """The :class:`quad_control.closed_loop.SensorNoise` (the plant's
+    ``quad_sim.odometry.OdometryNoise``) of a named odometry noise level at control rate
+    ``rate_hz``: ``none``, ``mocap`` or ``gps_imu``; the sigmas and their sources are in
+    ``OdometryNoise.level``. White noise per sample on what the controller sees; the plant's
+    true state is untouched."""
+    from quad_sim.odometry import OdometryNoise
 
-    Per-sample standard deviations of white noise on what the controller sees (the plant is
-    untouched), at control rate ``rate_hz``:
-
-    * ``none``: exact odometry (the paper's "ideal sensors").
-    * ``mocap``: motion capture, rotorpy's ExternalMocap default noise densities (0.0005 m,
-      0.005 m/s, 0.0005 rad, 0.0005 rad/s per sqrt(Hz); ``SensorNoise.from_density``): at 250 Hz
-      5.6 mm, 5.6 cm/s, 0.32 deg, 0.0056 rad/s (the bench_tracking "noisy" condition).
-    * ``gps_imu``: an RTK-GNSS + MEMS-IMU state estimate: position 2 cm (u-blox ZED-F9P RTK
-      datasheet: 0.01 m + 1 ppm CEP horizontal, about twice that vertical), velocity 5 cm/s
-      (the same receiver's 0.05 m/s velocity accuracy), attitude 0.5 deg (0.0087 rad, a MEMS
-      AHRS's pitch/roll accuracy, e.g. VectorNav VN-100's 0.5 deg static), angular rate
-      0.005 rad/s (a MEMS gyro's noise at 250 Hz with vibration: ICM-42688-P's density
-      0.0028 deg/s/sqrt(Hz) alone gives 0.0006 rad/s). White noise at every sample is harsher
-      than a real estimator's coloured error of the same sigma.
-    """
-    from quad_control.closed_loop import SensorNoise
-
-    if name == "none":
-        return SensorNoise()
-    if name == "mocap":
-        return SensorNoise.from_density(rate_hz)
-    if name == "gps_imu":
-        return SensorNoise(position=0.02, velocity=0.05, attitude=math.radians(0.5),
-                           angular_velocity=0.005)
-    raise ValueError(f"unknown noise level {name!r}; valid: {', '.join(NOISE_LEVELS)}")
+    return OdometryNoise.level(name, rate_hz)
 
 
-NOISE_LEVELS = ("none", "mocap", "gps_imu")
 REFERENCES = ("spiral", "step", "hover", "path")
 PULSE_TIMINGS = ("scaled", "absolute")
 
 TRACK_DEFAULTS = {
     "scenario": "paper_spiral", "controller": "ladrc", "reference": "spiral", "pulses": "scenario",
     "pulse_scale": 1.0, "pulse_timing": "scaled", "pulse_jitter": 0.0, "noise": "none",
+    "latency_steps": 0,
 }
 #: Named gain sets (applied before ``gains.<field>``): controller -> preset -> config overrides.
 def gain_presets() -> dict:
@@ -395,9 +386,11 @@ _TRACK_PLAIN = set(TRACK_DEFAULTS) | {"gains_preset", "duration", "step.initial"
                                       "hover.position", "path.waypoints", "path.plan",
                                       "path.max_speed", "path.max_acceleration", "path.settle"}
 _TRACK_GROUPS = ("gains", "vehicle", "spiral", "noise")
-TRACK_METRICS = tuple(f"{m}_{a}" for m in ("mae", "rmse", "max", "itae") for a in "xyz") + (
-    "crashed", "samples", "pulse_peak_max", "pulse_recovery_max", "pulses_unrecovered",
-    "max_tilt", "final_error", "path_length", "flight_time")
+TRACK_METRICS = tuple(f"{m}_{a}" for m in ("mae", "rmse", "max", "itae", "pulse_mae", "quiet_mae")
+                      for a in "xyz") + (
+    "crashed", "samples", "pulse_peak_max", "pulse_peak_mean", "pulse_recovery_max",
+    "pulse_recovery_mean", "pulses_unrecovered", "max_tilt", "final_error", "path_length",
+    "flight_time")
 
 
 @dataclass
@@ -411,6 +404,7 @@ class _Flight:
     rate_hz: float
     schedule: Any
     noise: Any
+    latency_steps: int = 0
     path_length: float = math.nan
     extras: dict = field(default_factory=dict)
 
@@ -562,14 +556,20 @@ def _reference_flight(p: Mapping, scenario, vehicle, controller, rate: float, se
     schedule = _pulses(p, scenario, spiral_duration, rng)
 
     level = p["noise"]
-    if level not in NOISE_LEVELS:
-        raise ParamError("noise", f"unknown noise level {level!r}; valid: {', '.join(NOISE_LEVELS)}")
+    try:
+        noise_level(level, rate)
+    except ValueError as exc:
+        raise ParamError("noise", str(exc)) from None
     noise = _build_group(p, "noise", [f.name for f in dataclasses.fields(SensorNoise)], "noise",
                          lambda n: dataclasses.replace(noise_level(level, rate), **n))
-    if noise == SensorNoise():
+    if noise.exact:
         noise = None
+    from quad_sim.odometry import MAX_LATENCY_STEPS
+
+    latency = _number(p, "latency_steps", low=0.0, high=float(MAX_LATENCY_STEPS), integer=True)
     return _Flight(vehicle=vehicle, controller=controller, reference=reference, duration=duration,
-                   rate_hz=rate, schedule=schedule, noise=noise, path_length=path_length)
+                   rate_hz=rate, schedule=schedule, noise=noise, latency_steps=latency,
+                   path_length=path_length)
 
 
 def _external_flight(p: Mapping, scenario, vehicle, rate: float, seed):
@@ -607,43 +607,57 @@ def track_stochastic(params: Mapping) -> bool:
 def run_track(params: Mapping, seed: int) -> dict:
     from quad_control.closed_loop import fly, tracking_metrics
     from quad_sim.dynamics import Simulator
+    from quad_sim.odometry import Odometer
     from quad_sim.state import QuadState
-    from quad_sim.vehicle import hover_rotor_speed
+    from quad_sim.vehicle import hover_rotor_speeds
 
     flight = _track_flight(params, seed)
-    # At rest on the reference's first point (a step's initial set-point), at its yaw.
+    # At rest on the reference's first point (a step's initial set-point), at its yaw, trimmed.
     state = QuadState.at_rest(flight.reference.start, flight.reference(0.0).yaw,
-                              [hover_rotor_speed(flight.vehicle)] * 4)
+                              hover_rotor_speeds(flight.vehicle))
     sim = Simulator(flight.vehicle, disturbances=flight.schedule, initial_state=state)
     flight.controller.reset()
-    # The noise stream is its own generator (seed, 1): the pulse jitter drew from (seed) already,
-    # and a change of the jitter must not change the noise samples.
+    # The plant's odometry (quad_sim.odometry, the plant node's model). The noise stream is its
+    # own generator (seed, 1): the pulse jitter drew from (seed) already, and a change of the
+    # jitter must not change the noise samples.
     rng = np.random.default_rng([int(seed), 1]) if flight.noise is not None else None
+    odometer = Odometer(flight.noise, flight.latency_steps, rng)
     log = fly(sim, flight.controller, flight.reference, flight.duration, flight.rate_hz,
-              noise=flight.noise, rng=rng)
+              odometer=odometer)
     pulses = flight.schedule.pulses if flight.schedule is not None else ()
-    m = tracking_metrics(log, pulses)
+    return metrics_row(tracking_metrics(log, pulses), log, flight.rate_hz, flight.path_length)
+
+
+def metrics_row(m, log, rate_hz: float, path_length: float = math.nan) -> dict:
+    """The ``track`` metrics (module docstring) of a flight's
+    :class:`quad_control.closed_loop.TrackingMetrics` and its log."""
     out = {}
-    for name, values in (("mae", m.mae), ("rmse", m.rmse), ("max", m.max_error), ("itae", m.itae)):
+    for name, values in (("mae", m.mae), ("rmse", m.rmse), ("max", m.max_error), ("itae", m.itae),
+                         ("pulse_mae", m.pulse_mae), ("quiet_mae", m.quiet_mae)):
         for axis, v in zip("xyz", values):
             out[f"{name}_{axis}"] = float(v)
     out["crashed"] = bool(m.crashed)
     out["samples"] = int(m.samples)
     peaks = [float(r.max_error) for r in m.pulses]
     recoveries = [float(r.recovery_time) for r in m.pulses]
-    for i, (pk, rc) in enumerate(zip(peaks, recoveries), start=1):
-        out[f"pulse{i}_peak"] = pk
-        out[f"pulse{i}_recovery"] = rc
+    for i, r in enumerate(m.pulses, start=1):
+        out[f"pulse{i}_peak"] = float(r.max_error)
+        out[f"pulse{i}_recovery"] = float(r.recovery_time)
+        out[f"pulse{i}_mean_error"] = float(r.mean_error)
     finite_peaks = [v for v in peaks if not math.isnan(v)]
     out["pulse_peak_max"] = max(finite_peaks) if finite_peaks else math.nan
+    out["pulse_peak_mean"] = float(np.mean(finite_peaks)) if finite_peaks else math.nan
     out["pulses_unrecovered"] = int(sum(math.isnan(v) for v in recoveries))
     finite = [v for v in recoveries if not math.isnan(v)]
-    out["pulse_recovery_max"] = max(finite) if finite and len(finite) == len(recoveries) else math.nan
+    every = bool(finite) and len(finite) == len(recoveries)
+    out["pulse_recovery_max"] = max(finite) if every else math.nan
+    out["pulse_recovery_mean"] = float(np.mean(finite)) if every else math.nan
     out["max_tilt"] = float(np.abs(log.euler[:, :2]).max())
     out["final_error"] = float(np.linalg.norm(log.error[-1]))
-    out["path_length"] = float(flight.path_length)
-    out["flight_time"] = float(log.t[-1] - log.t[0]) + 1.0 / flight.rate_hz if len(log) else 0.0
-    return out
+    out["path_length"] = float(path_length)
+    out["flight_time"] = float(log.t[-1] - log.t[0]) + 1.0 / rate_hz if len(log) else 0.0
+    # One NaN object for every missing value, so that rows compare equal like their tables do.
+    return {k: math.nan if isinstance(v, float) and math.isnan(v) else v for k, v in out.items()}
 
 
 def track_inputs(params: Mapping) -> list:
@@ -757,7 +771,7 @@ KINDS: dict[str, TrialKind] = {
         name="track", run=run_track, validate=validate_track, defaults=TRACK_DEFAULTS,
         metrics=TRACK_METRICS, num_cpus=1.0, packages=("quad_control", "quad_sim", "quad_planner"),
         stochastic=track_stochastic, inputs=track_inputs,
-        metric_patterns=(r"pulse\d+_peak", r"pulse\d+_recovery"),
+        metric_patterns=(r"pulse\d+_peak", r"pulse\d+_recovery", r"pulse\d+_mean_error"),
         description="closed-loop flight (quad_control.closed_loop.fly on the quad_sim plant core)"),
     "mission": TrialKind(
         name="mission", run=run_mission, validate=validate_mission, defaults=MISSION_DEFAULTS,

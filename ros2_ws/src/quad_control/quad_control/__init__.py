@@ -6,11 +6,11 @@ The ROS node
 (``controller_node``) wraps them.
 """
 from .base import Controller, Reference
-from .closed_loop import (FlightLog, RecoveryBand, SensorNoise, TrackingMetrics, fly,
-                          tracking_metrics)
+from .closed_loop import (FlightLog, PulseResponse, RecoveryBand, SensorNoise, TrackingMetrics,
+                          error_metrics, fly, tracking_metrics)
 from .references import Hover, PathReference, Spiral, SpiralConfig, Step
 from .registry import CONTROLLERS, make_controller, parameter_table
 
-__all__ = ["Controller", "Reference", "FlightLog", "RecoveryBand", "SensorNoise",
-           "TrackingMetrics", "fly", "tracking_metrics", "Hover", "PathReference", "Spiral",
+__all__ = ["Controller", "Reference", "FlightLog", "PulseResponse", "RecoveryBand", "SensorNoise",
+           "TrackingMetrics", "error_metrics", "fly", "tracking_metrics", "Hover", "PathReference", "Spiral",
            "SpiralConfig", "Step", "CONTROLLERS", "make_controller", "parameter_table"]

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from quad_sim.odometry import Odometer, OdometryNoise
+
 from .base import DEFAULT_RATE_HZ
 
 
@@ -33,6 +35,8 @@ class FlightLog:
         crashed: the plant reported a crash (the log ends there).
         crash_reason: plant's text, empty unless crashed.
         controller: name of the controller (``controller.name`` if present).
+        measured_position: (n, 3) m, world ENU, the position the controller was told (the
+            odometry: delayed and noisy with an odometer; None in logs built elsewhere).
     """
 
     t: np.ndarray
@@ -49,85 +53,52 @@ class FlightLog:
     crashed: bool = False
     crash_reason: str = ""
     controller: str = ""
+    measured_position: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
 
-@dataclass(frozen=True)
-class SensorNoise:
-    """White Gaussian noise on the odometry the controller sees (the plant is untouched).
-
-    Standard deviations per sample: ``position`` m, ``velocity`` m/s, ``attitude`` rad (a
-    small body-frame rotation, each axis independent), ``angular_velocity`` rad/s.
-    """
-
-    position: float = 0.0
-    velocity: float = 0.0
-    attitude: float = 0.0
-    angular_velocity: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("position", "velocity", "attitude", "angular_velocity"):
-            value = float(getattr(self, name))
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name}: noise must be a finite number >= 0, got {value!r}")
-            object.__setattr__(self, name, value)
-
-    @classmethod
-    def from_density(cls, rate_hz: float, position: float = 0.0005, velocity: float = 0.005,
-                     attitude: float = 0.0005, angular_velocity: float = 0.0005) -> "SensorNoise":
-        """Per-sample deviations sigma = density * sqrt(rate_hz / 2) of white noise densities.
-
-        The defaults (m, m/s, rad, rad/s per sqrt(Hz)) are the motion-capture noise densities
-        rotorpy's ExternalMocap uses by default; at 250 Hz they give 5.6 mm, 5.6 cm/s, 0.32 deg
-        and 0.0056 rad/s.
-        """
-        k = math.sqrt(float(rate_hz) / 2.0)
-        return cls(position * k, velocity * k, attitude * k, angular_velocity * k)
-
-    def corrupt(self, state, rng: np.random.Generator):
-        """A noisy copy of ``state`` (``quad_sim.state.QuadState``), drawn from ``rng``."""
-        noisy = state.copy()
-        noisy.position = noisy.position + rng.normal(0.0, self.position, 3)
-        noisy.velocity = noisy.velocity + rng.normal(0.0, self.velocity, 3)
-        noisy.angular_velocity = noisy.angular_velocity + rng.normal(0.0, self.angular_velocity, 3)
-        half = 0.5 * rng.normal(0.0, self.attitude, 3)
-        x, y, z, w = noisy.quaternion
-        a, b, c = half
-        d = math.sqrt(max(1.0 - a * a - b * b - c * c, 0.0))
-        # q (x) dq with dq = (a, b, c, d): a body-frame perturbation.
-        noisy.quaternion = np.array([w * a + x * d + y * c - z * b,
-                                     w * b - x * c + y * d + z * a,
-                                     w * c + x * b - y * a + z * d,
-                                     w * d - x * a - y * b - z * c])
-        return noisy
+#: White Gaussian odometry noise: the plant's own model (``quad_sim.odometry.OdometryNoise``),
+#: under the name this module has always used. ``fly(noise=...)`` routes it through the plant's
+#: :class:`quad_sim.odometry.Odometer`, the same code the plant node publishes ``odom`` with.
+SensorNoise = OdometryNoise
 
 
 def fly(simulator, controller, reference, duration: float, rate_hz: float = DEFAULT_RATE_HZ,
-        noise: SensorNoise | None = None, rng: np.random.Generator | None = None) -> FlightLog:
+        noise: SensorNoise | None = None, rng: np.random.Generator | None = None,
+        odometer: Odometer | None = None) -> FlightLog:
     """Fly ``controller`` on ``simulator`` along ``reference`` for ``duration`` s.
 
     The simulator is used from its current time and state (reset it first). The time passed to
     ``controller.update`` and ``reference`` is the simulator's time. Stops early if the plant
     crashes. ``1 / rate_hz`` must be a whole number of physics steps.
 
-    With ``noise`` the controller sees ``noise.corrupt(state, rng)``; ``rng`` (a
-    ``numpy.random.Generator``) is then required, and the same seed gives the same flight.
-    The log always records the true state.
+    What the controller sees each step is the plant's odometry: ``odometer``
+    (``quad_sim.odometry.Odometer``: latency in whole steps and seeded noise, measured once per
+    step, the plant node's model), or, shorthand, ``noise`` drawn from ``rng`` (a
+    ``numpy.random.Generator``, then required) without latency; neither: the exact state. The
+    same seed gives the same flight. The log always records the true state.
     """
     rate_hz = float(rate_hz)
     if not (math.isfinite(rate_hz) and rate_hz > 0.0):
         raise ValueError(f"rate_hz: must be > 0, got {rate_hz!r}")
     if noise is not None and not isinstance(rng, np.random.Generator):
         raise ValueError("fly: noise needs rng, a numpy.random.Generator")
+    if noise is not None and odometer is not None:
+        raise ValueError("fly: give noise (with rng) or an odometer, not both")
+    if odometer is None and noise is not None:
+        odometer = Odometer(noise, 0, rng)
+    if odometer is not None and odometer.exact:
+        odometer = None
     dt = 1.0 / rate_hz
     n = int(round(float(duration) * rate_hz))
     if n < 1:
         raise ValueError(f"duration: must cover at least one control period, got {duration!r}")
     cols = {k: np.full((n, 3), np.nan) for k in ("position", "reference_position", "velocity",
                                                  "reference_velocity", "euler",
-                                                 "disturbance_force", "disturbance_torque")}
+                                                 "disturbance_force", "disturbance_torque",
+                                                 "measured_position")}
     t_log = np.full(n, np.nan)
     command = np.full((n, 4), np.nan)
     saturated = np.zeros(n, dtype=bool)
@@ -137,11 +108,12 @@ def fly(simulator, controller, reference, duration: float, rate_hz: float = DEFA
         t = simulator.time
         state = simulator.state
         ref = reference(t)
-        seen = state if noise is None else noise.corrupt(state, rng)
+        seen = state if odometer is None else odometer.measure(state)
         cmd = controller.update(t, seen, ref)
         info = simulator.step(cmd, dt)
         t_log[k] = t
         cols["position"][k] = state.position
+        cols["measured_position"][k] = seen.position
         cols["velocity"][k] = state.velocity
         cols["reference_position"][k] = ref.position
         cols["reference_velocity"][k] = ref.velocity
@@ -165,36 +137,58 @@ def fly(simulator, controller, reference, duration: float, rate_hz: float = DEFA
                      disturbance_torque=cols["disturbance_torque"][sl], saturated=saturated[sl],
                      crashed=crashed,
                      crash_reason=getattr(simulator, "crash_reason", "") if crashed else "",
-                     controller=str(getattr(controller, "name", type(controller).__name__)))
+                     controller=str(getattr(controller, "name", type(controller).__name__)),
+                     measured_position=cols["measured_position"][sl])
 
 
 @dataclass(frozen=True)
 class RecoveryBand:
-    """How "recovered" is decided after a disturbance pulse.
+    """How a pulse's window, its pre-pulse band and "recovered" are defined.
 
-    The band around the error norm is ``baseline + absolute``, where ``baseline`` is the mean
-    position-error norm over the ``baseline_window`` s before the pulse starts: a controller
-    is recovered when its error is back to what it was before the pulse (plus ``absolute`` m),
-    so a steady tracking lag does not count as "never recovered".
+    * **pre-pulse band** b: the ``percentile`` (95th) of the position-error norm over the
+      ``baseline_window`` (1 s) before the pulse starts, at least ``floor`` (1 mm). The 95th
+      percentile is the level the error stays under while nothing disturbs it: the mean would
+      call ordinary excursions of a noisy flight "not recovered", the maximum lets one outlier
+      set the band. The floor keeps "recovered" physical where exact odometry tracks within
+      tenths of a millimetre (2x that band would ask for a return to numerical noise);
+    * **recovered**: the error norm back within ``factor`` x b (2x) for good;
+    * **window**: from the pulse start to its end plus ``horizon`` (2 s: the slowest position
+      loops here settle within about 1.5 s), cut at the next pulse's start and at the end of
+      the log. Peak deviation, recovery and the in-pulse MAE are taken in it.
     """
 
-    absolute: float = 0.02        # m
-    baseline_window: float = 1.0  # s
+    factor: float = 2.0           # recovered within factor x the pre-pulse band
+    percentile: float = 95.0      # % of the pre-pulse error norms below the band
+    floor: float = 0.001          # m, smallest band
+    baseline_window: float = 1.0  # s before the pulse
+    horizon: float = 2.0          # s after the pulse ends
+
+    def __post_init__(self) -> None:
+        for name in ("factor", "floor", "baseline_window", "horizon"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+        if not 0.0 <= self.percentile <= 100.0:
+            raise ValueError(f"percentile: must be in [0, 100], got {self.percentile!r}")
 
 
 @dataclass(frozen=True)
 class PulseResponse:
-    """Effect of one pulse. Times in s, errors in m (norm of the 3-D position error).
+    """Effect of one pulse (windows and band: :class:`RecoveryBand`). Times in s, errors in m.
 
     Attributes:
-        start, end: pulse interval.
-        window_end: end of the analysis window (next pulse start or end of the log).
-        baseline: mean error norm before the pulse; band: baseline + absolute.
-        max_error: largest error norm within the window.
+        start, end: pulse interval [start, end).
+        window_end: end of the analysis window [start, window_end).
+        baseline: the pre-pulse band b (error norm).
+        band: the recovery threshold, factor x b.
+        max_error: peak deviation, the largest error norm within the window.
         max_error_axis: (3,) largest |error| per axis within the window.
-        recovery_time: time from the pulse start until the error norm is back inside the band
-            for good (the last instant above the band, relative to ``start``); 0 if it never
-            left the band; NaN if it is still outside at ``window_end``.
+        recovery_time: time from the pulse start until the error norm is back within ``band``
+            for good (the sample after the last one above it, relative to ``start``); 0 if it
+            never left the band; NaN if it is still outside at ``window_end``.
+        mae: (3,) mean |error| per axis within the window (the in-pulse MAE).
+        mean_error: mean error norm within the window.
+        samples: samples within the window.
     """
 
     start: float
@@ -205,11 +199,14 @@ class PulseResponse:
     max_error: float
     max_error_axis: np.ndarray
     recovery_time: float
+    mae: np.ndarray = field(default_factory=lambda: np.full(3, math.nan))
+    mean_error: float = math.nan
+    samples: int = 0
 
 
 @dataclass(frozen=True)
 class TrackingMetrics:
-    """Table-4 metrics of one flight.
+    """Table-4 metrics of one flight, over the whole flight and inside the pulse windows.
 
     Attributes:
         mae: (3,) m, mean absolute error per axis (x, y, z) over the whole log.
@@ -219,6 +216,9 @@ class TrackingMetrics:
             sum(t_k |e_k|) * dt with t measured from the first sample (late errors weigh more,
             so a slow recovery or a drift shows more than in the MAE).
         pulses: one :class:`PulseResponse` per pulse, in time order.
+        pulse_mae: (3,) m, MAE per axis over the samples inside any pulse window (NaN without
+            pulses): what Table 4 would read if only the disturbed parts counted.
+        quiet_mae: (3,) m, MAE per axis over the samples outside every pulse window.
         crashed: the flight ended in a crash (metrics cover the flown part).
         samples: number of samples.
     """
@@ -228,31 +228,49 @@ class TrackingMetrics:
     max_error: np.ndarray
     itae: np.ndarray = field(default_factory=lambda: np.zeros(3))
     pulses: tuple = field(default_factory=tuple)
+    pulse_mae: np.ndarray = field(default_factory=lambda: np.full(3, math.nan))
+    quiet_mae: np.ndarray = field(default_factory=lambda: np.full(3, math.nan))
     crashed: bool = False
     samples: int = 0
 
 
 def tracking_metrics(log: FlightLog, pulses=(),
                      band: RecoveryBand = RecoveryBand()) -> TrackingMetrics:
-    """Per-axis MAE/RMSE/max error/ITAE and, for each pulse (objects with ``start`` and
-    ``duration``), the maximum error and recovery time (see :class:`PulseResponse`)."""
-    err = np.asarray(log.error, dtype=float)
-    if err.shape[0] == 0:
-        raise ValueError("log is empty")
+    """:func:`error_metrics` of a :class:`FlightLog` (error = position - reference)."""
+    return error_metrics(log.t, log.error, pulses, band, crashed=bool(log.crashed))
+
+
+def error_metrics(t, error, pulses=(), band: RecoveryBand = RecoveryBand(),
+                  crashed: bool = False) -> TrackingMetrics:
+    """Per-axis MAE/RMSE/max error/ITAE of position errors ``error`` (n, 3) m sampled at ``t``
+    (n,) s, and, for each pulse (objects with ``start`` and ``duration``, s), the peak
+    deviation, recovery time and in-window MAE (:class:`PulseResponse`, windows and band as
+    :class:`RecoveryBand` defines them). The one implementation behind the benchmark, the
+    campaigns' ``track`` trials and a mission's metrics.json."""
+    err = np.asarray(error, dtype=float)
+    t = np.asarray(t, dtype=float)
+    if err.ndim != 2 or err.shape[1] != 3 or err.shape[0] == 0:
+        raise ValueError(f"error: expected (n, 3) position errors with n >= 1, got shape {err.shape}")
+    if t.shape != (err.shape[0],):
+        raise ValueError(f"t: expected {err.shape[0]} sample times, got shape {t.shape}")
     abs_err = np.abs(err)
     norm = np.linalg.norm(err, axis=1)
-    t = np.asarray(log.t, dtype=float)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     ordered = sorted(pulses, key=lambda p: float(p.start))
     responses = []
+    in_windows = np.zeros(t.size, dtype=bool)
     for i, p in enumerate(ordered):
         start = float(p.start)
         end = start + float(p.duration)
-        window_end = float(ordered[i + 1].start) if i + 1 < len(ordered) else float(t[-1]) + dt
+        window_end = min(end + band.horizon, float(t[-1]) + dt)
+        if i + 1 < len(ordered):
+            window_end = min(window_end, float(ordered[i + 1].start))
         before = (t >= start - band.baseline_window) & (t < start)
-        baseline = float(norm[before].mean()) if before.any() else 0.0
-        limit = baseline + band.absolute
+        quiet = float(np.percentile(norm[before], band.percentile)) if before.any() else 0.0
+        baseline = max(quiet, band.floor)
+        limit = band.factor * baseline
         inside = (t >= start) & (t < window_end)
+        in_windows |= inside
         if not inside.any():
             responses.append(PulseResponse(start, end, window_end, baseline, limit, math.nan,
                                            np.full(3, math.nan), math.nan))
@@ -266,10 +284,15 @@ def tracking_metrics(log: FlightLog, pulses=(),
         else:
             recovery = float(tw[above[-1] + 1] - start)
         responses.append(PulseResponse(start, end, window_end, baseline, limit, float(nw.max()),
-                                       abs_err[inside].max(axis=0), recovery))
+                                       abs_err[inside].max(axis=0), recovery,
+                                       mae=abs_err[inside].mean(axis=0), mean_error=float(nw.mean()),
+                                       samples=int(inside.sum())))
     elapsed = t - t[0]
+    nan3 = np.full(3, math.nan)
     return TrackingMetrics(mae=abs_err.mean(axis=0), rmse=np.sqrt((err ** 2).mean(axis=0)),
                            max_error=abs_err.max(axis=0),
                            itae=(elapsed[:, None] * abs_err).sum(axis=0) * dt,
                            pulses=tuple(responses),
-                           crashed=bool(log.crashed), samples=int(err.shape[0]))
+                           pulse_mae=abs_err[in_windows].mean(axis=0) if in_windows.any() else nan3,
+                           quiet_mae=abs_err[~in_windows].mean(axis=0) if (~in_windows).any() else nan3,
+                           crashed=bool(crashed), samples=int(err.shape[0]))

@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from quad_control.closed_loop import FlightLog, RecoveryBand, SensorNoise, fly, tracking_metrics
+from quad_control.closed_loop import FlightLog, RecoveryBand, SensorNoise, error_metrics, fly, tracking_metrics
 from quad_control.references import Hover
 from quad_control.registry import make_controller
 from quad_sim.disturbance import DisturbanceSchedule, Pulse
@@ -50,24 +50,57 @@ def test_itae_weights_late_errors_by_their_time():
 
 def test_recovery_time_and_pulse_window():
     dt = 0.01
-    t = np.arange(0, 10, dt)
+    t = np.arange(0, 12, dt)
     norm = np.full(t.size, 0.01)
     bump = (t >= 2.0) & (t < 3.5)
     norm[bump] = 0.01 + 0.2 * np.sin(np.pi * (t[bump] - 2.0) / 1.5)
     norm[(t >= 6.0)] = 0.5                               # second pulse: never recovers
     err = np.column_stack([norm, np.zeros_like(t), np.zeros_like(t)])
     pulses = [SimpleNamespace(start=6.0, duration=0.2), SimpleNamespace(start=2.0, duration=0.2)]
-    band = RecoveryBand(absolute=0.02, baseline_window=1.0)
+    band = RecoveryBand(factor=3.0, baseline_window=1.0, horizon=2.0)
     m = tracking_metrics(synthetic_log(t, err), pulses, band)
     first, second = m.pulses
-    assert first.start == 2.0 and first.window_end == 6.0
-    assert first.baseline == pytest.approx(0.01)
+    # Window: pulse start to its end + the 2 s horizon (the next pulse is later).
+    assert first.start == 2.0 and first.window_end == pytest.approx(4.2)
+    assert second.window_end == pytest.approx(8.2)
+    assert first.baseline == pytest.approx(0.01) and first.band == pytest.approx(0.03)
     assert first.max_error == pytest.approx(0.21, abs=1e-3)
-    # Back inside 0.03 once 0.2 sin(pi s / 1.5) < 0.02  ->  s = 1.5 - 1.5 asin(0.1) / pi.
+    # Back inside 3 x 0.01 once 0.2 sin(pi s / 1.5) < 0.02  ->  s = 1.5 - 1.5 asin(0.1) / pi.
     expected = 1.5 - 1.5 * math.asin(0.1) / math.pi
     assert first.recovery_time == pytest.approx(expected, abs=2 * dt)
     assert math.isnan(second.recovery_time)
     np.testing.assert_allclose(first.max_error_axis, [first.max_error, 0.0, 0.0])
+    # In-window MAE: the mean of |e| over [2, 4.2): the bump's mean plus the flat tail.
+    window = (t >= 2.0) & (t < 4.2)
+    assert first.mae[0] == pytest.approx(norm[window].mean()) and first.samples == window.sum()
+    assert first.mae[1] == 0.0 and first.mean_error == pytest.approx(norm[window].mean())
+    both = window | ((t >= 6.0) & (t < 8.2))
+    assert m.pulse_mae[0] == pytest.approx(norm[both].mean())
+    assert m.quiet_mae[0] == pytest.approx(norm[~both].mean())
+
+
+def test_the_next_pulse_cuts_the_window():
+    t = np.arange(0, 10, 0.01)
+    err = np.zeros((t.size, 3))
+    m = tracking_metrics(synthetic_log(t, err), [SimpleNamespace(start=2.0, duration=0.5),
+                                                 SimpleNamespace(start=3.0, duration=0.5)])
+    assert m.pulses[0].window_end == 3.0
+    assert m.pulses[1].window_end == pytest.approx(5.5)
+
+
+def test_pre_pulse_band_is_the_95th_percentile_with_a_1_mm_floor():
+    t = np.arange(0, 6, 0.01)
+    rng = np.random.default_rng(3)
+    norm = np.abs(rng.normal(0.0, 0.004, t.size))
+    norm[(t >= 2.5) & (t < 2.52)] = 0.05                  # one outlier before the pulse
+    err = np.column_stack([norm, np.zeros_like(t), np.zeros_like(t)])
+    m = tracking_metrics(synthetic_log(t, err), [SimpleNamespace(start=3.0, duration=0.2)])
+    before = (t >= 2.0) & (t < 3.0)
+    assert m.pulses[0].baseline == pytest.approx(np.percentile(norm[before], 95.0))
+    assert m.pulses[0].baseline < 0.02          # the outlier does not set the band
+    assert m.pulses[0].band == pytest.approx(2.0 * m.pulses[0].baseline)
+    quiet = tracking_metrics(synthetic_log(t, np.full((t.size, 3), 1e-5)), [SimpleNamespace(start=3.0, duration=0.2)])
+    assert quiet.pulses[0].baseline == 0.001 and quiet.pulses[0].band == 0.002
 
 
 def test_recovery_zero_when_error_never_leaves_band():
@@ -75,6 +108,15 @@ def test_recovery_zero_when_error_never_leaves_band():
     err = np.full((t.size, 3), 0.001)
     m = tracking_metrics(synthetic_log(t, err), [SimpleNamespace(start=2.0, duration=0.5)])
     assert m.pulses[0].recovery_time == 0.0
+
+
+def test_error_metrics_refuses_mismatched_shapes():
+    with pytest.raises(ValueError, match="error"):
+        error_metrics(np.arange(3), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="t:"):
+        error_metrics(np.arange(4), np.zeros((3, 3)))
+    with pytest.raises(ValueError):
+        RecoveryBand(percentile=120.0)
 
 
 def hover_flight(name, seed_pulse):
