@@ -11,6 +11,7 @@ controller:
     pid.max_thrust_fraction: 0.95  # 1, highest collective thrust, fraction of max_thrust
     pid.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     pid.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
+    pid.feedforward: true  # use the reference's velocity, acceleration and yaw rate; false: the paper's eq. 38 form, the law sees the reference position and yaw only
     pid.kp_xy: 53.05  # 1/s^2, horizontal position proportional gain
     pid.ki_xy: 0.3906  # 1/s^3, horizontal position integral gain
     pid.kd_xy: 14.75  # 1/s, horizontal velocity (derivative) gain
@@ -36,6 +37,7 @@ controller:
     lqr.max_thrust_fraction: 0.95  # 1, highest collective thrust, fraction of max_thrust
     lqr.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     lqr.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
+    lqr.feedforward: true  # use the reference's velocity, acceleration and yaw rate; false: the paper's eq. 38 form, the law sees the reference position and yaw only
     lqr.q_pos_xy: 81.92  # 1/m^2, weight of horizontal position error
     lqr.q_pos_z: 419.4  # 1/m^2, weight of altitude error
     lqr.q_vel_xy: 0.2384  # s^2/m^2, weight of horizontal velocity error
@@ -63,6 +65,7 @@ controller:
     ladrc.max_thrust_fraction: 0.95  # 1, highest collective thrust, fraction of max_thrust
     ladrc.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     ladrc.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
+    ladrc.feedforward: true  # use the reference's velocity, acceleration and yaw rate; false: the paper's eq. 38 form, the law sees the reference position and yaw only
     ladrc.omega_c_xy: 4.499  # rad/s, horizontal controller bandwidth (kp = w^2, kd = 2 w)
     ladrc.omega_c_z: 8.638  # rad/s, altitude controller bandwidth
     ladrc.omega_c_rp: 15.75  # rad/s, roll/pitch controller bandwidth

@@ -43,6 +43,8 @@ from quad_sim.state import QuadState, WrenchCommand, attitude_of
 from quad_util.config import check_settings, setting
 
 DEFAULT_RATE_HZ = 250.0
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
 
 
 def _vec3(value, name: str) -> np.ndarray:
@@ -133,6 +135,8 @@ class CascadeConfig:
     max_angular_acceleration_rp: float = _f(80.0, "rad/s^2",
                                             "roll/pitch angular-acceleration limit", gt=0.0)
     max_angular_acceleration_yaw: float = _f(4.0, "rad/s^2", "yaw angular-acceleration limit", gt=0.0)
+    feedforward: bool = _f(True, "-", "use the reference's velocity, acceleration and yaw rate; false: "
+                           "the paper's eq. 38 form, the law sees the reference position and yaw only")
 
     def __post_init__(self) -> None:
         # Every field against its own metadata (finite, range, choices): the same check and
@@ -342,6 +346,7 @@ class CascadeController:
 
     def update(self, t: float, state: QuadState, reference: Reference) -> WrenchCommand:
         """Wrench command (thrust N along body +z, torque N*m body FLU) for this period."""
+        reference = self._law_reference(reference)
         position = np.asarray(state.position, dtype=float)
         velocity = np.asarray(state.velocity, dtype=float)
         rates = np.asarray(state.angular_velocity, dtype=float)
@@ -380,6 +385,7 @@ class CascadeController:
         a plain reset.
         """
         self.reset()
+        reference = self._law_reference(reference)
         position = np.asarray(state.position, dtype=float)
         velocity = np.asarray(state.velocity, dtype=float)
         rates = np.asarray(state.angular_velocity, dtype=float)
@@ -399,6 +405,16 @@ class CascadeController:
         alpha = (np.asarray(command.torque, dtype=float) - gyroscopic) / cas.inertia
         self._initialize_laws(reference, position, velocity, rates, attitude, yaw, body_z, yaw_ref,
                               command, acceleration, alpha)
+
+    def _law_reference(self, reference: Reference) -> Reference:
+        """What the loop laws are given: the reference itself, or with ``feedforward`` off its
+        position and yaw only (velocity, acceleration and yaw rate zero). Every law then has
+        the paper's eq. 38 form: u0 = kp (r - z1) - kd z2 acts on the measured (or estimated)
+        rate alone, e.g. LADRC's u0 = w_c^2 (r - z1) - 2 w_c z2, PID's a = kp e + ki int(e) - kd v,
+        LQR's a = -k_p (p - r) - k_v v - k_i xi."""
+        if self.config.feedforward:
+            return reference
+        return Reference(reference.position, _ZERO3, _ZERO3, reference.yaw, 0.0)
 
     def _attitude_reference(self, acceleration, yaw: float, body_z, yaw_ref: float) -> np.ndarray:
         """[roll, pitch, yaw] set-point the cascade derives from a desired acceleration."""
