@@ -5,9 +5,12 @@ Protocol (paper Section 5.3): every controller flies the same 3-D spiral (3 turn
 altitude 3 -> 10 m) on the same plant (quad_sim, RK4 at 1 kHz, rotor lag, true mass and
 inertia scaled by the scenario's unknown uncertainty) with the same four pulse torques, at the
 same control rate, starting in hover on the spiral's first point. Reported per controller:
-mean absolute error per axis over the whole flight (Table 4), maximum error per axis, and for
-each pulse the maximum error norm and the recovery time (quad_control.closed_loop.RecoveryBand:
-back within the pre-pulse mean error + 2 cm). The paper's numbers are printed alongside; they
+mean absolute error per axis over the whole flight (Table 4) and inside the pulse windows,
+RMSE and ITAE, and for each pulse the peak error norm, the recovery time and the mean error in
+its window (quad_control.closed_loop.RecoveryBand: window = pulse start to end + 2 s; recovered
+= back within 2x the 95th percentile of the error over the second before, at least 1 mm), each
+with our control law (reference velocity and acceleration fed forward) and in the paper's eq. 38
+form without feed-forward (``feedforward: false``, same gains). The paper's numbers are printed alongside; they
 come from a different (unpublished) vehicle, spiral speed and pulse set, so only the ordering
 and the rough size are comparable.
 
@@ -33,18 +36,17 @@ Goals (printed with pass/fail, per sensing condition): LADRC's MAE at most half 
 paper's LADRC MAE on every axis, and below rotorpy SE3's MAE on every axis.
 
 ``--tune`` reruns the gain search that produced the defaults in quad_control's config
-dataclasses (and config/controllers.yaml): the same compass search from hand-set gains of
-comparable bandwidth (TUNE_START), with the same budget of flights and the same acceptance
-rule for every controller, on a *tuning* scenario that differs from the benchmark (nominal
-and lighter plants instead of the benchmark's heavier one, other pulse times, signs and axes,
-1.5 turns of the spiral in 20 s), so the benchmark itself is never tuned on. The tuning
-flights have odometry noise (other seeds): without it every gain grows towards the stability
-limit of the noise-free model and the pulses stop mattering. The cost is the summed per-axis
-MAE of the true position, averaged over the two tuning flights, plus a penalty unless 1 m steps
-from hover settle without crash or tilt beyond the cascade's limit. The search runs in two
-stages (TUNING_STAGES): first with one horizontal step on the nominal plant, then, from that
-result, with all four STEP_CASES (climbs and a descent on a plant heavier than the
-benchmark's too).
+dataclasses (config/controllers.yaml, quad_control.ladrc.FULL_ORDER_ESO), one protocol and one
+budget for every controller: a multiplicative compass search from hand-set gains of comparable
+bandwidth (TUNE_START) with the same acceptance rule, ``--budget`` evaluations per stage, each
+flying every flight of the TRAINING set quad_control/config/tuning_flights.yaml (written down
+there: spirals of other radii, heights and speeds, a figure-eight path, a hover, pulses on other
+axes and of other sizes and times, plants lighter and heavier than the benchmark's with slower
+motors, odometry noise of other seeds and a step of latency, and 1 m steps from hover). The
+benchmark and the campaigns' test flights are never in it (a test checks it). The cost is the
+summed per-axis MAE of the true position averaged over the tracking flights, plus a penalty
+unless the step flights settle without crash or tilt beyond the cascade's limit. Two stages
+(tuning_stages): first with the first step only, then, from that result, with all of them.
 
 Every flight is a ``track`` trial of quad_campaign (the campaign engine): the benchmark rows and
 the transient table run as campaigns on an embedded Ray instance (``--workers``, default all
@@ -55,7 +57,8 @@ compass search depends on the last). The odometry noise of a trial is drawn from
 
 Run (after ``scripts/setup.sh --bench`` and ``source scripts/env.sh``):
       python bench/bench_tracking.py            (under a minute)
-      python bench/bench_tracking.py --tune     (about 5-20 CPU-minutes per controller)
+      python bench/bench_tracking.py --tune --controllers pid     (10-30 CPU-minutes per controller)
+      python bench/bench_tracking.py --tune --controllers ladrc --eso-order full
       python bench/bench_tracking.py --transients   (a few minutes more)
 """
 from __future__ import annotations
@@ -64,6 +67,7 @@ import argparse
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -178,102 +182,56 @@ TUNE_START = {
 #: extreme for a negligible gain in the cost.
 TUNE_MIN_IMPROVEMENT = 0.005
 
-TUNING_PULSES = {"pulses": [
-    {"start": 4.0, "duration": 0.3, "torque": [-0.9, 0.0, 0.0]},
-    {"start": 8.0, "duration": 0.3, "torque": [0.0, 0.9, 0.0]},
-    {"start": 12.0, "duration": 0.5, "torque": [0.0, 0.0, -0.12]},
-    {"start": 16.0, "duration": 0.3, "torque": [0.65, 0.65, 0.0]},
-]}
+#: Evaluations per controller and stage (each evaluation flies every training flight of the
+#: stage once): the same budget for every controller.
+TUNE_BUDGET = 120
+
+#: Cost of a crashed tracking flight (m), on top of its MAE.
+CRASH_COST = 10.0
 
 
-def tuning_flights(scenario_file):
-    """Parameters of the two tuning flights: nominal, and 10 % lighter / 15 % less inertia (the
-    benchmark's plant is heavier), other pulses, and 1.5 spiral turns in 20 s (about the
-    benchmark's speed), with odometry noise."""
-    out = []
-    for mass_scale, inertia_scale in ((1.0, 1.0), (0.9, 0.85)):
-        out.append({"scenario": scenario_file, "vehicle.mass_scale": mass_scale,
-                    "vehicle.inertia_scale": inertia_scale, "spiral.turns": 1.5,
-                    "spiral.z_end": 6.5, "spiral.duration": 20.0, "spiral.ramp_time": 3.0,
-                    "pulses": TUNING_PULSES["pulses"], "noise": "mocap"})
-    return out
-
-
-#: Seeds of the odometry noise in the two tuning flights (the benchmark uses BENCH_SEED).
-TUNING_SEEDS = (11, 12)
-BENCH_SEED = 0
-
-
-#: Large-transient checks of every tuning evaluation: (mass scale, inertia scale) of the plant
-#: and the start's offset from the hover set-point (1 m each). A horizontal step on the
-#: nominal plant, then climbs and a descent on a plant heavier than the benchmark's (1.2 / 1.25
-#: vs 1.1 / 1.15), where a fast attitude loop rides its torque limit and thrust saturates
-#: while the vehicle tilts. Each is penalised if it crashes, tilts beyond the cascade's tilt
-#: limit or has not settled at the end.
-STEP_CASES = (
-    ((1.0, 1.0), (0.8, -0.6, 0.0)),
-    ((1.2, 1.25), (-0.85, 0.0, -0.52678269)),
-    ((1.2, 1.25), (0.6, -0.6, -0.52915026)),
-    ((1.2, 1.25), (0.0, 0.6, 0.8)),
-)
-STEP_DURATION = 5.0
-STEP_SETTLED = 0.02   # m
-
-
-#: Set-point of every step from hover (STEP_CASES and the transient table), m.
-STEP_TARGET = (0.0, 0.0, 3.0)
-
-
-def step_params(scenario_file, plant_scales, offset, duration):
-    """``track`` parameters of a step from hover ``offset`` m away from STEP_TARGET on the
-    scenario's vehicle with (mass, inertia) ``plant_scales``; the controller's model is the
-    nominal vehicle whatever the scales (controllers ignore them)."""
-    target = np.array(STEP_TARGET)
-    return {"scenario": scenario_file, "reference": "step", "step.initial": list(target + np.array(offset)),
-            "step.final": list(STEP_TARGET), "step.time": 0.0, "duration": duration, "pulses": "none",
-            "vehicle.mass_scale": plant_scales[0], "vehicle.inertia_scale": plant_scales[1]}
-
-
-def step_penalty(scenario_file, name, overrides, cases=STEP_CASES):
-    """0 when every step response of ``cases`` is clean, else the summed size of the
-    violations (a crash counts 1)."""
+def step_penalty(training, name, overrides, steps):
+    """0 when every step flight of ``steps`` is clean, else the summed size of the violations:
+    a crash counts 1, else the tilt beyond the cascade's ``max_tilt`` (rad) plus the final
+    error beyond ``training.settle`` (m)."""
     track = get_kind("track")
     max_tilt = CONFIGS[name](**(overrides or {})).max_tilt
     penalty = 0.0
-    for plant_scales, offset in cases:
-        m = track.run({**trial_params(name, overrides),
-                       **step_params(scenario_file, plant_scales, offset, STEP_DURATION)}, 0)
+    for flight in steps:
+        m = track.run({**flight.params, **trial_params(name, overrides)}, flight.seed)
         if m["crashed"]:
             penalty += 1.0
             continue
-        penalty += max(0.0, m["max_tilt"] - max_tilt) + max(0.0, m["final_error"] - STEP_SETTLED)
+        penalty += max(0.0, m["max_tilt"] - max_tilt) + max(0.0, m["final_error"] - training.settle)
     return penalty
 
 
-def tuning_cost(flights, name, overrides, cases=STEP_CASES):
-    """Mean over the tuning flights of the summed per-axis MAE of the *true* position, with
-    odometry noise (rotorpy mocap densities) so that gains cannot grow without bound; a
-    crash adds 10 m; plus the 1 m step-response penalty (``step_penalty`` over ``cases``)."""
+def tuning_cost(training, name, overrides, steps):
+    """Mean over the training set's tracking flights of the summed per-axis MAE of the *true*
+    position (their odometry noise keeps gains from growing without bound), CRASH_COST per
+    crash, plus the step-response penalty over ``steps`` (:func:`step_penalty`)."""
     track = get_kind("track")
     total = 0.0
-    for flight, seed in zip(flights, TUNING_SEEDS):
+    for flight in training.tracking:
         try:
-            m = track.run({**flight, **trial_params(name, overrides)}, seed)
+            m = track.run({**flight.params, **trial_params(name, overrides)}, flight.seed)
         except ValueError:
             return math.inf
-        total += m["mae_x"] + m["mae_y"] + m["mae_z"] + (10.0 if m["crashed"] else 0.0)
-    return total / len(flights) + step_penalty(flights[0]["scenario"], name, overrides, cases)
+        total += m["mae_x"] + m["mae_y"] + m["mae_z"] + (CRASH_COST if m["crashed"] else 0.0)
+    return total / len(training.tracking) + step_penalty(training, name, overrides, steps)
 
 
-def compass_search(name, flights, budget, start=None, log_every=True, cases=STEP_CASES):
+def compass_search(name, training, budget, start=None, log_every=True, steps=None):
     """Multiplicative compass search over TUNE_KNOBS[name] from ``start`` (TUNE_START).
 
     Each knob in turn is multiplied by f and by 1/f; a step that lowers the cost by at least
     TUNE_MIN_IMPROVEMENT is kept at once. After a sweep without improvement f <- sqrt(f).
-    Stops after ``budget`` evaluations (pairs of tuning flights) or when f < 1.05.
+    Stops after ``budget`` evaluations (each flies every training flight once) or when
+    f < 1.05.
     """
+    steps = training.steps if steps is None else steps
     x = dict(TUNE_START[name] if start is None else start)
-    best = tuning_cost(flights, name, x, cases)
+    best = tuning_cost(training, name, x, steps)
     evals = 1
     factor = 1.6
     print(f"[{name}] start cost {best:.5f}", flush=True)
@@ -285,7 +243,7 @@ def compass_search(name, flights, budget, start=None, log_every=True, cases=STEP
                     break
                 trial = dict(x)
                 trial[k] = x[k] * f
-                cost = tuning_cost(flights, name, trial, cases)
+                cost = tuning_cost(training, name, trial, steps)
                 evals += 1
                 if cost < best * (1.0 - TUNE_MIN_IMPROVEMENT):
                     best, x, improved = cost, trial, True
@@ -297,30 +255,45 @@ def compass_search(name, flights, budget, start=None, log_every=True, cases=STEP
     return x, best, evals
 
 
-#: The search runs in two stages with the same budget each: stage 1 checks the horizontal
-#: step only, stage 2 continues from its result with every STEP_CASES. Searched from the hand-
-#: set start against all four at once, PID and LQR stalled where each gain that improves the
-#: tracking costs a penalty in one of the heavy-plant steps (PID was still at 13x its final
-#: cost after 92 evaluations).
-TUNING_STAGES = (STEP_CASES[:1], STEP_CASES)
+def tuning_stages(training):
+    """The search runs in two stages with the same budget each: stage 1 checks the first step
+    flight only, stage 2 continues from its result with every step flight. Searched from the
+    hand-set start against all the heavy-plant steps at once, PID and LQR stalled where each
+    gain that improves the tracking costs a penalty in one of them."""
+    return (training.steps[:1], training.steps)
 
 
-def run_tuning(scenario_file, names, budget, ladrc_options=None):
-    """Two-stage compass search per controller; ``ladrc_options`` (fixed, not searched)
-    select the LADRC variant, e.g. {"eso_order": "full"}."""
-    flights = tuning_flights(scenario_file)
+def run_tuning(names, budget, ladrc_options=None, training_file=None):
+    """Two-stage compass search per controller on the training set (quad_control.tuning);
+    ``ladrc_options`` (fixed, not searched) select the LADRC variant, e.g. {"eso_order": "full"}.
+    Prints the gains and the CPU time each controller took."""
+    from quad_control.tuning import load_training_set
+
+    training = load_training_set(training_file)
+    print(f"training set {training.source}: {len(training.tracking)} tracking flights "
+          f"({', '.join(f.name for f in training.tracking)}), {len(training.steps)} step flights; "
+          f"budget {budget} evaluations per stage", flush=True)
+    results = {}
     for name in names:
+        cpu0 = time.process_time()
         x = dict(TUNE_START[name])
         if name == "ladrc":
             x.update(ladrc_options or {})
-        for stage, cases in enumerate(TUNING_STAGES, start=1):
-            print(f"[{name}] stage {stage}: {len(cases)} step case(s)", flush=True)
-            x, cost, evals = compass_search(name, flights, budget, start=x, cases=cases)
+        total = 0
+        for stage, steps in enumerate(tuning_stages(training), start=1):
+            print(f"[{name}] stage {stage}: {len(steps)} step flight(s)", flush=True)
+            x, cost, evals = compass_search(name, training, budget, start=x, steps=steps)
+            total += evals
             print(f"[{name}] stage {stage}: best tuning cost {cost:.5f} after {evals} evaluations",
                   flush=True)
-        print(f"\n[{name}] gains:")
+        cpu = time.process_time() - cpu0
+        results[name] = (x, cost, total, cpu)
+        print(f"\n[{name}] gains (tuning cost {cost:.5f} m, {total} evaluations, "
+              f"{cpu / 60.0:.1f} CPU-min):")
         for k, v in x.items():
             print(f"    {k}: {v}" if isinstance(v, str) else f"    {k}: {v:.4g}")
+        print(flush=True)
+    return results
 
 
 # --- report -------------------------------------------------------------------------------
@@ -338,6 +311,11 @@ ROWS = {
 LABELS["ladrc_full"] = "LADRC full LESO"
 LABELS["ladrc_nolag"] = "LADRC no-lag"
 CONDITIONS = ("ideal", "noisy")
+#: Control-law forms of every row: ours (reference velocity and acceleration fed forward) and
+#: the paper's eq. 38 (the law sees the reference position only; ``feedforward: false``).
+FORMS = ("ours", "paper form")
+#: Seed of the benchmark's odometry noise (the tuning's training flights use 101-104).
+BENCH_SEED = 0
 
 
 def fmt(v, width=8, digits=4):
@@ -346,32 +324,35 @@ def fmt(v, width=8, digits=4):
     return f"{v:{width}.{digits}f}"
 
 
-def mae(r):
-    return [r["mae_x"], r["mae_y"], r["mae_z"]]
+def axes(r, metric="mae"):
+    return [r[f"{metric}_{a}"] for a in "xyz"]
 
 
-def pulse_table(scenario, results, condition):
+def pulse_table(scenario, results, condition, form):
     header = f"  {'controller':<15}"
     for p in scenario.pulses:
-        axes = "".join(a for a, tq in zip("xyz", p.torque) if tq != 0.0) or "f"
-        header += f"{f't={p.start:g}s tau_{axes}':>19}"
+        named = "".join(a for a, tq in zip("xyz", p.torque) if tq != 0.0) or "f"
+        header += f"{f't={p.start:g}s tau_{named}':>26}"
     print(header)
     for row, res in results.items():
-        r = res[condition]
+        if (condition, form) not in res:
+            continue
+        r = res[(condition, form)]
         line = f"  {LABELS[row]:<15}"
         for i in range(1, len(scenario.pulses) + 1):
-            peak, rec = r.get(f"pulse{i}_peak"), r.get(f"pulse{i}_recovery")
+            peak, rec, mean = (r.get(f"pulse{i}_{m}") for m in ("peak", "recovery", "mean_error"))
             rec = "never" if rec is None or math.isnan(rec) else f"{rec:.2f}"
-            line += f"{peak:>11.3f} /{rec:>6}" if peak is not None else f"{'n/a':>11} /{'':>6}"
+            line += (f"{peak:>9.4f} /{rec:>6} /{mean:>8.4f}" if peak is not None
+                     else f"{'n/a':>9} /{'':>6} /{'':>8}")
         print(line)
 
 
 def goals(results, condition):
     ok_all = True
-    lad = results.get("ladrc")
+    lad = results.get("ladrc", {}).get((condition, "ours"))
     if not lad:
         return ok_all
-    lad_mae = mae(lad[condition])
+    lad_mae = axes(lad)
     for i, axis in enumerate("xyz"):
         goal = 0.5 * PAPER_MAE["ladrc"][i]
         ratio = lad_mae[i] / goal
@@ -381,7 +362,7 @@ def goals(results, condition):
               f"ratio {ratio:5.2f}  {'PASS' if ok else 'FAIL'}")
     if "se3" in results:
         for i, axis in enumerate("xyz"):
-            se3 = mae(results["se3"][condition])[i]
+            se3 = axes(results["se3"][(condition, "ours")])[i]
             ratio = lad_mae[i] / se3
             ok = ratio < 1.0
             ok_all &= ok
@@ -400,6 +381,47 @@ def scenario_label(source: str) -> str:
     return os.path.relpath(source, ROOT)
 
 
+def mae_table(results, form, metric, title):
+    """One Table-4 block: ``metric`` per axis, ideal | noisy (| paper for the whole flight)."""
+    paper = metric == "mae" and form == "ours"
+    print(title)
+    print(f"{'controller':<15}|{'ideal x':>8}{'y':>8}{'z':>8} |{'noisy x':>8}{'y':>8}{'z':>8} |"
+          + (f"{'paper x':>8}{'y':>8}{'z':>8} |" if paper else "")
+          + " crashed | wall s")
+    for row, res in results.items():
+        if ("ideal", form) not in res:
+            continue
+        mi, mn = res[("ideal", form)], res[("noisy", form)]
+        pp = ""
+        if paper:
+            pp = ("".join(fmt(v) for v in PAPER_MAE[row]) if row in PAPER_MAE else " " * 24) + " |"
+        crashed = ",".join(c for c in CONDITIONS if res[(c, form)]["crashed"]) or "no"
+        wall = mi["wall_time"] + mn["wall_time"]
+        print(f"{LABELS[row]:<15}|{''.join(fmt(v) for v in axes(mi, metric))} |"
+              f"{''.join(fmt(v) for v in axes(mn, metric))} |{pp} {crashed:>7} | {wall:6.1f}")
+    print()
+
+
+def reduction_table(results, form):
+    lad = results.get("ladrc", {})
+    if ("ideal", form) not in lad:
+        return
+    print(f"MAE reduction of LADRC (x, y, z), {form}:  ideal | noisy" + (" | paper" if form == "ours" else "")
+          + "   (negative: LADRC behind)")
+    for other in ("pid", "lqr", "se3"):
+        if ("ideal", form) not in results.get(other, {}):
+            continue
+        line = f"  vs {LABELS[other]:<13}"
+        for c in CONDITIONS:
+            line += "".join(f"{100.0 * (1.0 - axes(lad[(c, form)])[i] / axes(results[other][(c, form)])[i]):7.1f}%"
+                            for i in range(3)) + " |"
+        if other in PAPER_MAE and form == "ours":
+            line += "".join(f"{100.0 * (1.0 - PAPER_MAE['ladrc'][i] / PAPER_MAE[other][i]):7.1f}%"
+                            for i in range(3))
+        print(line)
+    print()
+
+
 def report(scenario, results, noise):
     sp = scenario.spiral
     v = scenario.vehicle
@@ -412,41 +434,25 @@ def report(scenario, results, noise):
           f"rotorpy's mocap densities (sigma {noise.position * 1000:.1f} mm, "
           f"{noise.velocity * 100:.1f} cm/s, {math.degrees(noise.attitude):.2f} deg, "
           f"{noise.angular_velocity:.4f} rad/s), seed {BENCH_SEED}")
+    print("ours = reference velocity and acceleration fed forward; paper form = eq. 38, the law sees "
+          "the reference position only (feedforward: false), same gains")
+    print("pulse window = pulse start to its end + 2 s (cut at the next pulse); band = 95th "
+          "percentile of the error norm over the second before (>= 1 mm); recovered = back within "
+          "2x the band for good")
     print()
-    print("MAE per axis (m), whole flight")
-    print(f"{'controller':<15}|{'ideal x':>8}{'y':>8}{'z':>8} |{'noisy x':>8}{'y':>8}{'z':>8} |"
-          f"{'paper x':>8}{'y':>8}{'z':>8} | max|e| ideal x    y      z | crashed | wall s")
-    for row, res in results.items():
-        mi, mn = res["ideal"], res["noisy"]
-        paper = PAPER_MAE.get(row)
-        pp = "".join(fmt(p) for p in paper) if paper else " " * 24
-        crashed = ",".join(c for c in CONDITIONS if res[c]["crashed"]) or "no"
-        wall = res["ideal"]["wall_time"] + res["noisy"]["wall_time"]
-        print(f"{LABELS[row]:<15}|{''.join(fmt(v) for v in mae(mi))} |"
-              f"{''.join(fmt(v) for v in mae(mn))} |{pp} | "
-              f"{mi['max_x']:11.4f}{mi['max_y']:7.4f}{mi['max_z']:7.4f} | {crashed:>7} | {wall:6.1f}")
-    print()
-    lad = results.get("ladrc")
-    if lad:
-        print("MAE reduction of LADRC (x, y, z):  ideal | noisy | paper")
-        for other in ("pid", "lqr", "se3"):
-            if other not in results:
-                continue
-            line = f"  vs {LABELS[other]:<13}"
-            for c in CONDITIONS:
-                line += "".join(f"{100.0 * (1.0 - mae(lad[c])[i] / mae(results[other][c])[i]):7.1f}%"
-                                for i in range(3)) + " |"
-            if other in PAPER_MAE:
-                line += "".join(f"{100.0 * (1.0 - PAPER_MAE['ladrc'][i] / PAPER_MAE[other][i]):7.1f}%"
-                                for i in range(3))
-            print(line)
-        print()
-    for c in CONDITIONS:
-        print(f"Per pulse [{c}]: max error norm (m) / recovery time (s) "
-              "[recovered: back within pre-pulse mean error + 2 cm]")
-        pulse_table(scenario, results, c)
-        print()
-    print("Goals")
+    for form in FORMS:
+        mae_table(results, form, "mae", f"Table 4, {form}: MAE per axis (m), whole flight")
+        mae_table(results, form, "pulse_mae", f"Table 4, {form}: MAE per axis (m) inside the pulse windows")
+        reduction_table(results, form)
+    mae_table(results, "ours", "rmse", "RMSE per axis (m), ours")
+    mae_table(results, "ours", "itae", "ITAE per axis (m*s^2), ours")
+    for form in FORMS:
+        for c in CONDITIONS:
+            print(f"Per pulse [{c}, {form}]: peak error norm (m) / recovery time (s) / mean error norm "
+                  "in the window (m)")
+            pulse_table(scenario, results, c, form)
+            print()
+    print("Goals (ours)")
     ok = {c: goals(results, c) for c in CONDITIONS}
     print("  all goals: " + ", ".join(f"{c} {'PASS' if ok[c] else 'FAIL'}" for c in CONDITIONS))
     return ok
@@ -459,6 +465,7 @@ TRANSIENT_PLANTS = ((0.9, 0.85), (1.0, 1.0), (1.1, 1.15), (1.2, 1.25))
 TRANSIENT_DURATION = 6.0   # s
 TRANSIENT_SETTLED = 0.05   # m, error norm at the end
 TRANSIENT_TILT = 0.8       # rad, largest roll or pitch allowed on the way (test_hover's bound)
+TRANSIENT_TARGET = (0.0, 0.0, 3.0)   # m, set-point of every step from hover
 
 
 def transient_offsets():
@@ -478,9 +485,8 @@ def transient_table(scenario_file, names, workers):
           f"{len(TRANSIENT_PLANTS)} plants (mass x, inertia x), {TRANSIENT_DURATION:g} s each; a "
           f"failure is a crash, a tilt above {TRANSIENT_TILT:g} rad or an error above "
           f"{TRANSIENT_SETTLED * 100:g} cm at the end")
-    base = step_params(scenario_file, (1.0, 1.0), (0.0, 0.0, 0.0), TRANSIENT_DURATION)
-    for k in ("step.initial", "vehicle.mass_scale", "vehicle.inertia_scale"):
-        base.pop(k)
+    base = {"scenario": scenario_file, "reference": "step", "step.final": list(TRANSIENT_TARGET),
+            "step.time": 0.0, "duration": TRANSIENT_DURATION, "pulses": "none"}
     rows = run_campaign({
         "kind": "track", "settings": base,
         "factors": {
@@ -488,7 +494,7 @@ def transient_table(scenario_file, names, workers):
             "plant": {"zip": {"vehicle.mass_scale": [m for m, _ in TRANSIENT_PLANTS],
                               "vehicle.inertia_scale": [j for _, j in TRANSIENT_PLANTS]},
                       "labels": [f"{m:g} / {j:g}" for m, j in TRANSIENT_PLANTS]},
-            "offset": {"zip": {"step.initial": [list(np.array(STEP_TARGET) + np.array(o)) for o in offsets]},
+            "offset": {"zip": {"step.initial": [list(np.array(TRANSIENT_TARGET) + np.array(o)) for o in offsets]},
                        "labels": [f"{i}" for i in range(len(offsets))]},
         }}, workers)
     header = f"{'controller':<15}|" + "".join(f"{f'{m:g} / {j:g}':>12}" for m, j in TRANSIENT_PLANTS)
@@ -523,8 +529,11 @@ def main(argv=None):
     parser.add_argument("--transients", action="store_true",
                         help="also fly 1 m steps from hover in 26 directions on 4 plants "
                              "(a few minutes)")
-    parser.add_argument("--budget", type=int, default=240,
-                        help="tuning: evaluations (pairs of tuning flights) per controller and stage (default: %(default)s)")
+    parser.add_argument("--budget", type=int, default=TUNE_BUDGET,
+                        help="tuning: evaluations per controller and stage, each flying every training flight "
+                             "(default: %(default)s)")
+    parser.add_argument("--training-set", default=None,
+                        help="tuning: training-set YAML (default: quad_control's config/tuning_flights.yaml)")
     parser.add_argument("--eso-order", choices=ESO_ORDERS, default=None,
                         help="tuning: LADRC's observer order (default: LADRCConfig's)")
     parser.add_argument("--eso-position-input", choices=ESO_POSITION_INPUTS, default=None,
@@ -539,7 +548,12 @@ def main(argv=None):
     if args.tune:
         options = {k: v for k, v in (("eso_order", args.eso_order),
                                      ("eso_position_input", args.eso_position_input)) if v is not None}
-        run_tuning(scenario_file, [n for n in names if n in TUNE_KNOBS], args.budget, options)
+        tuned = [n for n in names if n in TUNE_KNOBS]
+        if not tuned:
+            parser.error(f"--tune: name at least one of {', '.join(TUNE_KNOBS)} in --controllers")
+        if args.budget < 1:
+            parser.error("--budget: must be >= 1")
+        run_tuning(tuned, args.budget, options, args.training_set)
         return 0
     # Pulses stay at the scenario's times when --duration changes the spiral.
     settings = {"scenario": scenario_file, "pulse_timing": "absolute"}
@@ -556,13 +570,19 @@ def main(argv=None):
         except ImportError:
             print("rotorpy not installed (pip install -r requirements-bench.txt): SE3 row skipped")
             names.remove("se3")
+    cases = {}
+    for row in names:
+        cases[row] = trial_params(*ROWS[row])
+        if row != "se3":   # rotorpy's SE3 has no such switch
+            cases[f"{row}|paper form"] = {**cases[row], "gains.feedforward": False}
     rows = run_campaign({
         "kind": "track", "settings": settings,
-        "factors": {"row": {"cases": {row: trial_params(*ROWS[row]) for row in names}},
-                    "noise": ["none", "mocap"]},
+        "factors": {"row": {"cases": cases}, "noise": ["none", "mocap"]},
         "seeds": {"count": 1, "base": BENCH_SEED}}, args.workers)
-    results = {row: {c: next(r for r in rows if r["row"] == row and r["noise"] == level)
-                     for c, level in zip(CONDITIONS, ("none", "mocap"))} for row in names}
+    results = {row: {} for row in names}
+    for r in rows:
+        row, _, form = r["row"].partition("|")
+        results[row][(CONDITIONS[("none", "mocap").index(r["noise"])], form or "ours")] = r
     report(scenario, results, noise)
     if args.transients:
         print()

@@ -16,12 +16,20 @@ def config_path(name: str) -> str:
     (``<prefix>/share/quad_sim/config``, reached from ``<prefix>/lib/pythonX.Y/site-packages``).
     Raises FileNotFoundError listing the places searched.
     """
-    candidates = [os.path.join(os.path.dirname(_PKG_DIR), "config", name)]
-    prefix = _PKG_DIR
+    return package_config_path(_PKG_DIR, name)
+
+
+def package_config_path(package_dir: str, name: str) -> str:
+    """``config/<name>`` of the ament_python package whose module folder is ``package_dir``
+    (``os.path.dirname(__file__)`` of its ``__init__``), the way :func:`config_path` finds
+    quad_sim's: beside the package, then ``<prefix>/share/<package>/config``."""
+    package = os.path.basename(package_dir)
+    candidates = [os.path.join(os.path.dirname(package_dir), "config", name)]
+    prefix = package_dir
     for _ in range(5):
         prefix = os.path.dirname(prefix)
-        candidates.append(os.path.join(prefix, "share", "quad_sim", "config", name))
+        candidates.append(os.path.join(prefix, "share", package, "config", name))
     for c in candidates:
         if os.path.isfile(c):
             return c
-    raise FileNotFoundError(f"quad_sim config file {name!r} not found; searched {candidates}")
+    raise FileNotFoundError(f"{package} config file {name!r} not found; searched {candidates}")
