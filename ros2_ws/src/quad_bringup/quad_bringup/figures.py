@@ -7,7 +7,8 @@ make_figures(run) writes, beside the recording (headless, Agg backend):
   tracking.png    position per axis against the reference over simulated time      (Figs. 13-15)
   errors.png      tracking error per axis, disturbance pulses shaded, MAE in the legend (Fig. 16)
   convergence.png best cost per iteration, when the planner's result is passed    (Fig. 8)
-and metrics.json with the numbers the figures show (MAE/RMSE/max error per axis, path lengths,
+and metrics.json with the numbers the figures show (MAE/RMSE/max error/ITAE per axis over the
+run and inside the pulse windows, per pulse peak deviation and recovery time, path lengths,
 pulse intervals), so no figure goes without its numbers.
 """
 from __future__ import annotations
@@ -43,28 +44,68 @@ class FigureResult:
     message: str
 
 
-def tracking_metrics(run: RunData) -> dict:
-    """Per-axis MAE, RMSE and max |error| (m) over the run, from tracking_error (or odom vs
-    reference matched by stamp when the controller's error topic is missing)."""
+def tracking_metrics(run: RunData, pulses=None, threshold: float = 1e-6) -> dict:
+    """The tracking metrics of the run, by quad_control.closed_loop.error_metrics (the one
+    implementation the benchmark and the campaigns use): per axis MAE, RMSE, max |error| (m) and
+    ITAE (m*s^2) over the run, MAE inside and outside the pulse windows, and per pulse (from the
+    disturbance topic, or ``pulses``: objects with start and duration, s) the peak deviation,
+    recovery time and in-window MAE. The error is the TRUE position against the reference when
+    the plant published its pose every step (it does with delayed or noisy odometry), else the
+    controller's tracking_error (exact odometry: the same), else odom vs reference by stamp;
+    ``error_source`` says which."""
+    from quad_control.closed_loop import error_metrics
+
     error = _errors(run)
     if error is None:
         return {}
-    t, e = error
-    out = {'samples': int(len(t)), 'duration_s': float(t[-1] - t[0]) if len(t) else 0.0}
+    t, e, source = error
+    if pulses is None:
+        pulses = [_Window(a, b - a + _step(run)) for a, b in pulse_intervals(run, threshold)]
+    # error_metrics takes position - reference; the recorded error is reference - position.
+    m = error_metrics(t, -e, pulses)
+    out = {'samples': int(len(t)), 'duration_s': float(t[-1] - t[0]) if len(t) else 0.0,
+           'error_source': source}
     for i, axis in enumerate(AXES):
-        col = e[:, i]
-        out[axis] = {'mae': float(np.mean(np.abs(col))), 'rmse': float(np.sqrt(np.mean(col ** 2))),
-                     'max_abs': float(np.max(np.abs(col)))}
+        out[axis] = {'mae': float(m.mae[i]), 'rmse': float(m.rmse[i]), 'max_abs': float(m.max_error[i]),
+                     'itae': float(m.itae[i]), 'pulse_mae': _number(m.pulse_mae[i]),
+                     'quiet_mae': _number(m.quiet_mae[i])}
+    out['pulses'] = [{'start_s': r.start, 'end_s': r.end, 'window_end_s': r.window_end,
+                      'band_m': r.baseline, 'recovered_within_m': r.band, 'peak_m': _number(r.max_error),
+                      'recovery_s': _number(r.recovery_time), 'mae_m': [_number(v) for v in r.mae],
+                      'mean_error_m': _number(r.mean_error)} for r in m.pulses]
     return out
 
 
+class _Window:
+    """A pulse as error_metrics takes it (start, duration in s)."""
+
+    def __init__(self, start: float, duration: float) -> None:
+        self.start, self.duration = start, duration
+
+
+def _number(value: float):
+    """JSON has no NaN: a missing value (no pulse, not recovered) is null."""
+    return None if value is None or not np.isfinite(value) else float(value)
+
+
+def _step(run: RunData) -> float:
+    """s, the control period (the disturbance topic has one sample per step)."""
+    t = run.disturbance.t if run.disturbance is not None and len(run.disturbance) > 1 else None
+    return float(np.median(np.diff(t))) if t is not None else 0.0
+
+
 def _errors(run: RunData):
+    """(t, reference - position (n, 3) m, source) of the run, or None."""
+    if run.pose is not None and run.reference is not None and len(run.reference):
+        common, i, j = np.intersect1d(run.pose.t, run.reference.t, return_indices=True)
+        if len(common) == len(run.reference.t):
+            return common, run.reference.values['position'][j] - run.pose.values['position'][i], 'pose'
     if run.tracking_error is not None and len(run.tracking_error):
-        return run.tracking_error.t, run.tracking_error.values['error']
+        return run.tracking_error.t, run.tracking_error.values['error'], 'tracking_error'
     if run.odom is not None and run.reference is not None:
         common, i, j = np.intersect1d(run.odom.t, run.reference.t, return_indices=True)
         if len(common):
-            return common, run.reference.values['position'][j] - run.odom.values['position'][i]
+            return common, run.reference.values['position'][j] - run.odom.values['position'][i], 'odom'
     return None
 
 
@@ -210,7 +251,7 @@ def make_figures(run: RunData | str | Path, out_dir: str | Path | None = None,
                'duration_s': run.duration, 'topics': run.topics, 'notes': run.notes}
     errors = _errors(run)
     if errors is not None:
-        t, e = errors
+        t, e, _ = errors
         fig, axes = plt.subplots(3, 1, sharex=True, figsize=config.size)
         for i, (axis, ax) in enumerate(zip(AXES, axes)):
             mae = metrics['tracking'][axis]['mae']

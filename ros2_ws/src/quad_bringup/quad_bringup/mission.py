@@ -261,8 +261,8 @@ class Flight:
         duration = self.duration_override or s.duration or duration
         steps = round(duration * rate)
         self.ros2_run('plant', 'quad_sim', 'plant', {
-            'vehicle_file': str(vehicle_file), 'mass_scale': s.tracking.vehicle.mass_scale,
-            'inertia_scale': s.tracking.vehicle.inertia_scale, 'control_rate_hz': rate,
+            'vehicle_file': str(vehicle_file), 'control_rate_hz': rate,
+            **plant_uncertainty_parameters(s.tracking.vehicle), **odometry_parameters(s.tracking.odometry, rate),
             'disturbance_file': str(pulses_file), 'initial_position': [float(v) for v in initial],
             'initial_yaw': float(yaw), 'autostart': False, 'stop_time': steps / rate})
         self.ros2_run('controller', 'quad_control', 'controller', controller_params)
@@ -354,6 +354,27 @@ class Flight:
         self.result.rrd = str(rrd) if converted.success else ''
         if not converted.success:
             self.result.notes.append(f'rerun conversion: {converted.message}')
+
+
+def plant_uncertainty_parameters(vehicle) -> dict:
+    """The plant node's model-uncertainty parameters of a vehicle (they override its file)."""
+    return {'mass_scale': vehicle.mass_scale, 'inertia_scale': vehicle.inertia_scale,
+            'motor_time_constant_scale': vehicle.motor_time_constant_scale,
+            'thrust_coefficient_scale': vehicle.thrust_coefficient_scale,
+            'drag_coefficient_scale': vehicle.drag_coefficient_scale,
+            'com_offset': [float(v) for v in vehicle.com_offset]}
+
+
+def odometry_parameters(model, rate_hz: float) -> dict:
+    """The plant node's odometry parameters of a ``quad_sim.odometry.OdometryModel``. With a
+    delayed or noisy odom the true pose is published every step (``pose_rate_hz`` = the control
+    rate), so the metrics can be taken on the ground truth, as the core closed loop takes them."""
+    out = {'odometry_latency_steps': model.latency_steps, 'odometry_seed': model.seed}
+    out.update({f'odometry_noise.{name}': float(getattr(model.noise, name))
+                for name in ('position', 'velocity', 'attitude', 'angular_velocity')})
+    if not model.exact:
+        out['pose_rate_hz'] = float(rate_hz)
+    return out
 
 
 def _vehicle_dict(vehicle) -> dict:

@@ -14,7 +14,8 @@ A scenario is a YAML file (bundled: ``share/quad_bringup/scenarios/*.yaml``) wit
                   start, goal: [x, y, z] m (default: the map's)
   path:         with plan: max_speed (m/s, default 8), max_acceleration (m/s^2, default 3),
                 settle_time (s after the path's end, default 3)
-  vehicle, disturbances, control_rate_hz:   with plan, as in a tracking scenario
+  vehicle, disturbances, control_rate_hz, odometry:   with plan, as in a tracking scenario
+                (odometry: the plant's odometry noise, latency in control steps and seed)
   duration:     s simulated; default: the reference's duration (+ settle_time for a path)
   switch:       controller switches in flight: [{time: s of simulated time, to: pid | lqr | ladrc}, ...]
                 (times increasing); the controller node takes them as its switch_schedule
@@ -39,7 +40,7 @@ from quad_control.registry import CONTROLLERS, format_switch_schedule, parse_swi
 from quad_bringup.paths import scenario_directory
 
 TOP_KEYS = ('description', 'controller', 'tracking', 'plan', 'path', 'vehicle', 'disturbances',
-            'control_rate_hz', 'duration', 'switch')
+            'control_rate_hz', 'odometry', 'duration', 'switch')
 SWITCH_KEYS = ('time', 'to')
 PLAN_KEYS = ('map', 'algorithm', 'seed', 'start', 'goal')
 PATH_KEYS = ('max_speed', 'max_acceleration', 'settle_time')
@@ -180,7 +181,7 @@ def load(name_or_path: str) -> MissionScenario:
     duration = None if data.get('duration') is None else _positive(data['duration'], f'{where}: duration')
     switch = _switches(data.get('switch'), f'{where}: switch')
     if has_tracking:
-        for key in ('path', 'vehicle', 'disturbances', 'control_rate_hz'):
+        for key in ('path', 'vehicle', 'disturbances', 'control_rate_hz', 'odometry'):
             if key in data:
                 raise ScenarioError(f'{where}: {key}: belongs inside tracking (or use plan)')
         tracking = data['tracking']
@@ -210,7 +211,8 @@ def load(name_or_path: str) -> MissionScenario:
     path_data = _mapping(data.get('path'), f'{where}: path', PATH_KEYS)
     path_spec = PathSpec(**{k: _positive(v, f'{where}: path.{k}') for k, v in path_data.items()})
     try:
-        track = scenario_from_dict({k: data[k] for k in ('vehicle', 'disturbances', 'control_rate_hz') if k in data},
+        track = scenario_from_dict({k: data[k] for k in ('vehicle', 'disturbances', 'control_rate_hz', 'odometry')
+                                    if k in data},
                                    source=where, base_dir=str(path.parent))
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None

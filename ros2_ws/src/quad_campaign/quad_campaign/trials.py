@@ -61,10 +61,12 @@ Kinds
     torque), ``pulse_timing`` (``scaled``: pulse start times scale with the spiral duration
     relative to the scenario's; ``absolute``), ``pulse_jitter`` (s: each pulse start moves by a
     uniform draw in [-jitter, +jitter] from the trial's seed); odometry ``noise`` (a level of
-     ``none``, ``mocap``, ``gps_imu``: ``quad_sim.odometry.NOISE_LEVELS``) and ``noise.<field>``
+    ``quad_sim.odometry.NOISE_LEVELS``: ``none``, ``mocap``, ``gps_imu``) and ``noise.<field>``
     (SensorNoise overrides, per-sample sigma), ``latency_steps`` (odometry delay in whole
-    control steps); both are the plant's odometry model (``quad_sim.odometry.Odometer``), the one
-    the plant node publishes with.
+    control steps); both default to ``scenario``, the scenario file's ``odometry`` (exact for
+    paper_spiral), and are the plant's odometry model (``quad_sim.odometry.Odometer``, the one the
+    plant node publishes with). The noise is drawn from the trial's seed (the scenario's
+    odometry seed is for single flights: ``Scenario.fly`` and missions).
     Metrics (``quad_control.closed_loop.error_metrics``; pulse windows, band and recovery as
     ``quad_control.closed_loop.RecoveryBand`` defines them: window = pulse start to its end + 2 s,
     cut at the next pulse; band = 95th percentile of the error norm over the second before, at
@@ -372,8 +374,8 @@ PULSE_TIMINGS = ("scaled", "absolute")
 
 TRACK_DEFAULTS = {
     "scenario": "paper_spiral", "controller": "ladrc", "reference": "spiral", "pulses": "scenario",
-    "pulse_scale": 1.0, "pulse_timing": "scaled", "pulse_jitter": 0.0, "noise": "none",
-    "latency_steps": 0,
+    "pulse_scale": 1.0, "pulse_timing": "scaled", "pulse_jitter": 0.0, "noise": "scenario",
+    "latency_steps": "scenario",
 }
 #: Named gain sets (applied before ``gains.<field>``): controller -> preset -> config overrides.
 def gain_presets() -> dict:
@@ -557,16 +559,19 @@ def _reference_flight(p: Mapping, scenario, vehicle, controller, rate: float, se
 
     level = p["noise"]
     try:
-        noise_level(level, rate)
+        base_noise = scenario.odometry.noise if level == "scenario" else noise_level(level, rate)
     except ValueError as exc:
-        raise ParamError("noise", str(exc)) from None
+        raise ParamError("noise", f"{exc} or 'scenario' (the scenario file's odometry)") from None
     noise = _build_group(p, "noise", [f.name for f in dataclasses.fields(SensorNoise)], "noise",
-                         lambda n: dataclasses.replace(noise_level(level, rate), **n))
+                         lambda n: dataclasses.replace(base_noise, **n))
     if noise.exact:
         noise = None
     from quad_sim.odometry import MAX_LATENCY_STEPS
 
-    latency = _number(p, "latency_steps", low=0.0, high=float(MAX_LATENCY_STEPS), integer=True)
+    if p["latency_steps"] == "scenario":
+        latency = scenario.odometry.latency_steps
+    else:
+        latency = _number(p, "latency_steps", low=0.0, high=float(MAX_LATENCY_STEPS), integer=True)
     return _Flight(vehicle=vehicle, controller=controller, reference=reference, duration=duration,
                    rate_hz=rate, schedule=schedule, noise=noise, latency_steps=latency,
                    path_length=path_length)
@@ -600,7 +605,14 @@ def validate_track(params: Mapping) -> None:
 def track_stochastic(params: Mapping) -> bool:
     """Whether the seed can change a track trial: noise, pulse jitter or a planned path."""
     p = {**TRACK_DEFAULTS, **params}
-    noisy = p["noise"] != "none" or any(float(v) != 0.0 for v in _group(p, "noise").values())
+    level = p["noise"]
+    if level == "scenario":
+        try:
+            exact = _load_tracking_scenario(resolve_tracking_scenario(p["scenario"])).odometry.noise.exact
+        except (ValueError, OSError):
+            exact = False   # validation reports the scenario
+        level = "none" if exact else "scenario"
+    noisy = level != "none" or any(float(v) != 0.0 for v in _group(p, "noise").values())
     return bool(noisy or float(p["pulse_jitter"]) > 0.0 or "path.plan" in p)
 
 

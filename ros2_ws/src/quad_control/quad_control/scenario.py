@@ -7,6 +7,8 @@ with ``quad_bringup.paths.tracking_scenario('paper_spiral')``)::
     spiral: {<SpiralConfig field>: value, ...}
     control_rate_hz: 250.0
     disturbances: {pulses: [{start, duration, torque: [..], force: [..]}, ...]}
+    odometry: {noise: none | mocap | gps_imu | {position, velocity, attitude, angular_velocity},
+               latency_steps: 0, seed: 0}     # optional; the plant's odometry model
 """
 from __future__ import annotations
 
@@ -17,14 +19,16 @@ import yaml
 
 from quad_sim.disturbance import DisturbanceSchedule, schedule_from_dict
 from quad_sim.dynamics import PlantConfig, Simulator
+from quad_sim.odometry import OdometryModel, OdometryNoise
 from quad_sim.state import QuadState
-from quad_sim.vehicle import VehicleParams, hover_rotor_speed, load_vehicle
+from quad_sim.vehicle import VehicleParams, hover_rotor_speeds, load_vehicle
 
 from .base import DEFAULT_RATE_HZ
 from .closed_loop import FlightLog, SensorNoise, fly
 from .references import Spiral, SpiralConfig
 
-SCENARIO_KEYS = ("vehicle", "spiral", "control_rate_hz", "disturbances")
+SCENARIO_KEYS = ("vehicle", "spiral", "control_rate_hz", "disturbances", "odometry")
+ODOMETRY_KEYS = ("noise", "latency_steps", "seed")
 
 
 @dataclass(frozen=True)
@@ -37,6 +41,8 @@ class Scenario:
         control_rate_hz: Hz.
         schedule: the disturbance pulses.
         source: file it came from ("" if built in code).
+        odometry: the plant's odometry model (``quad_sim.odometry.OdometryModel``: noise,
+            latency in control steps, seed); exact by default.
     """
 
     vehicle: VehicleParams
@@ -44,6 +50,7 @@ class Scenario:
     control_rate_hz: float = DEFAULT_RATE_HZ
     schedule: DisturbanceSchedule = None
     source: str = ""
+    odometry: OdometryModel = OdometryModel()
 
     @property
     def pulses(self) -> tuple:
@@ -58,8 +65,7 @@ class Scenario:
         first point at its yaw."""
         reference = reference if reference is not None else self.reference()
         start = reference(0.0)
-        state = QuadState.at_rest(start.position, start.yaw,
-                                  [hover_rotor_speed(self.vehicle)] * 4)
+        state = QuadState.at_rest(start.position, start.yaw, hover_rotor_speeds(self.vehicle))
         return Simulator(self.vehicle, plant_config, disturbances=self.schedule,
                          initial_state=state)
 
@@ -67,13 +73,16 @@ class Scenario:
             noise: SensorNoise | None = None, rng=None) -> FlightLog:
         """Fly ``controller`` through the scenario (from a fresh plant); returns the log.
 
-        ``noise`` / ``rng``: optional odometry noise, see :func:`quad_control.closed_loop.fly`.
+        The controller sees the scenario's odometry (``odometry``: a fresh odometer with its
+        seed, as the plant node publishes it), unless ``noise`` / ``rng`` replace it (odometry
+        noise without latency, see :func:`quad_control.closed_loop.fly`).
         """
         reference = reference if reference is not None else self.reference()
         sim = self.simulator(reference)
         controller.reset()
+        odometer = None if noise is not None else self.odometry.odometer()
         return fly(sim, controller, reference, reference.duration if duration is None else duration,
-                   self.control_rate_hz, noise=noise, rng=rng)
+                   self.control_rate_hz, noise=noise, rng=rng, odometer=odometer)
 
 
 def scenario_from_dict(data: dict, source: str = "scenario",
@@ -105,8 +114,32 @@ def scenario_from_dict(data: dict, source: str = "scenario",
     if not rate > 0.0:
         raise ValueError(f"{source}: control_rate_hz: must be > 0, got {rate!r}")
     schedule = schedule_from_dict(data.get("disturbances"), source=f"{source}: disturbances")
+    odometry = odometry_from_dict(data.get("odometry"), rate, f"{source}: odometry")
     return Scenario(vehicle=vehicle, spiral=spiral, control_rate_hz=rate, schedule=schedule,
-                    source=source)
+                    source=source, odometry=odometry)
+
+
+def odometry_from_dict(data, rate_hz: float, source: str = "odometry") -> OdometryModel:
+    """The :class:`quad_sim.odometry.OdometryModel` of a scenario's ``odometry`` mapping
+    (module docstring); None or missing keys mean exact, no latency, seed 0."""
+    if data is None:
+        return OdometryModel()
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: expected a mapping of {', '.join(ODOMETRY_KEYS)}, got {data!r}")
+    unknown = sorted(set(data) - set(ODOMETRY_KEYS))
+    if unknown:
+        raise ValueError(f"{source}: unknown key(s) {unknown}; valid: {list(ODOMETRY_KEYS)}")
+    noise = data.get("noise", "none")
+    try:
+        if isinstance(noise, str):
+            noise = OdometryNoise.level(noise, rate_hz)
+        elif isinstance(noise, dict):
+            noise = OdometryNoise(**noise)
+        else:
+            raise ValueError(f"noise: expected a level name or a mapping of sigmas, got {noise!r}")
+        return OdometryModel(noise, data.get("latency_steps", 0), data.get("seed", 0))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: {exc}") from None
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:

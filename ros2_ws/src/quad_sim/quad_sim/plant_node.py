@@ -2,13 +2,15 @@
 
 Topics (relative names, so ``--ros-args -r __ns:=/uav1`` namespaces a vehicle):
   sub  cmd           quad_msgs/ThrustTorque   thrust (N) and body torques (N*m) answering a step
-  pub  odom          nav_msgs/Odometry        pose in ``world`` (ENU), twist in ``<ns>/base_link`` (FLU)
+  pub  odom          nav_msgs/Odometry        pose in ``world`` (ENU), twist in ``<ns>/base_link`` (FLU): the
+                                                odometry (quad_sim.odometry), ``odometry_latency_steps`` late
+                                                and with ``odometry_noise.*``; exact by default
   pub  /clock        rosgraph_msgs/Clock      simulated time, every step
   pub  disturbance   geometry_msgs/WrenchStamped  mean pulse wrench over each step, in ``<ns>/base_link``,
                                                 stamped at the step's start (acts for one period)
-  pub  pose          geometry_msgs/PoseStamped    vehicle pose at ``pose_rate_hz``
+  pub  pose          geometry_msgs/PoseStamped    TRUE vehicle pose at ``pose_rate_hz`` (ground truth)
   pub  status        quad_msgs/SimStatus      step, time, crash, rejected/stale commands, real-time factor
-  pub  /tf           tf2_msgs/TFMessage       ``world`` -> ``<ns>/base_link`` at ``tf_rate_hz`` (sim time)
+  pub  /tf           tf2_msgs/TFMessage       ``world`` -> ``<ns>/base_link`` (true pose) at ``tf_rate_hz``
   pub  /tf_static    tf2_msgs/TFMessage       ``<ns>/base_link`` -> ``<ns>/rotor_1..4`` (latched)
 The streams are reliable and volatile (quad_util.qos): a late reader sees current samples only.
 Frame prefix: the node namespace (``/uav1`` -> ``uav1/base_link``; none in the root namespace).
@@ -21,12 +23,18 @@ control_rate_hz); the plant advances one period only when a command for step k a
 ``header.stamp`` equal to that odometry's and ``step == k``), so trajectories are bit-identical
 whatever the machine load. While waiting it re-publishes the pending odometry once per
 ``resend_period`` s of wall time (a controller that starts later still gets it) and never
-busy-spins. Free-running (``lockstep: false``) advances on a wall timer at
+busy-spins. With ``odometry_latency_steps`` = d the odometry of step k still carries the stamp
+k*T (the handshake) but the measurement of step k - d (the state of step 0 before the run has d
+steps); its noise is drawn once per step from ``numpy.random.default_rng(odometry_seed)``, so
+lockstep runs stay bit-identical and a reset repeats the same stream. Free-running (``lockstep: false``) advances on a wall timer at
 ``real_time_factor`` x real time with the latest command held.
 
-Parameters: rates, lockstep, the vehicle and the initial pose are read-only (``ros2 param
-describe``); telemetry rates, the disturbance file and limits, ``stop_time``,
-``real_time_factor`` and ``resend_period`` are live; ``start_in_hover`` applies at the next reset.
+Parameters: rates, lockstep, the vehicle, its model uncertainty (``mass_scale``,
+``inertia_scale``, ``motor_time_constant_scale``, ``thrust_coefficient_scale``,
+``drag_coefficient_scale``, ``com_offset``; they override the vehicle file's), the odometry
+latency and seed and the initial pose are read-only (``ros2 param describe``); telemetry rates,
+the disturbance file and limits, ``odometry_noise.*``, ``stop_time``, ``real_time_factor`` and
+``resend_period`` are live; ``start_in_hover`` applies at the next reset.
 
 Bad commands never stop the node: unreadable bytes and non-finite commands are rejected
 (counted, logged throttled) and the previous accepted command is held for that step; commands beyond what the rotors can
@@ -38,6 +46,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+
+import numpy as np
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
@@ -58,8 +68,9 @@ from tf2_msgs.msg import TFMessage
 
 from .disturbance import DisturbanceSchedule, Pulse, PulseLimits, load_paper_schedule, load_schedule
 from .dynamics import PlantConfig, Simulator
+from .odometry import Odometer, OdometryNoise
 from .state import QuadState, WrenchCommand, rotate_inverse
-from .vehicle import hover_rotor_speed, load_vehicle, rotor_positions, torque_authority
+from .vehicle import hover_rotor_speeds, load_vehicle, torque_authority, true_rotor_positions
 
 
 @dataclass(frozen=True)
@@ -72,6 +83,21 @@ class PlantParameters:
                                 ge=0.2, le=5.0, change=READ_ONLY)
     inertia_scale: float = setting(1.0, 'true inertia / nominal inertia: model uncertainty', ge=0.2, le=5.0,
                                    change=READ_ONLY)
+    motor_time_constant_scale: float = setting(1.0, 'true rotor lag / nominal rotor lag: model uncertainty',
+                                               ge=0.1, le=10.0, change=READ_ONLY)
+    thrust_coefficient_scale: float = setting(1.0, 'true rotor thrust coefficient k_f / nominal: model '
+                                              'uncertainty (the mixer uses the nominal k_f)', ge=0.5, le=2.0,
+                                              change=READ_ONLY)
+    drag_coefficient_scale: float = setting(1.0, 'true rotor reaction-torque coefficient k_m / nominal: model '
+                                            'uncertainty', ge=0.2, le=5.0, change=READ_ONLY)
+    com_offset: tuple = setting((0.0, 0.0, 0.0), 'true centre of mass - geometric centre, body FLU: model '
+                                'uncertainty (thrust and drag act at the geometric centre)', 'm', length=3,
+                                change=READ_ONLY)
+    odometry_latency_steps: int = setting(0, 'odom carries the state of this many control steps ago (its stamp '
+                                          'stays the current step: the lockstep handshake)', 'steps', ge=0,
+                                          le=1000, change=READ_ONLY)
+    odometry_seed: int = setting(0, 'seed of the odometry noise (odometry_noise.*); a reset starts the same '
+                                 'stream again', ge=0, le=2 ** 31 - 1, change=READ_ONLY)
     physics_rate_hz: float = setting(1000.0, 'fixed RK4 integration rate (a multiple of control_rate_hz)',
                                      'Hz', ge=50.0, le=20000.0, change=READ_ONLY)
     control_rate_hz: float = setting(250.0, 'command period: one lockstep step', 'Hz', ge=1.0, le=5000.0,
@@ -112,7 +138,7 @@ class PlantParameters:
                              f'control_rate_hz = {self.control_rate_hz!r}')
 
 
-GROUPS = {'': PlantParameters, 'disturbance_limits': PulseLimits}
+GROUPS = {'': PlantParameters, 'disturbance_limits': PulseLimits, 'odometry_noise': OdometryNoise}
 
 
 def load_disturbances(source: str) -> DisturbanceSchedule:
@@ -136,7 +162,11 @@ class PlantNode(Node):
         schedule = self._loaded[p.disturbance_file]
         try:
             vehicle = load_vehicle(p.vehicle_file or None, mass_scale=p.mass_scale,
-                                   inertia_scale=p.inertia_scale)
+                                   inertia_scale=p.inertia_scale,
+                                   motor_time_constant_scale=p.motor_time_constant_scale,
+                                   thrust_coefficient_scale=p.thrust_coefficient_scale,
+                                   drag_coefficient_scale=p.drag_coefficient_scale,
+                                   com_offset=tuple(p.com_offset))
             config = PlantConfig(physics_rate_hz=p.physics_rate_hz, small_angle=p.small_angle,
                                  motor_lag=p.motor_lag)
             self.sim = Simulator(vehicle, config, schedule, self._initial_state(
@@ -145,6 +175,9 @@ class PlantNode(Node):
             raise ParameterError(str(exc)) from None
         self.vehicle = vehicle
         self.authority = torque_authority(vehicle)
+        # What odom reports (quad_sim.odometry); exact unless latency or noise is set.
+        self.odometer = Odometer(self.params['odometry_noise'], p.odometry_latency_steps,
+                                 np.random.default_rng(p.odometry_seed))
         self.frame_prefix = frame_prefix(self.get_namespace())
 
         self.odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
@@ -179,7 +212,10 @@ class PlantNode(Node):
             f"plant ready: {'lockstep' if p.lockstep else 'free-running x%.2f' % p.real_time_factor}, "
             f"control {p.control_rate_hz:g} Hz, physics {p.physics_rate_hz:g} Hz, "
             f"mass {vehicle.true_mass:.3f} kg (scale {vehicle.mass_scale:g}), "
-            f"{len(schedule)} scheduled pulse(s), frames world -> {self.frame_prefix}base_link"
+            + ('' if not vehicle.uncertain else 'model uncertainty ' + _uncertainty(vehicle) + ', ')
+            + ('exact odometry, ' if self.odometer.exact else
+               f'odometry {p.odometry_latency_steps} step(s) late with noise {self.params["odometry_noise"]}, ')
+            + f"{len(schedule)} scheduled pulse(s), frames world -> {self.frame_prefix}base_link"
             + ('' if self.started else "; waiting for the 'start' service"))
         self.tf_static_pub.publish(self._static_transforms())
         if self.started:
@@ -207,6 +243,9 @@ class PlantNode(Node):
             self._set_rates(p)
         if fields & {'real_time_factor', 'resend_period'}:
             self._start_timer(p)
+        if any(c.prefix == 'odometry_noise' for c in changes):
+            self.odometer.noise = self.params['odometry_noise']
+            self.get_logger().info(f'odometry noise from the next step: {self.params["odometry_noise"]}')
 
     def _set_rates(self, p: PlantParameters) -> None:
         self.stop_step = round(p.stop_time / self.period) if p.stop_time > 0.0 else None
@@ -228,7 +267,7 @@ class PlantNode(Node):
         position = [float(v) for v in position]
         rotors = (0.0,) * 4
         if start_in_hover and position[2] > 0.0:
-            rotors = (hover_rotor_speed(vehicle),) * 4
+            rotors = hover_rotor_speeds(vehicle)   # trimmed for the true plant
         return QuadState.at_rest(position, yaw, rotors)
 
     def _decimation(self, rate_hz: float) -> int:
@@ -337,7 +376,7 @@ class PlantNode(Node):
     def _static_transforms(self) -> TFMessage:
         """<ns>/base_link -> <ns>/rotor_i at the rotor hubs (body FLU, m): where RViz draws them."""
         transforms = []
-        for i, (x, y, z) in enumerate(rotor_positions(self.vehicle), start=1):
+        for i, (x, y, z) in enumerate(true_rotor_positions(self.vehicle), start=1):
             t = TransformStamped()
             t.header.frame_id = self.frame_prefix + 'base_link'
             t.child_frame_id = f'{self.frame_prefix}rotor_{i}'
@@ -356,8 +395,16 @@ class PlantNode(Node):
         self._publish_telemetry()
 
     def _publish_odom(self) -> None:
-        px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = self.sim.state_tuple()[:13]
-        self._quaternion = (qx, qy, qz, qw)
+        true = self.sim.state_tuple()[:13]
+        self._true_pose = true[:3] + true[6:10]
+        self._quaternion = true[6:10]       # the disturbance's frame: the true attitude
+        if self.odometer.exact:
+            measured = true
+        else:   # once per step, in step order: the seeded stream and the delay line advance here
+            m = self.odometer.measure(QuadState.from_vector(self.sim.state_vector()))
+            measured = (*m.position.tolist(), *m.velocity.tolist(), *m.quaternion.tolist(),
+                        *m.angular_velocity.tolist())
+        px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = measured
         odom = self._odom
         odom.header.stamp = self._stamp_msg = self._stamp()
         pose = odom.pose.pose
@@ -365,27 +412,31 @@ class PlantNode(Node):
         pos.x, pos.y, pos.z = px, py, pz
         q.x, q.y, q.z, q.w = qx, qy, qz, qw
         lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
-        lin.x, lin.y, lin.z = rotate_inverse(self._quaternion, vx, vy, vz)  # twist in base_link
+        # Twist in base_link, rotated with the attitude the odometry reports.
+        lin.x, lin.y, lin.z = rotate_inverse((qx, qy, qz, qw), vx, vy, vz)
         ang.x, ang.y, ang.z = wx, wy, wz
         self.odom_pub.publish(odom)
         self._last_publish_wall = time.monotonic()
 
     def _publish_telemetry(self) -> None:
-        """/clock every step, pose and status decimated, all stamped like the odometry."""
+        """/clock every step, pose and status decimated, all stamped like the odometry; pose
+        and /tf carry the TRUE pose (the ground truth beside a delayed or noisy odom)."""
         stamp = self._stamp_msg
         self._clock_msg.clock = stamp
         self.clock_pub.publish(self._clock_msg)
+        px, py, pz, qx, qy, qz, qw = self._true_pose
         if self.pose_every and self.step % self.pose_every == 0:
             self._pose.header.stamp = stamp
-            self._pose.pose = self._odom.pose.pose
+            position, q = self._pose.pose.position, self._pose.pose.orientation
+            position.x, position.y, position.z = px, py, pz
+            q.x, q.y, q.z, q.w = qx, qy, qz, qw
             self.pose_pub.publish(self._pose)
         if self.tf_every and self.step % self.tf_every == 0:
             transform = self._transform
             transform.header.stamp = stamp
-            position, q = self._odom.pose.pose.position, self._odom.pose.pose.orientation
             translation, rotation = transform.transform.translation, transform.transform.rotation
-            translation.x, translation.y, translation.z = position.x, position.y, position.z
-            rotation.x, rotation.y, rotation.z, rotation.w = q.x, q.y, q.z, q.w
+            translation.x, translation.y, translation.z = px, py, pz
+            rotation.x, rotation.y, rotation.z, rotation.w = qx, qy, qz, qw
             self.tf_pub.publish(self._tf)
         if self.step % self.status_every == 0:
             self._publish_status(waiting=self.lockstep)
@@ -438,6 +489,8 @@ class PlantNode(Node):
                 raise ValueError('position and yaw must be finite')
             state = self._initial_state(self.vehicle, position, request.yaw, self.params[''].start_in_hover)
             self.sim.reset(state, clear_injected=request.clear_disturbances)
+            # The same run again: the delay line empties and the seeded noise stream restarts.
+            self.odometer.reset(np.random.default_rng(self.params[''].odometry_seed))
         except ValueError as exc:
             response.success, response.message = False, f'reset refused: {exc}'
             return response
@@ -488,6 +541,16 @@ class PlantNode(Node):
                             f'(body); {size}')
         self.get_logger().info(response.message)
         return response
+
+
+def _uncertainty(vehicle) -> str:
+    """The true plant's departures from the nominal model, for the start-up log line."""
+    parts = [f'{name} {getattr(vehicle, name):g}' for name in
+             ('inertia_scale', 'motor_time_constant_scale', 'thrust_coefficient_scale', 'drag_coefficient_scale')
+             if getattr(vehicle, name) != 1.0]
+    if any(vehicle.com_offset):
+        parts.append(f'com_offset {list(vehicle.com_offset)} m')
+    return ', '.join(parts) or 'mass only'
 
 
 def _vec(v) -> tuple[float, float, float]:

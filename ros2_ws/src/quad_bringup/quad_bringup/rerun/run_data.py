@@ -87,6 +87,7 @@ class RunData:
 
     source: str
     odom: Series | None = None          # position (N,3), quaternion (N,4), velocity_body, angular_velocity
+    pose: Series | None = None          # the plant's TRUE pose: position (N,3), quaternion (N,4)
     reference: Series | None = None     # position (N,3), quaternion (N,4)
     tracking_error: Series | None = None   # error (N,3) = reference - position, m
     cmd: Series | None = None           # thrust (N,), torque (N,3), step (N,)
@@ -161,6 +162,11 @@ def run_from_topics(topics: dict[str, TopicData], source: str = '',
         run.odom = _series(pose, {'position': _vec(c, 'pose.position'),
                                   'quaternion': _vec(c, 'pose.orientation', 'xyzw')}, notes)
         notes.append(f'no odometry; vehicle pose from {pose.topic}')
+    pose = _find(topics, names.pose, 'geometry_msgs/msg/PoseStamped')
+    if pose is not None and pose.columns is not None and len(pose):
+        c = pose.columns
+        run.pose = _series(pose, {'position': _vec(c, 'pose.position'),
+                                  'quaternion': _vec(c, 'pose.orientation', 'xyzw')}, notes)
     ref = _find(topics, names.reference, 'geometry_msgs/msg/PoseStamped')
     if ref is not None and ref.columns is not None and len(ref):
         c = ref.columns

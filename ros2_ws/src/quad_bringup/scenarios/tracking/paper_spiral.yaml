@@ -26,6 +26,10 @@
 #                     the cascade's yaw-acceleration limit (4 rad/s^2 x J_z = 0.13 N*m nominal):
 #                     at 0.12 N*m the default LADRC compensated it almost at once (heading moved
 #                     by 0.004 rad; PID 0.056, LQR 0.149), so the pulse did not upset it visibly.
+#   odometry:         the plant's odometry (quad_sim.odometry): noise (none | mocap | gps_imu, or
+#                     {position m, velocity m/s, attitude rad, angular_velocity rad/s} per-sample
+#                     sigmas), latency_steps (whole control steps; the odometry keeps the current
+#                     step's stamp), seed. The paper's setting: ideal sensors.
 vehicle:
   mass_scale: 1.1
   inertia_scale: 1.15
@@ -43,3 +47,7 @@ disturbances:
     - {start: 16.0, duration: 0.3, torque: [0.0, -0.9, 0.0]}    # pitch
     - {start: 24.0, duration: 0.5, torque: [0.0, 0.0, 0.2]}     # yaw
     - {start: 32.0, duration: 0.3, torque: [-0.9, 0.9, 0.0]}    # roll + pitch
+odometry:
+  noise: none
+  latency_steps: 0
+  seed: 0
