@@ -1,6 +1,6 @@
 """The controller tuning's training set (quad_control/config/tuning_flights.yaml) is disjoint
 from the flights the claims are measured on: the benchmark (paper_table4, the same flight as
-bench/bench_tracking.py) and the tracking_robustness grid. Compared on the flights as the
+bench/bench_tracking.py), the tracking_robustness grid and the tracking_uncertainty conditions. Compared on the flights as the
 track trial builds them (reference, true plant, pulses), not on their parameter spelling."""
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from quad_control.tuning import load_training_set
 
 #: Parameters that choose the controller or the sensing, not the flight itself.
 NOT_THE_FLIGHT = ("controller", "gains_preset", "noise")
-TEST_CAMPAIGNS = ("paper_table4", "tracking_robustness")
+TEST_CAMPAIGNS = ("paper_table4", "tracking_robustness", "tracking_uncertainty")
 
 
 def flight_of(params: dict, seed: int):
