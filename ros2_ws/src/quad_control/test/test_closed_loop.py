@@ -186,22 +186,22 @@ def test_sensor_noise_same_seed_same_flight():
     assert np.abs(a.error).max() < 0.02
 
 
-def test_sensor_noise_statistics():
-    noise = SensorNoise(position=0.01, velocity=0.1, attitude=0.02, angular_velocity=0.05)
-    rng = np.random.default_rng(0)
-    state = QuadState.at_rest((1.0, 2.0, 3.0), 0.7)
-    samples = [noise.corrupt(state, rng) for _ in range(4000)]
-    pos = np.array([s.position for s in samples]) - state.position
-    vel = np.array([s.velocity for s in samples])
-    rates = np.array([s.angular_velocity for s in samples])
-    att = np.array([s.euler() for s in samples]) - state.euler()
-    np.testing.assert_allclose(pos.std(axis=0), 0.01, rtol=0.05)
-    np.testing.assert_allclose(vel.std(axis=0), 0.1, rtol=0.05)
-    np.testing.assert_allclose(rates.std(axis=0), 0.05, rtol=0.05)
-    np.testing.assert_allclose(att.std(axis=0), 0.02, rtol=0.08)
-    norms = [np.linalg.norm(s.quaternion) for s in samples[:50]]
-    np.testing.assert_allclose(norms, 1.0, atol=1e-12)
+def test_sensor_noise_is_the_plants_odometry_noise():
+    """One noise model: closed_loop.SensorNoise is quad_sim.odometry.OdometryNoise (its
+    statistics are tested there), and fly(noise=...) draws what an Odometer draws."""
+    from quad_sim.odometry import Odometer, OdometryNoise
+
+    assert SensorNoise is OdometryNoise
     assert SensorNoise.from_density(250.0).position == pytest.approx(0.0005 * math.sqrt(125.0))
+    noise = SensorNoise.from_density(250.0)
+    a = noisy_flight(5, noise)
+    vehicle = load_vehicle()
+    start = QuadState.at_rest((0.0, 0.0, 2.0), 0.0, [hover_rotor_speed(vehicle)] * 4)
+    b = fly(Simulator(vehicle, initial_state=start), make_controller("ladrc", vehicle), Hover((0.0, 0.0, 2.0)),
+            1.0, odometer=Odometer(noise, 0, np.random.default_rng(5)))
+    np.testing.assert_array_equal(a.command, b.command)
+    np.testing.assert_array_equal(a.measured_position, b.measured_position)
+    assert np.abs(a.measured_position - a.position).max() > 1e-3
 
 
 def test_noise_without_generator_is_refused():
