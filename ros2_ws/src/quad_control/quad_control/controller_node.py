@@ -7,10 +7,13 @@ Topics (relative names):
   pub  reference          geometry_msgs/PoseStamped  the reference pose tracked at this step
   pub  tracking_error     geometry_msgs/Vector3Stamped  reference - measured position, world ENU, m
   pub  controller_switch  quad_msgs/ControllerSwitch  latched: each change of the flying law or its gains
+  pub  ~/status           diagnostic_msgs/DiagnosticStatus  counters (latched, 2 Hz): steps answered,
+                          answers re-sent, rejected odometry and paths by kind (see ``status_values``)
 
 Lockstep: each odometry message at stamp k*T (T = 1 / control_rate_hz) is answered by exactly one
-command with ``step = k`` and the same stamp; a repeated odometry for a step already answered is
-ignored, and a step counter going backwards (plant reset) resets the controller. The control law
+command with ``step = k`` and the same stamp; a repeated odometry for the step just answered (the
+plant re-sends it while it waits) is answered again with the same command, in case the first
+answer was lost; a step counter going backwards (plant reset) resets the controller. The control law
 is the pure core (quad_control.registry); this node only converts messages.
 
 Parameters (``ros2 param describe /controller <name>``): ``controller_type`` and every gain
@@ -22,7 +25,9 @@ lockstep runs bit-identical. The reference (``reference``, ``yaw``, ``spiral.*``
 ``step.*``) applies at the next reset; ``control_rate_hz`` and ``vehicle_file`` are read-only.
 
 Safety: odometry containing NaN/inf never reaches the control law: the answer is the level,
-hover-thrust failsafe; bytes that are no readable Odometry are counted, logged and ignored. With no odometry for ``odom_timeout`` s of wall time the node warns and
+hover-thrust failsafe; bytes that are no readable Odometry or Path (``quad_util.cdr``:
+empty, short, truncated, oversized, garbage) are counted, logged throttled and ignored, as are
+paths the reference refuses (fewer than 2 points, non-finite). With no odometry for ``odom_timeout`` s of wall time the node warns and
 publishes the failsafe command for the last step at ``failsafe_rate_hz`` (what a free-running
 plant then holds).
 """
@@ -30,16 +35,18 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ControllerSwitch, ThrustTorque
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
-from quad_util.cdr import read_odometry, read_raw
+from quad_util.cdr import CdrLayout, MalformedMessage, deserialize_other, read_odometry, read_raw
 from quad_util.config import ON_RESET, READ_ONLY, Checked, check_settings, setting
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, frame_prefix, run_node
@@ -175,8 +182,13 @@ class ControllerNode(Node):
         self._make_messages(prefix)
         # Raw: the loop reads the 13 numbers it needs straight from the CDR bytes (quad_util.cdr).
         self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom, LOCKSTEP_QOS, raw=True)
-        self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS)
+        # Raw, so that bytes rclpy could not read are counted here rather than dropped silently
+        # inside the DDS take. Always subscribed: the reference mode may become 'path' at a reset.
+        self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS, raw=True)
         self._watchdog_timer = self.create_timer(1.0 / p.failsafe_rate_hz, self._watchdog)
+        self.status_pub = self.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
+        self.create_timer(0.5, self.publish_status)
+        self.counts = Counter()   # see status_values()
 
         self.last_step = -1
         self.path_t0 = None   # s, simulated time the current path's clock started
@@ -281,7 +293,7 @@ class ControllerNode(Node):
             (self._reference_mode, self.reference), self._pending_reference = self._pending_reference, None
             self.get_logger().info('the new reference parameters apply from this reset on')
             if self._reference_mode == 'path' and self._path_points is not None:
-                self._follow_path(self._path_points)
+                self._follow_path(self._path_points, received=False)
         if self._schedule and self._schedule_base != self.kind:
             self._pending = None
             self.controller, self.kind = self._controller(self._schedule_base), self._schedule_base
@@ -294,19 +306,29 @@ class ControllerNode(Node):
             self.path_t0 = None
 
     # --- inputs ---------------------------------------------------------------------------
-    def _on_path(self, msg: Path) -> None:
+    def _on_path(self, data: bytes) -> None:
+        try:
+            CdrLayout.of(Path).check(data)
+            msg = deserialize_other(data, Path)
+        except MalformedMessage as exc:
+            self._count('path', exc.kind, f'unreadable path ({len(data)} B, {exc}); ignored')
+            return
         points = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z] for ps in msg.poses])
         self._path_points = points
         if self._reference_mode == 'path':
             self._follow_path(points)
 
-    def _follow_path(self, points) -> None:
+    def _follow_path(self, points, received: bool = True) -> None:
+        """Track `points`; `received` is False when a reset re-applies a path counted before."""
         limits, yaw = self.params['path'], self.params[''].yaw
         try:
             reference = PathReference(points, limits.max_speed, limits.max_acceleration, yaw=yaw)
-        except ValueError as exc:
-            self.get_logger().error(f'path refused ({len(points)} poses): {exc}')
+        except Exception as exc:  # noqa: BLE001 - a path the spline cannot take must not stop the node
+            if received:
+                self._count('path', 'refused', f'path refused ({len(points)} poses): {exc}')
             return
+        if received:
+            self.counts['path.accepted'] += 1
         self.reference = reference
         # The path's clock starts at the next step answered.
         self.path_t0 = None
@@ -320,14 +342,19 @@ class ControllerNode(Node):
             self.get_logger().info('odometry is back; failsafe cleared')
         try:
             sec, nanosec, values = read_raw(data, read_odometry, Odometry, _odometry_fields)
-        except Exception as exc:  # noqa: BLE001 - a malformed message must not stop the controller
-            self._invalid(f'unreadable odometry ({type(exc).__name__}: {exc}); ignored', 'unreadable')
+        except MalformedMessage as exc:
+            self._invalid(f'unreadable odometry ({len(data)} B, {exc}); ignored', exc.kind)
             return
         stamp_ns = sec * 1_000_000_000 + nanosec
         step = round(stamp_ns / self.period_ns)
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
-            return  # a re-sent odometry for a step already answered
+            # The plant re-sent the step we answered: our answer may have been lost (the
+            # lockstep readers are best-effort, quad_util.qos), so send the same one again.
+            self.cmd_pub.publish(self._cmd)
+            self.counts['odom.resent_answers'] += 1
+            return
         if step < self.last_step:
+            self.counts['odom.backwards'] += 1
             self._on_reset(step)
         if self.reference is None:
             if not self._said_waiting_for_path:
@@ -347,12 +374,19 @@ class ControllerNode(Node):
             self._take_over(step, stamp, t, state, reference)
         if state is None:
             command = self.controller.safe_command()
-            self._invalid(f'non-finite odometry at step {step}: sending the level hover failsafe',
-                          'non-finite')
+            kind = unusable_odometry(values)
+            self._invalid(f'{kind.replace("_", "-")} odometry at step {step}: sending the level hover failsafe',
+                          kind)
         else:
             command = self.controller.update(t, state, reference)
+            if not math.isfinite(command.thrust + sum(command.torque)):
+                # Finite but absurd odometry (1e300 m) can overflow the law: never send that.
+                command = self.controller.safe_command()
+                self._count('command', 'non_finite', f'the control law gave a non-finite command at step {step} '
+                            'for finite odometry: sending the level hover failsafe')
         self.last_command = command
         self._publish(step, stamp, command, reference, state)
+        self.counts['odom.answered'] += 1
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
         next_ns = stamp_ns + self.period_ns
@@ -373,17 +407,41 @@ class ControllerNode(Node):
     def _invalid(self, why: str, kind: str) -> None:
         """Count an unusable odometry message; log it at most every 2 s per kind of reason."""
         self.invalid_odom += 1
-        self._warn(kind, f'{why} ({self.invalid_odom} invalid odometry messages so far)')
+        self._count('odom', kind, f'{why} ({self.invalid_odom} invalid odometry messages so far)')
+
+    def _count(self, topic: str, kind: str, text: str) -> None:
+        self.counts[f'{topic}.{kind}'] += 1
+        self._warn(f'{topic}.{kind}', text)
+
+    def status_values(self) -> dict[str, int]:
+        """The counters ``~/status`` carries: ``odom.answered``, ``odom.resent_answers``,
+        ``odom.backwards`` (plant resets seen), ``odom.<kind>`` for rejected odometry (the
+        ``quad_util.cdr.REJECT_KINDS`` and those of ``unusable_odometry``), ``command.non_finite`` (the law
+        overflowed; the failsafe went out), ``path.accepted``, ``path.refused`` and
+        ``path.<kind>``; every one since start."""
+        return dict(self.counts)
+
+    def publish_status(self) -> None:
+        values = self.status_values()
+        rejected = sum(n for key, n in values.items()
+                       if key.split('.')[1] not in ('answered', 'resent_answers', 'backwards', 'accepted'))
+        msg = DiagnosticStatus(level=DiagnosticStatus.OK if not rejected else DiagnosticStatus.WARN,
+                               name=self.get_fully_qualified_name(),
+                               message=f'{self.kind}: {values.get("odom.answered", 0)} steps answered, '
+                                       f'{rejected} inputs rejected')
+        msg.values = [KeyValue(key=key, value=str(values[key])) for key in sorted(values)]
+        self.status_pub.publish(msg)
 
     @staticmethod
     def _state(values) -> QuadState | None:
         """Odometry's 13 numbers (``quad_util.cdr.read_odometry``) as a QuadState (velocity
-        rotated into world), or None if non-finite."""
-        if not math.isfinite(sum(values)):  # a NaN or inf anywhere propagates into the sum
+        rotated into world), or None if unusable (see ``unusable_odometry``)."""
+        # A NaN or inf anywhere, or numbers so large they overflow, propagate into the sum.
+        if not math.isfinite(sum(values)):
             return None
         px, py, pz, ox, oy, oz, ow, vx, vy, vz, wx, wy, wz = values
         norm = math.sqrt(ox * ox + oy * oy + oz * oz + ow * ow)
-        if norm < 1e-6:
+        if not 1e-6 <= norm < math.inf:
             return None
         q = (ox / norm, oy / norm, oz / norm, ow / norm)
         velocity_world = rotate(q, vx, vy, vz)
@@ -443,6 +501,18 @@ def _switch_ns(schedule, index: int) -> int | float:
     """ns of simulated time of schedule entry `index` (inf past the end): switches compare whole
     nanoseconds with the odometry stamp, so they land on the same step in every run."""
     return round(schedule[index][0] * 1e9) if index < len(schedule) else math.inf
+
+
+def unusable_odometry(values) -> str | None:
+    """Why the controller cannot use odometry's 13 numbers (pose, orientation [x, y, z, w],
+    body twist): 'non_finite' (a NaN or inf), 'overflowing' (finite, but their sum or the
+    orientation's norm overflows a double), 'no_orientation' (a norm below 1e-6); None if usable."""
+    if not all(math.isfinite(v) for v in values):
+        return 'non_finite'
+    norm_squared = sum(v * v for v in values[3:7])
+    if not math.isfinite(sum(values)) or not math.isfinite(norm_squared):
+        return 'overflowing'
+    return 'no_orientation' if math.sqrt(norm_squared) < 1e-6 else None
 
 
 def _odometry_fields(msg: Odometry) -> tuple:

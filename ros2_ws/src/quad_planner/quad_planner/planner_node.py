@@ -35,7 +35,7 @@ from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .optimizers import OPTIMIZERS
-from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan
+from .planning import DEFAULT_ALGORITHM, PlannerOptions, plan, warm_up
 from .maps import MAP_SPEC_HELP, resolve_map
 from .problem import ErrorCode, Obstacle, PlanningError, PlanningProblem, available_maps
 
@@ -116,8 +116,11 @@ class PlannerNode(Node):
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.shown = self.problem   # the map the obstacles topic shows (a request may override it)
         self.obstacles_pub.publish(obstacle_markers(self.problem, p.frame_id, self.get_clock().now().to_msg()))
+        # Compile the planner's kernels now (or load them from numba's cache), not in the first request.
+        compile_time = warm_up()
         self.get_logger().info(f"planner ready: map '{self.problem.name}' with {len(self.problem.obstacles)} "
-                               f"obstacles, default algorithm {p.default_algorithm}")
+                               f"obstacles, default algorithm {p.default_algorithm} "
+                               f"(kernels ready in {compile_time:.2f} s)")
 
     def _apply(self, changes) -> None:
         p = self.params['']

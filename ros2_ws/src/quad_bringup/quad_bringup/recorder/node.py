@@ -18,6 +18,19 @@ budget (in lockstep all topics of a step arrive together). What cannot be helped
 with KEEP_LAST depth d overwrites samples the recorder has not acknowledged once it is d behind,
 so a CPU-starved recorder can still lose data (bench/bench_recorder.py measures the margin).
 
+Bad payloads: every message is checked against its type's CDR layout before it is written
+(quad_util.cdr.CdrLayout, a few microseconds); bytes that are no message of the type (short,
+truncated, oversized, garbage) are counted per topic (status ``rejected``), logged at most every
+2 s per topic and kind, and not written, so the file only holds messages every reader can
+decode. A 0-byte payload never reaches any reader (Fast DDS drops it, see quad_util.qos); with
+these reliable subscriptions it also holds back that one publisher's later samples until its
+history forgets it -- the price of losing nothing from every other publisher.
+
+A file that cannot be written (a full disk, a lost mount): the recorder logs
+``cannot write <path>: <reason>``, cuts the file back to its last complete record (a chunk
+and its indexes), publishes state ``failed`` and exits with code 3; what it had written stays
+readable by a non-seeking MCAP reader.
+
 Topic selection, the QoS choice and the configuration are pure; the Recorder node (composition
 rather than a Node subclass) and main() import rclpy when they run, so this module imports
 without it.
@@ -38,6 +51,12 @@ from quad_bringup.recorder.bag import BagError, BagRecording
 from quad_bringup.recorder.mcap_writer import COMPRESSIONS, RecordingSummary, format_summary
 from quad_bringup.recorder.status import RecorderStatus, TopicStatus, absolute_topic
 from quad_util.config import READ_ONLY, check_settings, setting
+
+EXIT_WRITE_FAILED = 3
+
+
+class RecordingFailed(RuntimeError):
+    """The output file could not be written; the message names the path and the reason."""
 
 
 @dataclass(frozen=True)
@@ -161,11 +180,16 @@ class Recorder:
         self.recording = BagRecording(config.output, config.compression, config.chunk_size,
                                       config.overwrite)
         self._append = self.recording.recording.write   # the per-message path, one call shorter
+        from quad_util.node import ThrottledWarning
+        self._warn = ThrottledWarning(self.log)
         self._subscriptions: dict[str, object] = {}      # topic -> rclpy Subscription
         self._hot: list = []                             # the same subscriptions, for the executor
         self._channels: dict[str, int] = {}
         self._skipped: set[str] = set()                  # types we cannot import (warned once)
         self._matched: dict[str, int] = {}
+        self._layouts: dict[int, object] = {}            # channel id -> quad_util.cdr.CdrLayout
+        self._rejected: dict[str, int] = {}              # topic -> payloads refused
+        self.failure: str | None = None                  # why the file could not be written
         self._last_progress = (time.monotonic(), 0)
         self._status_pub = self.node.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
         self.status_topic = self._status_pub.topic_name
@@ -209,6 +233,7 @@ class Recorder:
                           f'{", ".join(sorted(self._subscriptions))}')
 
     def _subscribe(self, topic: str, type_name: str, infos) -> bool:
+        from quad_util.cdr import CdrLayout
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
         msg_class = _import_message(type_name)
@@ -227,8 +252,13 @@ class Recorder:
                         else DurabilityPolicy.VOLATILE))
         type_hash = next((str(i.topic_type_hash) for i in infos
                           if canonical_type_name(i.topic_type) == type_name), '')
-        channel_id = self.recording.add_channel(topic, type_name, offers, type_hash)
+        try:
+            channel_id = self.recording.add_channel(topic, type_name, offers, type_hash)
+        except OSError as exc:   # metadata.yaml is rewritten for every new topic
+            self._fail(exc)
         self._channels[topic] = channel_id
+        self._layouts[channel_id] = CdrLayout.of(msg_class)
+        self._rejected[topic] = 0
 
         def on_message(data, info, channel_id=channel_id):
             self._write(channel_id, data, info)
@@ -248,9 +278,35 @@ class Recorder:
 
     # message path ----------------------------------------------------------------------------
     def _write(self, channel_id: int, data: bytes, info: dict) -> None:
+        from quad_util.cdr import MalformedMessage
+
+        try:
+            self._layouts[channel_id].check(data)
+        except MalformedMessage as exc:
+            topic = self.recording.channel_topic(channel_id)
+            self._rejected[topic] += 1
+            self._warn(f'{topic}.{exc.kind}', f'not recording a payload on {topic} ({len(data)} B): {exc} '
+                       f'({self._rejected[topic]} rejected on this topic so far)')
+            return
         received = info.get('received_timestamp') or time.time_ns()
         sent = info.get('source_timestamp') or received
-        self._append(channel_id, data, received, sent)
+        try:
+            self._append(channel_id, data, received, sent)
+        except OSError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: OSError) -> None:
+        """Stop on a file that cannot be written: say so, keep what is readable, raise."""
+        # Name the file that failed: the bag's MCAP, or its metadata.yaml.
+        self.failure = f'cannot write {exc.filename or self.recording.path}: {exc.strerror or exc}'
+        self.recording.abandon()
+        self.log.error(f'{self.failure}; stopping. The {self.recording.durable_messages} messages of its '
+                       'complete chunks stay readable (the file has no summary section)')
+        try:
+            self.publish_status('failed')
+        except Exception:  # noqa: BLE001 - the status is a courtesy; the error is logged above
+            pass
+        raise RecordingFailed(self.failure)
 
     def _drain(self, subscription, channel_id: int) -> None:
         # The executor rebuilds its wait set for every message it hands out; taking what is
@@ -270,7 +326,10 @@ class Recorder:
         return self.recording.messages - before
 
     def _flush_old_chunk(self) -> None:
-        self.recording.flush_if_older(self.config.max_chunk_age)
+        try:
+            self.recording.flush_if_older(self.config.max_chunk_age)
+        except OSError as exc:
+            self._fail(exc)
         now = time.monotonic()
         last_time, last_count = self._last_progress
         if now - last_time >= self.config.progress_period and self.recording.messages != last_count:
@@ -284,15 +343,16 @@ class Recorder:
         return RecorderStatus(state, str(self.config.output), self.recording.messages, {
             topic: TopicStatus(self.recording.topics[topic].type_name,
                                self._subscriptions[topic].get_publisher_count(),
-                               self.recording.topics[topic].messages)
-            for topic in self._subscriptions})
+                               self.recording.topics[topic].messages, self._rejected[topic])
+            for topic in self._subscriptions}, sum(self._rejected.values()))
 
     def publish_status(self, state: str = 'recording') -> None:
         from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
         status = self.status(state)
-        msg = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.node.get_fully_qualified_name(),
-                               message=f'{state} {len(status.topics)} topics',
+        msg = DiagnosticStatus(level=DiagnosticStatus.ERROR if state == 'failed' else DiagnosticStatus.OK,
+                               name=self.node.get_fully_qualified_name(),
+                               message=self.failure if state == 'failed' else f'{state} {len(status.topics)} topics',
                                hardware_id=str(self.config.output))
         msg.values = [KeyValue(key=k, value=v) for k, v in status.to_key_values()]
         self._status_pub.publish(msg)
@@ -302,7 +362,10 @@ class Recorder:
         deadline = time.monotonic() + self.config.final_drain_timeout
         while time.monotonic() < deadline and self.drain_all():
             pass
-        summary = self.recording.close()
+        try:
+            summary = self.recording.close()
+        except OSError as exc:
+            self._fail(exc)
         try:
             self.publish_status('finished')
         except Exception:  # the context may already be shut down; the file is what matters
@@ -423,12 +486,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, BagError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
         code = 2
+    except RecordingFailed as exc:
+        print(f'recorder: {exc}', file=sys.stderr, flush=True)
+        code = EXIT_WRITE_FAILED
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if recorder is not None:
-            if summary is None and hasattr(recorder, 'recording'):
-                summary = recorder.recording.close('interrupted')
+            if summary is None and getattr(recorder, 'recording', None) is not None \
+                    and recorder.failure is None:
+                try:
+                    summary = recorder.recording.close('interrupted')
+                except OSError as exc:
+                    recorder.recording.abandon()
+                    print(f'recorder: cannot write {recorder.config.output}: {exc.strerror or exc}', file=sys.stderr)
+                    code = EXIT_WRITE_FAILED
             recorder.destroy()
         rclpy.try_shutdown()
         for s, handler in previous.items():

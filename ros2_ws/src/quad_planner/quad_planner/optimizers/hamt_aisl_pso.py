@@ -71,18 +71,31 @@ so a run makes exactly ``population_size * max_iterations`` evaluations, one
 batched ``objective.evaluate`` call per iteration, including the restarted
 particles (they are placed at the end of one iteration and evaluated in the
 next one).
+
+Implementation: the steps of an iteration are numba-compiled kernels working on the
+whole swarm (``_act``, ``_apply_topology_rules``, neighbourhood bests, ``_move``,
+``_after_evaluation``, the learners' updates, exemplars, memory banks, migration).
+Randomness comes only from the ``rng`` passed in: per iteration one batch of
+standard normals (the actor's exploration noise and the Lévy steps) and one of
+uniforms (everything else; a uniform ``u`` picks one of ``k`` items as
+``floor(u * k)``), handed out in a fixed order, plus one batch for the exemplars
+of stalled particles.  The same seed gives the same run; the draws are not the ones
+of the earlier numpy implementation, so a seed gives a different (equally
+distributed) run than it did there -- ``bench/bench_planner.py --equivalence``
+compares the two over many seeds.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np
+from numba import njit
 
+from ..reductions import segment_sum
 from .base import Objective, OptimizerResult
 from .swarm_common import (
-    initial_swarm,
-    swarm_result,
     N_TOPOLOGY_STATES,
     STRATEGIES,
     TOPOLOGIES,
@@ -90,21 +103,19 @@ from .swarm_common import (
     MemoryBanks,
     StrategyLearner,
     TopologyQLearner,
-    apply_bounds,
     check_name,
-    clamp_velocity,
     clpso_learning_probabilities,
     comprehensive_exemplars,
     evaluate_population,
-    informant_best,
-    levy_positions,
-    levy_steps,
-    objective_box,
-    quantum_positions,
     group_diversity,
+    initial_swarm,
+    objective_box,
+    swarm_result,
+    topology_state,
     topology_state_index,
-    velocity_update,
 )
+from .swarm_common import (_actor_critic_learn, _actor_mean, _group_diversity, _mantegna_sigma,
+                           _neighbourhood_bests, _q_select, _q_update)
 
 __all__ = ["Config", "minimize", "PARAMETER_NAMES"]
 
@@ -113,11 +124,9 @@ PARAMETER_NAMES: Tuple[str, ...] = ("w", "c1", "c2", "c3", "alpha", "beta")
 
 _STANDARD, _QUANTUM, _LEVY, _COMPREHENSIVE, _HYBRID = range(5)
 _RING, _FULL = TOPOLOGIES.index("ring"), TOPOLOGIES.index("full")
-# Which proposal each strategy code needs (indexed by code).
-_USES_FUSION = np.array([True, False, False, True, True])      # eq. 23 velocity
-_USES_EXEMPLAR = np.array([False, False, False, True, True])   # CLPSO exemplar instead of pbest
-_USES_QUANTUM = np.array([False, True, False, False, True])    # QPSO sample
-_VELOCITY_BASED = np.array([True, False, False, True, False])  # keeps the eq. 23 velocity
+#: Why a subswarm has its topology in an iteration (history["topology_reason"]).
+_REASONS = ("initial", "kept", "q_learning", "diversity", "stagnation")
+_REASON_DIVERSITY, _REASON_STAGNATION = _REASONS.index("diversity"), _REASONS.index("stagnation")
 
 
 @dataclass(frozen=True)
@@ -198,6 +207,10 @@ class Config:
                 raise ValueError(f"{name} must give {PARAMETER_NAMES} inside their ranges")
         if not 0.0 < self.velocity_clamp:
             raise ValueError("velocity_clamp must be > 0")
+        if not 0.0 < self.diversity_threshold:
+            raise ValueError("diversity_threshold must be > 0")
+        if not 0.0 < self.levy_exponent <= 2.0:
+            raise ValueError(f"levy_exponent must be in (0, 2], got {self.levy_exponent}")
         if not 0.0 <= self.restart_fraction <= 1.0:
             raise ValueError("restart_fraction must be in [0, 1]")
         if not 0.0 <= self.primary_strategy_fraction <= 1.0:
@@ -308,17 +321,20 @@ def minimize(objective: Objective, config: Config | None = None,
     diversity = group_diversity(X, lower, upper, offsets)
     restart_pending = np.zeros(n, dtype=bool)
 
-    def rl_state(t_now):
-        return np.column_stack([
-            np.full(n_sub, t_now),
-            np.minimum(diversity / theta, 2.0) / 2.0,
-            sub_success,
-            np.minimum(sub_stall / cfg.restart_stagnation, 1.0),
-        ])
+    # Work arrays of the iterations, filled in place by the compiled steps.
+    improved = np.zeros(n, dtype=bool)
+    reward = np.zeros(n_sub)
+    raw = np.empty((n_sub, len(PARAMETER_NAMES)))
+    params = np.empty((n_sub, len(PARAMETER_NAMES)))
+    no_noise = np.zeros((n_sub, len(PARAMETER_NAMES)))
+    chosen = np.empty(n_sub, dtype=np.int64)
+    nb = np.empty(n, dtype=np.int64)
+    td = np.empty(n_sub)
+    ends = offsets + sizes
 
     # --- history ---------------------------------------------------------
-    hist_topology = np.empty((max_it, n_sub), dtype="<U7")
-    hist_reason = np.empty((max_it, n_sub), dtype="<U10")
+    hist_topology = np.empty((max_it, n_sub), dtype=np.int64)  # codes, named when the run ends
+    hist_reason = np.empty((max_it, n_sub), dtype=np.int64)
     hist_div = np.zeros((max_it, n_sub))
     hist_params = np.full((max_it, n_sub, len(PARAMETER_NAMES)), np.nan)
     hist_reward = np.full((max_it, n_sub), np.nan)
@@ -330,8 +346,8 @@ def minimize(objective: Objective, config: Config | None = None,
     migrations, restarts = [], []
     n_migrated = n_restarted = 0
 
-    hist_topology[0] = [TOPOLOGIES[k] for k in topo]
-    hist_reason[0] = "initial"
+    hist_topology[0] = topo
+    hist_reason[0] = _REASONS.index("initial")
     hist_div[0] = diversity
     hist_counts[0] = np.bincount(strategy, minlength=len(STRATEGIES))
     hist_probs[0] = learner.probabilities
@@ -339,89 +355,69 @@ def minimize(objective: Objective, config: Config | None = None,
     convergence[0] = gbest_c
 
     denom = max(max_it - 1, 1)
-    state = rl_state(0.0)
+    n_informants = max(1, int(cfg.dynamic_informants))
+    levy_sigma = _mantegna_sigma(float(cfg.levy_exponent))
+    state = np.empty((n_sub, 4))
+    _rl_state(0.0, diversity, sub_success, sub_stall, theta, cfg.restart_stagnation, state)
     q_state = topology_state_index(np.zeros(n_sub), diversity, sub_stall, theta)
 
     for k in range(1, max_it):
         t = k / denom
 
-        # F_RL (eq. 24): one parameter set per subswarm.
-        if cfg.adapt_parameters:
-            raw, params = actor.act(state, rng)
+        # All of the iteration's randomness up to the strategy re-draw, in two calls (see
+        # _Draws): standard normals for the actor's exploration and the Lévy kicks, uniforms
+        # for everything else, handed out in the order the steps below use them.
+        counts = np.bincount(strategy, minlength=len(STRATEGIES))
+        m = counts[_STANDARD] + counts[_COMPREHENSIVE] + counts[_HYBRID]  # fusion (eq. 23) moves
+        mq = counts[_QUANTUM] + counts[_HYBRID]
+        ml = counts[_LEVY]
+        q_active = k > 1 and cfg.learn_topology
+        draws = _Draws(rng, normals=n_sub * len(PARAMETER_NAMES) * cfg.adapt_parameters + 2 * (m + ml) * dim,
+                       uniforms=n_sub * qlearner.draws_per_state * q_active + n * n_informants + 3 * m
+                       + (4 * m + 4 * mq + ml) * dim + 2 * n)
+
+        # F_RL (eq. 24): one parameter set per subswarm (the prior mean when not adapting).
+        _act(actor.W, state, draws.normals(n_sub, len(PARAMETER_NAMES)) if cfg.adapt_parameters else no_noise,
+             actor.sigma, actor.low, actor.high, raw, params)
+
+        # Topology (Alg. 1 lines 18-19, eq. 25): the diversity rule, then the stagnation
+        # rule, else the Q-learner's choice (iteration 1 keeps the initial topologies).
+        if q_active:
+            _q_select(qlearner.Q, q_state, draws.uniforms(n_sub * qlearner.draws_per_state), qlearner.epsilon,
+                      chosen)
+            base_reason = _REASONS.index("q_learning")
         else:
-            raw = actor.mean_action(state)
-            params = actor.to_parameters(raw)
-        P = params[group]
-        w, c1, c2, c3, alpha, beta = (P[:, j:j + 1] for j in range(len(PARAMETER_NAMES)))
+            chosen[:] = topo
+            base_reason = _REASONS.index("initial" if k == 1 else "kept")
+        _apply_topology_rules(chosen, diversity, theta, sub_stall, cfg.subswarm_stagnation, base_reason, topo,
+                              hist_reason[k])
 
-        # Topology (Alg. 1 lines 18-19, eq. 25).
-        if k == 1 or not cfg.learn_topology:
-            chosen = topo.copy()
-            base_reason = "initial" if k == 1 else "kept"
-        else:
-            chosen = qlearner.select(q_state, rng)
-            base_reason = "q_learning"
-        stagnant = sub_stall >= cfg.subswarm_stagnation
-        topo = np.where(diversity > theta, _RING, np.where(stagnant, _FULL, chosen))
-        reason = np.where(diversity > theta, "diversity", np.where(stagnant, "stagnation", base_reason))
+        # Attractors: the best informant of every particle under its subswarm's topology.
+        _neighbourhood_bests(topo, pbest_c, offsets, ends, draws.uniforms(n, n_informants), nb)
 
-        # Attractors.
-        nb = np.empty(n, dtype=int)
-        for s, idx in enumerate(slices):
-            nb[idx] = informant_best(TOPOLOGIES[topo[s]], pbest_c[idx], rng, cfg.dynamic_informants) + offsets[s]
-        nbest = pbest_x[nb]
-
-        # Each proposal is computed only for the particles whose strategy uses it.
-        X_new, V_new = X.copy(), V.copy()
-        rows = np.flatnonzero(_USES_FUSION[strategy])
-        if rows.size:
-            m = rows.size
-            exemplar_x = pbest_x[exemplar[rows], np.arange(dim)]
-            personal = np.where(_USES_EXEMPLAR[strategy[rows]][:, None], exemplar_x, pbest_x[rows])
-            use_diverse = rng.random(m) < cfg.diverse_memory_probability
-            mem = np.where(use_diverse[:, None], memory.sample_diverse(m, rng), memory.sample_elite(m, rng))
-            g_quantum = memory.elite_x.mean(axis=0)
-            Xr = X[rows]
-            Vr = velocity_update(Xr, V[rows], w[rows],
-                                 [(c1[rows], personal), (c2[rows], nbest[rows]), (c3[rows], g_quantum),
-                                  (alpha[rows], mem)], rng,
-                                 perturbation=beta[rows] * levy_steps(rng, (m, dim), cfg.levy_exponent) * span)
-            Vr = clamp_velocity(Vr, vmax)
-            X_new[rows], V_new[rows] = Xr + Vr, Vr
-        rows = np.flatnonzero(_USES_QUANTUM[strategy])
-        if rows.size:
-            mbest = (np.add.reduceat(pbest_x, offsets, axis=0) / sizes[:, None])[group[rows]]
-            contraction = cfg.quantum_contraction[0] + (cfg.quantum_contraction[1] - cfg.quantum_contraction[0]) * t
-            Xq = quantum_positions(X[rows], pbest_x[rows], nbest[rows], mbest, contraction, rng)
-            # HYBRID takes each coordinate from its fusion or its quantum proposal.
-            keep_fusion = (strategy[rows] == _HYBRID)[:, None] & (rng.random(Xq.shape) < 0.5)
-            X_new[rows] = np.where(keep_fusion, X_new[rows], Xq)
-        rows = np.flatnonzero(strategy == _LEVY)
-        if rows.size:
-            X_new[rows] = levy_positions(X[rows], nbest[rows], cfg.levy_flight_scale * (1.0 - 0.9 * t), span,
-                                         rng, cfg.levy_exponent)
-        # Position-based moves get the clamped displacement as their velocity.
-        rows = np.flatnonzero(~_VELOCITY_BASED[strategy])
-        if rows.size:
-            V_new[rows] = clamp_velocity(X_new[rows] - X[rows], vmax)
-            X_new[rows] = X[rows] + V_new[rows]
-        # Restarted particles were placed at the end of the last iteration.
-        X_new[restart_pending] = X[restart_pending]
-        V_new[restart_pending] = V[restart_pending]
-        X, V = apply_bounds(X_new, V_new, lower, upper)
+        # Each proposal is drawn only for the particles whose strategy uses it; one compiled
+        # call (_move) turns the draws into the moves.  Mantegna's Lévy steps u / |v|^(1/beta)
+        # of the fusion rows' G_i and the LEVY rows' kicks: the power in numpy (vectorised).
+        kick_u = draws.normals(m + ml, dim)
+        kick_v = np.maximum(np.abs(draws.normals(m + ml, dim)), 1e-12) ** (1.0 / cfg.levy_exponent)
+        contraction = cfg.quantum_contraction[0] + (cfg.quantum_contraction[1] - cfg.quantum_contraction[0]) * t
+        X, V = _move(X, V, pbest_x, exemplar, strategy, nb, params, group, restart_pending,
+                     offsets, sizes, memory.elite_x, memory.diverse_x, span, vmax, lower, upper,
+                     draws.uniforms(3, m), draws.uniforms(4, m, dim), cfg.diverse_memory_probability,
+                     draws.uniforms(4, mq, dim), contraction, draws.uniforms(ml, dim),
+                     cfg.levy_flight_scale * (1.0 - 0.9 * t), levy_sigma * kick_u, kick_v)
 
         cost = evaluate_population(objective, X)
         nfev += n
 
-        improved = cost < pbest_c
-        improved[restart_pending] = False
-        replace = improved | restart_pending
-        pbest_x[replace] = X[replace]
-        pbest_c[replace] = cost[replace]
-        particle_stall = np.where(improved, 0, particle_stall + 1)
-        particle_stall[restart_pending] = 0
-        restart_pending[:] = False
-
+        # Personal, subswarm and global bests, stagnation counters, success rates,
+        # diversity, rewards and the next states of both learners, in one compiled call.
+        t_next = min((k + 1) / denom, 1.0)
+        next_state = np.empty((n_sub, 4))
+        next_q_state = np.empty(n_sub, dtype=np.int64)
+        _after_evaluation(X, cost, pbest_x, pbest_c, particle_stall, restart_pending, sub_best, sub_stall,
+                          sub_success, offsets, sizes, lower, span, theta, cfg.restart_stagnation, t_next, improved,
+                          diversity, reward, next_state, next_q_state)
         best_i = int(np.argmin(pbest_c))
         new_global = None
         if pbest_c[best_i] < gbest_c:
@@ -431,57 +427,33 @@ def minimize(objective: Objective, config: Config | None = None,
             global_stall = 0
         else:
             global_stall += 1
-
-        new_sub_best = np.minimum.reduceat(pbest_c, offsets)
-        sub_improved = new_sub_best < sub_best
-        sub_stall = np.where(sub_improved, 0, sub_stall + 1)
-        sub_best = np.minimum(sub_best, new_sub_best)
-        sub_success = np.add.reduceat(improved.astype(float), offsets) / sizes
-        diversity = group_diversity(X, lower, upper, offsets)
-        reward = sub_success + sub_improved.astype(float)
-
-        t_next = min((k + 1) / denom, 1.0)
-        next_state = rl_state(t_next)
         if cfg.adapt_parameters:
-            td = actor.learn(state, raw, reward, next_state, terminal=(k == max_it - 1))
+            _actor_critic_learn(actor.W, actor.theta, state, raw, reward, next_state, k == max_it - 1, actor.sigma,
+                                actor.discount, actor.critic_lr, actor.actor_lr, td)
             hist_td[k] = float(np.mean(td))
-        next_q_state = topology_state_index(np.full(n_sub, t_next), diversity, sub_stall, theta)
         if cfg.learn_topology:
-            qlearner.update(q_state, topo, reward, next_q_state)
+            _q_update(qlearner.Q, q_state, topo, reward, next_q_state, qlearner.learning_rate, qlearner.discount)
         state, q_state = next_state, next_q_state
 
         # Strategy credit assignment (AISL).
-        hist_counts[k] = np.bincount(strategy, minlength=len(STRATEGIES))
+        hist_counts[k] = counts
         learner.record(strategy, improved)
-        strategy = learner.reselect(strategy, improved, rng, cfg.strategy_reselect_probability,
-                                    eligible=~is_primary)
-        refresh = particle_stall >= cfg.exemplar_refresh
-        if refresh.any():
-            for idx in slices:
-                rows = idx[refresh[idx]]
-                if rows.size:
-                    exemplar[rows] = comprehensive_exemplars(pbest_c[idx], learn_prob[idx], dim, rng,
-                                                             rows=rows - idx[0]) + idx[0]
+        strategy = learner.reselect_from_uniforms(strategy, improved, draws.uniforms(2 * n),
+                                                  cfg.strategy_reselect_probability, eligible=~is_primary)
+        draws.check_used()
+        # CLPSO exemplars of the particles that stalled, all subswarms in one draw.
+        refresh = np.flatnonzero(particle_stall >= cfg.exemplar_refresh)
+        if refresh.size:
+            _refresh_exemplars(pbest_c, learn_prob, offsets, sizes, group[refresh], refresh,
+                               rng.random((refresh.size, 3 * dim + 1)), exemplar)
             particle_stall[refresh] = 0
 
         memory.update(X, cost, improved_global=new_global)
 
         # Elite migration around the ring of subswarms (Alg. 1 line 33).
         if k % cfg.migration_interval == 0 and n_sub > 1:
-            donors = [idx[np.argmin(pbest_c[idx])] for idx in slices]
-            moved = 0
-            for s, idx in enumerate(slices):
-                d = donors[s]
-                target = slices[(s + 1) % n_sub]
-                worst = target[np.argmax(pbest_c[target])]
-                if pbest_c[d] < pbest_c[worst]:
-                    X[worst] = pbest_x[d]
-                    pbest_x[worst] = pbest_x[d]
-                    pbest_c[worst] = pbest_c[d]
-                    V[worst] = 0.0
-                    moved += 1
             migrations.append(k)
-            n_migrated += moved
+            n_migrated += _migrate(X, V, pbest_x, pbest_c, offsets, sizes)
             sub_best = np.minimum(sub_best, np.minimum.reduceat(pbest_c, offsets))
 
         # Restart of the worst particles from the elite memory (lines 35-36).
@@ -498,8 +470,7 @@ def minimize(objective: Objective, config: Config | None = None,
                 n_restarted += n_restart
             global_stall = 0
 
-        hist_topology[k] = [TOPOLOGIES[j] for j in topo]
-        hist_reason[k] = reason
+        hist_topology[k] = topo
         hist_div[k] = diversity
         hist_params[k] = params
         hist_reward[k] = reward
@@ -508,8 +479,8 @@ def minimize(objective: Objective, config: Config | None = None,
         convergence[k] = gbest_c
 
     history = {
-        "topology": hist_topology,
-        "topology_reason": hist_reason,
+        "topology": np.asarray(TOPOLOGIES, dtype="<U7")[hist_topology],
+        "topology_reason": np.asarray(_REASONS, dtype="<U10")[hist_reason],
         "topology_names": TOPOLOGIES,
         "diversity": hist_div,
         "parameters": hist_params,
@@ -528,3 +499,262 @@ def minimize(objective: Objective, config: Config | None = None,
         "elite_cost": memory.elite_cost.copy(),
     }
     return swarm_result(gbest_x, gbest_c, convergence, nfev, max_it, history)
+
+
+# --------------------------------------------------------------------------
+# One iteration's moves and bookkeeping.  The draws stay in numpy, in the order
+# the moves use them; the arithmetic combining them is compiled and repeats the
+# numpy expressions of eq. 23, QPSO and the Lévy move operation by operation.
+# --------------------------------------------------------------------------
+class _Draws:
+    """One iteration's random numbers: ``normals`` standard normal and ``uniforms`` U[0, 1)
+    draws made in one call each, handed out in order by :meth:`normals` and
+    :meth:`uniforms` (views of the requested shape)."""
+
+    def __init__(self, rng: np.random.Generator, normals: int, uniforms: int):
+        self._normals = rng.standard_normal(int(normals))
+        self._uniforms = rng.random(int(uniforms))
+        self._next_normal = self._next_uniform = 0
+
+    @staticmethod
+    def _take(pool, start, shape):
+        count = math.prod(shape)
+        if start + count > pool.size:
+            raise RuntimeError("HAMT-AISL-PSO drew fewer random numbers than its steps use")
+        return pool[start:start + count].reshape(shape), start + count
+
+    def normals(self, *shape):
+        out, self._next_normal = self._take(self._normals, self._next_normal, shape)
+        return out
+
+    def uniforms(self, *shape):
+        out, self._next_uniform = self._take(self._uniforms, self._next_uniform, shape)
+        return out
+
+    def check_used(self):
+        if self._next_normal != self._normals.size or self._next_uniform != self._uniforms.size:
+            raise RuntimeError("HAMT-AISL-PSO drew more random numbers than its steps use")
+
+
+@njit(cache=True)
+def _refresh_exemplars(pbest_cost, learn_prob, offsets, sizes, groups, rows, draws, exemplar):
+    """New CLPSO exemplars (see :func:`.swarm_common.comprehensive_exemplars`) for the particles
+    ``rows`` of subswarms ``groups``; per particle ``draws`` holds 3 dim + 1 uniforms: the two
+    tournament entrants of every dimension, the learn draws, and the forced dimension."""
+    dim = exemplar.shape[1]
+    for r in range(rows.shape[0]):
+        lo, n = offsets[groups[r]], sizes[groups[r]]
+        own = rows[r] - lo
+        if n < 3:
+            exemplar[rows[r]] = rows[r]
+            continue
+        learns_somewhere = False
+        for d in range(dim):
+            learns_somewhere |= draws[r, 2 * dim + d] < learn_prob[rows[r]]
+        forced = int(draws[r, 3 * dim] * dim)
+        for d in range(dim):
+            # An entrant uniform among the n - 1 other particles of the subswarm.
+            x = int(draws[r, d] * (n - 1))
+            y = int(draws[r, dim + d] * (n - 1))
+            x += x >= own
+            y += y >= own
+            winner = x if pbest_cost[lo + x] <= pbest_cost[lo + y] else y
+            learn = draws[r, 2 * dim + d] < learn_prob[rows[r]] or (not learns_somewhere and d == forced)
+            exemplar[rows[r], d] = lo + (winner if learn else own)
+
+
+@njit(cache=True)
+def _clip(x, lo, hi):
+    """np.clip of a number (NaN passes through)."""
+    if x != x:
+        return x
+    x = x if x > lo else lo
+    return x if x < hi else hi
+
+
+@njit(cache=True)
+def _act(W, states, normals, sigma, low, high, raw, params):
+    """F_RL's action per subswarm: raw = actor mean + sigma * normals (unit cube), and the
+    parameters low + (high - low) * clip(raw, 0, 1)."""
+    _actor_mean(W, states, raw)
+    for g in range(raw.shape[0]):
+        for j in range(raw.shape[1]):
+            raw[g, j] += sigma * normals[g, j]
+            params[g, j] = low[j] + (high[j] - low[j]) * min(max(raw[g, j], 0.0), 1.0)
+
+
+@njit(cache=True)
+def _apply_topology_rules(chosen, diversity, theta, sub_stall, stagnation, base_reason, topo, reason):
+    """Alg. 1 lines 18-19: RING above the diversity threshold, else FULL after ``stagnation``
+    stalled iterations, else ``chosen``; ``reason`` gets the _REASONS code of each."""
+    for g in range(topo.shape[0]):
+        if diversity[g] > theta:
+            topo[g], reason[g] = _RING, _REASON_DIVERSITY
+        elif sub_stall[g] >= stagnation:
+            topo[g], reason[g] = _FULL, _REASON_STAGNATION
+        else:
+            topo[g], reason[g] = chosen[g], base_reason
+
+
+@njit(cache=True)
+def _move(X, V, pbest_x, exemplar, strategy, nb, params, group, restart_pending, offsets, sizes, elite_x, diverse_x,
+          span, vmax, lower, upper,
+          fusion_picks, fusion_draws, diverse_probability,
+          quantum_draws, contraction,
+          levy_pull, levy_scale, kick_u, kick_v):
+    """New positions and velocities ``(X, V)`` of one HAMT-AISL-PSO iteration (Alg. 1 lines 21-30).
+
+    ``params[group[i]]`` = (w, c1, c2, c3, alpha, beta) of particle i's subswarm; ``nb[i]``
+    its neighbourhood best.  The fusion rows (STANDARD, COMPREHENSIVE, HYBRID particles, in
+    index order, as every per-row draw below) take the eq. 23 velocity (``fusion_picks``:
+    per particle the draws choosing the diverse or the elite bank and the entry in each;
+    ``fusion_draws``: r1..r4); the quantum rows (QUANTUM, HYBRID) the QPSO sample (draws
+    phi, u, the sign and HYBRID's choice of the fusion or the quantum coordinate); the LEVY
+    rows the Lévy move (the pull toward nbest, then the kick).  ``kick_u / kick_v`` are the
+    Lévy steps (Mantegna's sigma * z_u / |z_v|^(1/beta), clipped to +-20 here) of the
+    fusion rows' G_i, then of the LEVY rows.  Position-based moves get the clamped
+    displacement as velocity; restarted particles stay where the restart put them; then
+    the box is applied (walls zero the velocity).
+    """
+    n, dim = X.shape
+    X_new, V_new = X.copy(), V.copy()
+    g_quantum = np.zeros(dim)  # the quantum learning centre: mean of the elite bank
+    for e in range(elite_x.shape[0]):
+        for d in range(dim):
+            g_quantum[d] += elite_x[e, d]
+    g_quantum /= max(elite_x.shape[0], 1)
+    fusion = np.flatnonzero((strategy == _STANDARD) | (strategy == _COMPREHENSIVE) | (strategy == _HYBRID))
+    quantum = np.flatnonzero((strategy == _QUANTUM) | (strategy == _HYBRID))
+    levy = np.flatnonzero(strategy == _LEVY)
+    for r in range(fusion.shape[0]):
+        i = fusion[r]
+        learns_from_exemplar = strategy[i] == _COMPREHENSIVE or strategy[i] == _HYBRID
+        P = params[group[i]]
+        w, c1, c2, c3, alpha, beta = P[0], P[1], P[2], P[3], P[4], P[5]
+        if fusion_picks[0, r] < diverse_probability:
+            bank, entry = diverse_x, int(fusion_picks[1, r] * diverse_x.shape[0])
+        else:
+            bank, entry = elite_x, int(fusion_picks[2, r] * elite_x.shape[0])
+        for d in range(dim):
+            x = X[i, d]
+            personal = pbest_x[exemplar[i, d], d] if learns_from_exemplar else pbest_x[i, d]
+            kick = min(max(kick_u[r, d] / kick_v[r, d], -20.0), 20.0)
+            v = w * V[i, d]
+            v = v + c1 * fusion_draws[0, r, d] * (personal - x)
+            v = v + c2 * fusion_draws[1, r, d] * (pbest_x[nb[i], d] - x)
+            v = v + c3 * fusion_draws[2, r, d] * (g_quantum[d] - x)
+            v = v + alpha * fusion_draws[3, r, d] * (bank[entry, d] - x)
+            v = v + beta * kick * span[d]
+            v = _clip(v, -vmax[d], vmax[d])
+            X_new[i, d] = x + v
+            V_new[i, d] = v
+    if quantum.shape[0]:
+        # mbest: the mean pbest of each subswarm.
+        mbest = np.empty((offsets.shape[0], dim))
+        column = np.empty(n)
+        for g in range(offsets.shape[0]):
+            for d in range(dim):
+                for i in range(offsets[g], offsets[g] + sizes[g]):
+                    column[i - offsets[g]] = pbest_x[i, d]
+                mbest[g, d] = segment_sum(column, 0, sizes[g]) / sizes[g]
+    for r in range(quantum.shape[0]):
+        i = quantum[r]
+        g = group[i]
+        for d in range(dim):
+            x = X[i, d]
+            phi = quantum_draws[0, r, d]
+            p = phi * pbest_x[i, d] + (1.0 - phi) * pbest_x[nb[i], d]
+            sign = -1.0 if quantum_draws[2, r, d] < 0.5 else 1.0
+            spread = math.log(1.0 / max(quantum_draws[1, r, d], 1e-300))
+            sample = p + sign * contraction * abs(mbest[g, d] - x) * spread
+            if not (strategy[i] == _HYBRID and quantum_draws[3, r, d] < 0.5):
+                X_new[i, d] = sample
+    for r in range(levy.shape[0]):
+        i = levy[r]
+        for d in range(dim):
+            x = X[i, d]
+            kick = min(max(kick_u[fusion.shape[0] + r, d] / kick_v[fusion.shape[0] + r, d], -20.0), 20.0)
+            X_new[i, d] = x + levy_pull[r, d] * (pbest_x[nb[i], d] - x) + levy_scale * kick * span[d]
+    for i in range(n):
+        position_based = strategy[i] == _QUANTUM or strategy[i] == _LEVY or strategy[i] == _HYBRID
+        for d in range(dim):
+            if restart_pending[i]:
+                X_new[i, d], V_new[i, d] = X[i, d], V[i, d]
+            elif position_based:
+                V_new[i, d] = _clip(X_new[i, d] - X[i, d], -vmax[d], vmax[d])
+                X_new[i, d] = X[i, d] + V_new[i, d]
+            # apply_bounds: clip to the box, zero the velocity components that hit a wall
+            bounded = _clip(X_new[i, d], lower[d], upper[d])
+            if bounded != X_new[i, d]:
+                V_new[i, d] = 0.0
+            X_new[i, d] = bounded
+    return X_new, V_new
+
+
+@njit(cache=True)
+def _rl_state(t, diversity, sub_success, sub_stall, theta, restart_stagnation, out):
+    """F_RL's state per subswarm (eq. 24): [t, min(div / theta, 2) / 2, success, min(stall / R, 1)]."""
+    for g in range(out.shape[0]):
+        out[g, 0] = t
+        out[g, 1] = min(diversity[g] / theta, 2.0) / 2.0
+        out[g, 2] = sub_success[g]
+        out[g, 3] = min(sub_stall[g] / restart_stagnation, 1.0)
+
+
+@njit(cache=True)
+def _after_evaluation(X, cost, pbest_x, pbest_c, particle_stall, restart_pending, sub_best, sub_stall, sub_success,
+                      offsets, sizes, lower, span, theta, restart_stagnation, t_next, improved, diversity, reward,
+                      next_state, next_q_state):
+    """Bookkeeping after an evaluation, in place.
+
+    Personal bests (a restarted particle takes its new position whatever its cost and
+    does not count as improved), stagnation counters, subswarm bests, the share of
+    each subswarm that improved, diversity, the learners' reward (success + 1 if the
+    subswarm best improved) and their next states at ``t_next``.
+    """
+    n, dim = X.shape
+    for i in range(n):
+        improved[i] = cost[i] < pbest_c[i] and not restart_pending[i]
+        if improved[i] or restart_pending[i]:
+            for d in range(dim):
+                pbest_x[i, d] = X[i, d]
+            pbest_c[i] = cost[i]
+        particle_stall[i] = 0 if improved[i] or restart_pending[i] else particle_stall[i] + 1
+        restart_pending[i] = False
+    _group_diversity(X, lower, span, offsets, diversity)
+    for g in range(offsets.shape[0]):
+        lo, hi = offsets[g], offsets[g] + sizes[g]
+        best = pbest_c[lo:hi].min()
+        successes = 0
+        for i in range(lo, hi):
+            successes += improved[i]
+        sub_improved = best < sub_best[g]
+        sub_stall[g] = 0 if sub_improved else sub_stall[g] + 1
+        sub_best[g] = min(sub_best[g], best)
+        sub_success[g] = float(successes) / sizes[g]
+        reward[g] = sub_success[g] + (1.0 if sub_improved else 0.0)
+        next_q_state[g] = topology_state(t_next, diversity[g], sub_stall[g], theta)
+    _rl_state(t_next, diversity, sub_success, sub_stall, theta, restart_stagnation, next_state)
+
+
+@njit(cache=True)
+def _migrate(X, V, pbest_x, pbest_c, offsets, sizes):
+    """Alg. 1 line 33: the best particle of subswarm s replaces the worst of subswarm s + 1
+    (a ring) when it is better; the donors are the bests before any replacement.  Returns
+    how many particles moved."""
+    n_sub = offsets.shape[0]
+    donors = np.empty(n_sub, dtype=np.int64)
+    for s in range(n_sub):
+        donors[s] = offsets[s] + np.argmin(pbest_c[offsets[s]:offsets[s] + sizes[s]])
+    moved = 0
+    for s in range(n_sub):
+        d = donors[s]
+        t = (s + 1) % n_sub
+        worst = offsets[t] + np.argmax(pbest_c[offsets[t]:offsets[t] + sizes[t]])
+        if pbest_c[d] < pbest_c[worst]:
+            X[worst] = pbest_x[d]
+            pbest_x[worst] = pbest_x[d]
+            pbest_c[worst] = pbest_c[d]
+            V[worst] = 0.0
+            moved += 1
+    return moved
