@@ -13,6 +13,12 @@ the campaign's summary.md, gathered into one claim table.
 
     python bench/tracking_claims.py runs/campaign-tracking_robustness --where spiral.duration=40.0,25.0
     python bench/tracking_claims.py runs/campaign-paper_table4 --metrics mae_x,mae_y,mae_z,pulse_mae_x
+    python bench/tracking_claims.py runs/campaign-tracking_robustness --compact --others PID,LQR \
+        --where spiral.duration=40.0,25.0
+
+``--compact`` prints one table per metric instead: a row per factor level, a column per other
+controller, each cell ``difference (other - baseline) [95 % CI] (Welch p / Mann-Whitney p)``
+with a verdict mark: ``+`` baseline lower, ``-`` baseline higher, ``=`` no difference shown.
 """
 from __future__ import annotations
 
@@ -86,6 +92,11 @@ def main(argv=None) -> int:
                         help="comma-separated factors to split by (default: every factor of the campaign but "
                              "controller)")
     parser.add_argument("--where", nargs="*", default=[], help="filters column=value[,value...]")
+    parser.add_argument("--others", default=None,
+                        help="comma-separated controllers to compare with the baseline (default: all)")
+    parser.add_argument("--compact", action="store_true", help="one table per metric, levels x controllers")
+    parser.add_argument("--scale", type=float, default=1.0,
+                        help="multiply every value by this in the output (e.g. 1000: m -> mm)")
     args = parser.parse_args(argv)
     path = args.folder / "results.parquet"
     if not path.is_file():
@@ -114,9 +125,17 @@ def main(argv=None) -> int:
     if args.baseline not in controllers:
         parser.error(f"--baseline {args.baseline!r} not among the controllers {controllers}")
     others = [c for c in controllers if c != args.baseline]
+    if args.others:
+        wanted = [c.strip() for c in args.others.split(",")]
+        unknown = [c for c in wanted if c not in others]
+        if unknown:
+            parser.error(f"--others {unknown} not among the controllers {others}")
+        others = wanted
+    k = args.scale
     comparisons = 0
     lines = []
     tally = {}
+    compact = {}   # metric -> [(factor, level, {other: cell})]
     for factor in factors:
         levels = sorted({r[factor] for r in rows}, key=lambda v: (str(type(v)), v))
         lines += [f"## By {factor}", "",
@@ -126,11 +145,13 @@ def main(argv=None) -> int:
         for level in levels:
             sub = [r for r in rows if r[factor] == level]
             for metric in metrics:
-                base = np.array([float(r[metric]) for r in sub if r["controller"] == args.baseline
-                                 and math.isfinite(float(r[metric]))])
-                for other in others:
-                    vals = np.array([float(r[metric]) for r in sub if r["controller"] == other
+                base = k * np.array([float(r[metric]) for r in sub if r["controller"] == args.baseline
                                      and math.isfinite(float(r[metric]))])
+                cells = {}
+                compact.setdefault(metric, []).append((factor, level, cells))
+                for other in others:
+                    vals = k * np.array([float(r[metric]) for r in sub if r["controller"] == other
+                                         and math.isfinite(float(r[metric]))])
                     if base.size < 2 or vals.size < 2:
                         continue
                     comparisons += 1
@@ -143,11 +164,29 @@ def main(argv=None) -> int:
                     else:
                         verdict = "no difference shown"
                     tally.setdefault((metric, other), []).append(verdict)
+                    mark = {"no difference shown": "="}.get(verdict, "+" if "lower" in verdict else "-")
+                    cells[other] = (f"{mark} {fmt(os_['mean'] - bs['mean'], 3)} [{fmt(low, 3)}, {fmt(high, 3)}] "
+                                    f"({fmt(p_w, 2)} / {fmt(p_u, 2)}); {fmt(bs['mean'], 3)} vs {fmt(os_['mean'], 3)}")
                     lines.append(f"| {level} | {metric} | {other} | {fmt(bs['mean'])} ± {fmt(bs['std'], 2)} | "
                                  f"{fmt(os_['mean'])} ± {fmt(os_['std'], 2)} | {fmt(os_['mean'] - bs['mean'], 3)} "
                                  f"[{fmt(low, 3)}, {fmt(high, 3)}] | {fmt(p_w, 3)} | {fmt(p_u, 3)} | "
                                  f"{bs['n']}/{os_['n']} | {verdict} |")
         lines.append("")
+    if args.compact:
+        print(f"# {args.folder.name}: {args.baseline} against {', '.join(others)}"
+              + (f", rows where {args.where}" if args.where else "") + f"; values x{k:g}")
+        print(f"\ncell: other - {args.baseline} [95 % Welch CI] (Welch p / Mann-Whitney p); {args.baseline} mean "
+              f"vs other mean. + {args.baseline} lower, - higher (both p < {ALPHA}), = no difference shown. "
+              f"{comparisons} comparisons, uncorrected.\n")
+        for metric, entries in compact.items():
+            print(f"**{metric}**\n")
+            print("| factor = level | n | " + " | ".join(others) + " |")
+            print("|---|---|" + "---|" * len(others))
+            for factor, level, cells in entries:
+                n = sum(1 for r in rows if r[factor] == level and r["controller"] == args.baseline)
+                print(f"| {factor} = {level} | {n} | " + " | ".join(cells.get(o, "–") for o in others) + " |")
+            print()
+        return 0
     print(f"# {args.folder.name}: {args.baseline} against {', '.join(others)}"
           + (f", rows where {args.where}" if args.where else ""))
     print(f"\n{comparisons} comparisons, each with Welch's t and Mann-Whitney U, alpha {ALPHA}, uncorrected.\n")

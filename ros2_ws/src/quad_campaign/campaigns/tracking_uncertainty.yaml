@@ -6,8 +6,8 @@ differs_from_paper: >-
   (4 / 12 ms; the plant-side odometry model the ROS graph flies too), rotor thrust coefficient x0.9 / x1.1 (the
   mixer still inverts the nominal one), rotor reaction-torque coefficient x1.5, the centre of mass 1.5 cm ahead of or
   3 cm below the geometric centre (thrust and drag act there; quad_sim's README derives the terms), or the paper's
-  eq. 38 control law without reference feed-forward (same gains). Gains: bench_tracking.py --tune's, fitted on the
-  training flights only.
+  eq. 38 control law without reference feed-forward (same gains). Gains: quad_control's defaults (README "Tuning"), fitted
+  on other flights than these.
 kind: track
 settings:
   scenario: paper_spiral

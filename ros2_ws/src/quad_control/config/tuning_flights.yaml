@@ -1,12 +1,16 @@
-# The TRAINING set of the controller tuning (`python bench/bench_tracking.py --tune`): every gain
-# default of PID, LQR and LADRC (config dataclasses, config/controllers.yaml, ladrc.FULL_ORDER_ESO)
-# was fitted on these flights and on nothing else. Read by quad_control.tuning.load_training_set().
+# The TRAINING set of the controller tuning (`python bench/bench_tracking.py --tune`): the gain
+# search flies these flights and nothing else. Read by quad_control.tuning.load_training_set().
+# Status: the gain defaults shipped today (config dataclasses, config/controllers.yaml,
+# ladrc.FULL_ORDER_ESO) still come from the earlier two-flight protocol (quad_control README,
+# "Tuning"), which also never saw the benchmark; a full search over this set (4 controllers x 2
+# stages x 160 evaluations) did not finish on the shared 2-core machine and has to be run and its
+# gains committed before the defaults can be said to come from this file.
 #
 # Never in it: the benchmark (the paper spiral, R 5 m, 3 turns, 3 -> 10 m, 40 s, with the four
 # pulses of quad_bringup's scenarios/tracking/paper_spiral.yaml, mass x1.1 / inertia x1.15) and
 # the grid of the tracking_robustness campaign (that spiral at 40 / 25 / 21 s, plants 1.0/1.0,
 # 1.1/1.15, 1.2/1.25 with motor lag x1 or x1.5, the scenario's pulses x0.5 / x1 / x1.5). A test
-# (quad_control/test/test_tuning_set.py) checks that no training flight shares its reference,
+# (quad_campaign/test/test_tuning_set.py) checks that no training flight shares its reference,
 # its plant or a pulse with any of those flights.
 #
 # Each flight is a `track` trial of quad_campaign (parameters as in quad_campaign.trials: the
