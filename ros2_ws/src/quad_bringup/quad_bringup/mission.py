@@ -21,6 +21,7 @@ import shutil
 import signal
 import sys
 import time
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -433,9 +434,15 @@ class Flight:
                                           'spiral.z_start': c.z_start + z_shift, 'spiral.z_end': c.z_end + z_shift,
                                           'spiral.duration': c.duration, 'spiral.ramp_time': c.ramp_time,
                                           'spiral.center': list(center), 'yaw': c.yaw})
+        # Each vehicle's odometry noise draws from its own seed (the lone vehicle keeps the
+        # scenario's, so a one-vehicle mission is the single-plant mission).
+        odometry = s.tracking.odometry
+        if not alone:
+            odometry = dataclasses.replace(odometry, seed=(odometry.seed + index) % 2 ** 32)
         leg.plant_params = {
-            'vehicle_file': str(vehicle_file), 'mass_scale': spec.vehicle.mass_scale,
-            'inertia_scale': spec.vehicle.inertia_scale, 'disturbance_file': str(pulses_file),
+            'vehicle_file': str(vehicle_file), **plant_uncertainty_parameters(spec.vehicle),
+            **odometry_parameters(odometry, s.tracking.control_rate_hz),
+            'disturbance_file': str(pulses_file),
             'initial_position': [float(v) for v in initial], 'initial_yaw': float(yaw)}
         return leg
 
@@ -529,6 +536,27 @@ class Flight:
         self.result.rrd = str(rrd) if converted.success else ''
         if not converted.success:
             self.result.notes.append(f'rerun conversion: {converted.message}')
+
+
+def plant_uncertainty_parameters(vehicle) -> dict:
+    """The plant node's model-uncertainty parameters of a vehicle (they override its file)."""
+    return {'mass_scale': vehicle.mass_scale, 'inertia_scale': vehicle.inertia_scale,
+            'motor_time_constant_scale': vehicle.motor_time_constant_scale,
+            'thrust_coefficient_scale': vehicle.thrust_coefficient_scale,
+            'drag_coefficient_scale': vehicle.drag_coefficient_scale,
+            'com_offset': [float(v) for v in vehicle.com_offset]}
+
+
+def odometry_parameters(model, rate_hz: float) -> dict:
+    """The plant node's odometry parameters of a ``quad_sim.odometry.OdometryModel``. With a
+    delayed or noisy odom the true pose is published every step (``pose_rate_hz`` = the control
+    rate), so the metrics can be taken on the ground truth, as the core closed loop takes them."""
+    out = {'odometry_latency_steps': model.latency_steps, 'odometry_seed': model.seed}
+    out.update({f'odometry_noise.{name}': float(getattr(model.noise, name))
+                for name in ('position', 'velocity', 'attitude', 'angular_velocity')})
+    if not model.exact:
+        out['pose_rate_hz'] = float(rate_hz)
+    return out
 
 
 def _vehicle_dict(vehicle) -> dict:
