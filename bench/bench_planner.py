@@ -3,6 +3,8 @@
 
 Every algorithm of the registry (HAMT-AISL-PSO, DAMT-PSO, AISL-PSO, PSO, GA, ACO) plans
 ``--runs`` independent seeded paths on the same map through ``quad_planner.planning.plan``,
+run as ``plan`` trials by the campaign engine (quad_campaign's Python API, Ray; ``--workers``
+CPUs, or a cluster with ``RAY_ADDRESS``),
 so decoding, B-spline smoothing, the dense collision check and its repair/retry are all
 included, exactly as a planner node would run them.  Seeds ``seed0 .. seed0 + runs - 1`` are
 shared by all algorithms.  Reported per algorithm:
@@ -12,8 +14,8 @@ shared by all algorithms.  Reported per algorithm:
   successful runs, success rate, and the optimality gap to the best-known cost;
 * Table 2: smoothed path length (m) mean / std / min / max;
 * Table 3: wall time per plan (s; the whole ``plan()`` call), objective evaluations,
-  optimiser attempts.  Times are measured twice: inside the worker processes during the
-  parallel runs (``--workers`` plans share the cores), and afterwards for ``--timing-runs``
+  optimiser attempts.  Times are measured twice: inside the campaign engine's workers during
+  the parallel runs (``--workers`` plans share the cores), and afterwards for ``--timing-runs``
   plans per algorithm one at a time in this process, the algorithms taking turns seed by
   seed (how a planner node runs; the speed goal uses this median).
 
@@ -21,7 +23,7 @@ Next to our numbers stand the paper's (Tables 1-2, MATLAB, their own map and cos
 so only ratios such as "mean / PSO mean" are comparable).
 
 Outside baseline: pyswarms' ``GlobalBestPSO`` (c1 = c2 = 1.5, w = 0.7) on the same cost,
-plugged into the registry for this process only, with the standard PSO budget (120 x 50)
+a registry plug-in (``pyswarms_plugin.py``, imported by the engine's workers), with the standard PSO budget (120 x 50)
 and with HAMT-AISL-PSO's budget (180 x 50, "equal budget").  It is optional
 (requirements-bench.txt); without pyswarms those rows are skipped.
 
@@ -61,13 +63,11 @@ from __future__ import annotations
 
 import os
 
-# One BLAS thread per worker process: the workers already fill the cores.
+# One BLAS thread per process: the engine's workers already fill the cores.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import atexit  # noqa: E402
-import dataclasses  # noqa: E402
 import importlib  # noqa: E402
 import importlib.util  # noqa: E402
 import json  # noqa: E402
@@ -76,13 +76,11 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from quad_planner.maps import MAP_SPEC_HELP, resolve_map  # noqa: E402
 from quad_planner.optimizers import OPTIMIZERS  # noqa: E402
-from quad_planner.optimizers.base import OptimizerResult  # noqa: E402
 
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -114,114 +112,57 @@ PLANNER_PACKAGE = "ros2_ws/src/quad_planner/quad_planner"
 
 
 # --------------------------------------------------------------------------
-# pyswarms as a registry plug-in (this process and its workers only)
+# the plans, on the campaign engine
 # --------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True)
-class PyswarmsConfig:
-    """pyswarms GlobalBestPSO settings; defaults = the brief's "default-ish" options."""
-
-    max_iterations: int = 50
-    population_size: int = 120
-    c1: float = 1.5
-    c2: float = 1.5
-    w: float = 0.7
-
-
-@dataclasses.dataclass(frozen=True)
-class PyswarmsEqualBudgetConfig(PyswarmsConfig):
-    """The same, with HAMT-AISL-PSO's population (equal evaluation budget)."""
-
-    population_size: int = 180
-
-
-_PYSWARMS_LOG_CFG = None
-
-
-def _quiet_pyswarms():
-    """Point pyswarms' reporter at a null logging config.
-
-    By default pyswarms (already at import) writes ``report.log`` into the current
-    directory and installs root handlers; its documented ``LOG_CFG`` variable overrides
-    that, so this must run before the first ``import pyswarms``.
-    """
-    global _PYSWARMS_LOG_CFG
-    if _PYSWARMS_LOG_CFG is None:
-        fd, path = tempfile.mkstemp(prefix="pyswarms_log_", suffix=".yaml")
-        atexit.register(lambda: os.path.exists(path) and os.remove(path))
-        with os.fdopen(fd, "w") as fh:
-            fh.write("version: 1\ndisable_existing_loggers: false\n"
-                     "handlers: {silent: {class: logging.NullHandler}}\n"
-                     "loggers: {pyswarms: {handlers: [silent], level: WARNING, propagate: false}}\n")
-        _PYSWARMS_LOG_CFG = path
-    os.environ["LOG_CFG"] = _PYSWARMS_LOG_CFG
-
-
-def pyswarms_minimize(objective, config: PyswarmsConfig, rng: np.random.Generator) -> OptimizerResult:
-    """Run pyswarms' GlobalBestPSO on ``objective`` with the registry's contract."""
-    _quiet_pyswarms()
-    import pyswarms
-
-    # pyswarms draws from numpy's global generator; seed it from our stream so
-    # the run is reproducible from the plan seed.
-    np.random.seed(int(rng.integers(0, 2**31 - 1)))
-    lower = np.asarray(objective.lower, float)
-    upper = np.asarray(objective.upper, float)
-    opt = pyswarms.single.GlobalBestPSO(
-        n_particles=config.population_size, dimensions=objective.dim,
-        options={"c1": config.c1, "c2": config.c2, "w": config.w}, bounds=(lower, upper))
-    cost, pos = opt.optimize(objective.evaluate, iters=config.max_iterations, verbose=False)
-    conv = np.minimum.accumulate(np.asarray(opt.cost_history, dtype=float))
-    return OptimizerResult(x=np.asarray(pos, float), cost=float(cost), convergence=conv,
-                           nfev=config.population_size * config.max_iterations, nit=config.max_iterations,
-                           success=bool(np.isfinite(cost)), message="pyswarms GlobalBestPSO finished")
+#: Case label -> the plan kind's ``algorithm`` of the pyswarms rows (a plug-in module of this folder).
+PYSWARMS_CASES = {"pyswarms_gbest": "pyswarms_plugin:pyswarms_gbest",
+                  "pyswarms_gbest_eq": "pyswarms_plugin:pyswarms_gbest_eq"}
 
 
 def _have_pyswarms() -> bool:
-    _quiet_pyswarms()
+    """pyswarms importable? If so, its rows are registered in this process too (sequential timing)."""
     try:
         import pyswarms  # noqa: F401
     except Exception:
         return False
+    import pyswarms_plugin  # noqa: F401  (registers pyswarms_gbest / _eq; this folder is first on the path)
+
     return True
 
 
-def _register_plugins(use_pyswarms: bool) -> None:
-    if use_pyswarms:
-        OPTIMIZERS.setdefault("pyswarms_gbest", (pyswarms_minimize, PyswarmsConfig))
-        OPTIMIZERS.setdefault("pyswarms_gbest_eq", (pyswarms_minimize, PyswarmsEqualBudgetConfig))
-
-
-# --------------------------------------------------------------------------
-# worker side
-# --------------------------------------------------------------------------
-_PROBLEM = None
-
-
-def _init_worker(map_spec: str, use_pyswarms: bool) -> None:
-    global _PROBLEM
-    from quad_planner.maps import resolve_map
-    from quad_planner.planning import warm_up
-
-    _register_plugins(use_pyswarms)
-    _PROBLEM = resolve_map(map_spec)
-    warm_up()  # numba's kernels loaded before the first timed plan, as a planner node does at start-up
-
-
-def _run_one(task):
-    """One ``plan()`` call; returns plain numbers (cheap to pickle)."""
-    from quad_planner.planning import plan
-
-    kind, algorithm, seed, changes = task
-    _, config_cls = OPTIMIZERS[algorithm]
-    cfg = dataclasses.replace(config_cls(), **changes) if changes else config_cls()
-    res = plan(_PROBLEM, algorithm, config=cfg, seed=seed)
+def _result_row(kind: str, row: dict) -> dict:
+    """A flat engine row as the tables' per-plan record."""
+    algorithm = row["case"]
+    iterations = row.get("max_iterations") or OPTIMIZERS[algorithm][1]().max_iterations
     return {
-        "kind": kind, "algorithm": algorithm, "seed": seed, "success": bool(res.success),
-        "error": res.error_code.name, "cost": float(res.cost), "length": float(res.length),
-        "min_clearance": float(res.min_clearance), "max_curvature": float(res.max_curvature),
-        "time": float(res.planning_time), "nfev": int(res.nfev), "attempts": int(res.attempts),
-        "convergence": np.asarray(res.convergence, float), "iterations": int(cfg.max_iterations),
+        "kind": kind, "algorithm": algorithm, "seed": row["seed"], "success": bool(row["success"]),
+        "error": row["error_code"], "cost": float(row["cost"]), "length": float(row["length"]),
+        "min_clearance": float(row["min_clearance"]), "max_curvature": float(row["max_curvature"]),
+        "time": float(row["planning_time"]), "nfev": int(row["nfev"]), "attempts": int(row["plan_attempts"]),
+        "convergence": np.asarray(row["convergence"], float), "iterations": int(iterations),
     }
+
+
+def run_benchmark_plans(args, bench_algorithms):
+    """The reference runs and the benchmark runs of ``--map`` on the campaign engine, as records."""
+    import quad_campaign
+    from planner_trials import importable_in_workers, run_plans
+
+    importable_in_workers()
+    reference = {}
+    for name in ("hamt_aisl_pso", "pso"):
+        if name in OPTIMIZERS and args.reference_seeds > 0:
+            base_it = OPTIMIZERS[name][1]().max_iterations
+            reference[name] = {"algorithm": name, "max_iterations": base_it * args.reference_factor}
+    bench = {name: {"algorithm": PYSWARMS_CASES.get(name, name)} for name in bench_algorithms}
+    results = []
+    with quad_campaign.session(workers=args.workers):
+        if reference:
+            rows = run_plans("bench_planner_reference", reference, [args.map], args.reference_seeds, 10_000)
+            results += [_result_row("reference", r) for r in rows]
+        rows = run_plans("bench_planner", bench, [args.map], args.runs, args.seed0)
+        results += [_result_row("bench", r) for r in rows]
+    return results
 
 
 # --------------------------------------------------------------------------
@@ -284,7 +225,7 @@ def summarise(results, algorithms, best_known):
 def print_tables(summary, algorithms, best_known, reference_rows, args):
     pso = summary.get("pso", {})
     print(f"\nquad_planner benchmark: map '{args.map}', {args.runs} seeded runs per algorithm "
-          f"(seeds {args.seed0}..{args.seed0 + args.runs - 1}), {args.workers} worker processes")
+          f"(seeds {args.seed0}..{args.seed0 + args.runs - 1}), campaign engine with {args.workers} workers")
     print("cost = eq. 18 as implemented (normalised length + threat; straight line = 1.0); "
           "statistics over successful runs")
     print("\nTable 1 - cost")
@@ -495,17 +436,8 @@ class Planners:
         return self._new(self.problem, algorithm, seed=seed)
 
 
-_PLANNERS = None
-
-
-def _init_pair_worker(map_spec: str, baseline_dir: str | None) -> None:
-    global _PLANNERS
-    _PLANNERS = Planners(map_spec, baseline_dir)
-
-
-def _plan_pair_task(task):
-    which, algorithm, seed = task
-    res = _PLANNERS.plan(which, algorithm, seed)
+def _plan_pair(planners, which: str, algorithm: str, seed: int) -> dict:
+    res = planners.plan(which, algorithm, seed)
     return {"which": which, "algorithm": algorithm, "seed": seed, "success": bool(res.success),
             "cost": float(res.cost), "length": float(res.length), "path": np.asarray(res.path, float),
             "waypoints": np.asarray(res.waypoints, float)}
@@ -523,18 +455,17 @@ def equivalence(args, algorithms, baseline_dir):
     """Plan seeds seed0 .. seed0 + runs - 1 with both implementations; compare plan by plan."""
     from scipy.stats import mannwhitneyu
 
+    # One process, one plan at a time: the old implementation is a package extracted into a
+    # temporary folder of this process only, which the campaign engine's workers cannot import.
+    planners = Planners(args.map, baseline_dir)
     tasks = [(which, name, args.seed0 + i) for i in range(args.runs) for name in algorithms for which in ("old", "new")]
     results = {}
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.workers, initializer=_init_pair_worker,
-                             initargs=(args.map, baseline_dir)) as pool:
-        futures = [pool.submit(_plan_pair_task, t) for t in tasks]
-        step = max(len(futures) // 10, 1)
-        for k, fut in enumerate(as_completed(futures), 1):
-            r = fut.result()
-            results[(r["which"], r["algorithm"], r["seed"])] = r
-            if k % step == 0 or k == len(futures):
-                print(f"  {k}/{len(futures)} plans done, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    step = max(len(tasks) // 10, 1)
+    for k, (which, name, seed) in enumerate(tasks, 1):
+        results[(which, name, seed)] = _plan_pair(planners, which, name, seed)
+        if k % step == 0 or k == len(tasks):
+            print(f"  {k}/{len(tasks)} plans done, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     rows = []
     for name in algorithms:
         pairs = [(results[("old", name, args.seed0 + i)], results[("new", name, args.seed0 + i)])
@@ -682,7 +613,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=100, help="seeded runs per algorithm (quick mode: 10)")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes")
+    parser.add_argument("--workers", type=int, default=2, help="CPUs of the campaign engine's embedded Ray instance")
     parser.add_argument("--map", default="default", help=f"map spec: {MAP_SPEC_HELP}")
     parser.add_argument("--seed0", type=int, default=0, help="first seed")
     parser.add_argument("--algorithms", default=",".join(PAPER_ALGORITHMS),
@@ -714,31 +645,10 @@ def main(argv=None):
     use_pyswarms = not args.no_pyswarms and _have_pyswarms()
     if not args.no_pyswarms and not use_pyswarms:
         print("pyswarms not installed (requirements-bench.txt): outside baseline skipped", file=sys.stderr)
-    _register_plugins(use_pyswarms)
     bench_algorithms = algorithms + (["pyswarms_gbest", "pyswarms_gbest_eq"] if use_pyswarms else [])
 
-    tasks = []
-    for name in ("hamt_aisl_pso", "pso"):
-        if name in OPTIMIZERS:
-            base_it = OPTIMIZERS[name][1]().max_iterations
-            for j in range(args.reference_seeds):
-                tasks.append(("reference", name, 10_000 + j, {"max_iterations": base_it * args.reference_factor}))
-    # Long reference runs first, then seeds interleaved across algorithms, so the
-    # pool stays balanced and every algorithm sees the same load.
-    for i in range(args.runs):
-        for name in bench_algorithms:
-            tasks.append(("bench", name, args.seed0 + i, {}))
-
     t0 = time.perf_counter()
-    results = []
-    with ProcessPoolExecutor(max_workers=args.workers, initializer=_init_worker,
-                             initargs=(args.map, use_pyswarms)) as pool:
-        futures = [pool.submit(_run_one, t) for t in tasks]
-        step = max(len(futures) // 10, 1)
-        for k, fut in enumerate(as_completed(futures), 1):
-            results.append(fut.result())
-            if k % step == 0 or k == len(futures):
-                print(f"  {k}/{len(futures)} plans done, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    results = run_benchmark_plans(args, bench_algorithms)
 
     reference_rows = [r for r in results if r["kind"] == "reference"]
     costs = [r["cost"] for r in results if r["success"]]

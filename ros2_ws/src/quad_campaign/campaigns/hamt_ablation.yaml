@@ -5,15 +5,42 @@ differs_from_paper: >-
   no_actor_critic holds the actor at its prior schedule (adapt_parameters false);
   no_q_topology keeps each subswarm's topology except for Alg. 1's diversity / stagnation
   rules (learn_topology false); fixed_ring uses the RING topology throughout (both rules
-  silenced: the diversity rule also picks RING, the stagnation rule never fires). Maps: default,
-  hills, small and the held-out test maps baffles, decoy, ridge (quad_planner's test split,
-  never tuned on); the empty map is left out (its optimum is the straight line for every
-  variant). For the generated test maps too: map: {map_split: test}.
+  silenced: the diversity rule also picks RING, the stagnation rule never fires). MAPS - held
+  out (quad_planner's test split, never tuned on; the reported claims): baffles, decoy, ridge
+  and generated/test/0..19. Not held out, reported only as such: default, hills, small (the
+  empty map is left out: its optimum is the straight line for every variant). The pooled
+  table and tests use cost_gap (cost / the map's best-known cost - 1) so maps weigh alike.
 kind: plan
 settings:
   algorithm: hamt_aisl_pso
 factors:
-  map: [default, hills, small, baffles, decoy, ridge]
+  map:   # held out (the test split) first, then the bundled maps that are not held out
+    - baffles
+    - decoy
+    - ridge
+    - generated/test/0
+    - generated/test/1
+    - generated/test/2
+    - generated/test/3
+    - generated/test/4
+    - generated/test/5
+    - generated/test/6
+    - generated/test/7
+    - generated/test/8
+    - generated/test/9
+    - generated/test/10
+    - generated/test/11
+    - generated/test/12
+    - generated/test/13
+    - generated/test/14
+    - generated/test/15
+    - generated/test/16
+    - generated/test/17
+    - generated/test/18
+    - generated/test/19
+    - default
+    - hills
+    - small
   variant:
     cases:
       full: {}
@@ -22,8 +49,12 @@ factors:
       neither: {adapt_parameters: false, learn_topology: false}
       fixed_ring: {learn_topology: false, initial_topologies: [ring], subswarm_stagnation: 1000}
 seeds: {count: 50, base: 0}
-metrics: [cost, length, planning_time, success]
+metrics: [cost, cost_gap, length, planning_time, success]
 tables:
+  - name: "Held-out maps pooled (test split): gap to the best-known cost by variant (successful plans)"
+    rows: [variant]
+    metrics: [cost_gap, success]
+    where: {split: test}
   - name: "Cost by variant and map (successful plans)"
     rows: [variant]
     cols: [map]
@@ -47,6 +78,12 @@ ratios:
     by: [map]
     where: {success: true}
 tests:
+  - name: "Held-out maps pooled: each ablation's gap to best-known against the full algorithm"
+    metric: cost_gap
+    factor: variant
+    baseline: full
+    methods: [welch, mannwhitney]
+    where: {success: true, split: test}
   - name: "Each ablation against the full algorithm"
     metric: cost
     factor: variant

@@ -33,14 +33,18 @@ Kinds
 
 ``plan``
     ``quad_planner.planning.plan`` on a map. Keys: ``map`` (bundled name or YAML path),
-    ``algorithm`` (registry name), ``max_iterations`` / ``population_size`` (budget; 0 or absent
+    ``algorithm`` (registry name, or ``package.module:name`` of a module registering it on
+    import), ``max_iterations`` / ``population_size`` (budget; 0 or absent
     keeps the algorithm's paper budget), every field of that algorithm's ``Config`` (e.g.
     ``n_subswarms``, ``w_min``; lists become tuples), the :class:`PlannerOptions` fields
     (``max_attempts``, ``required_clearance``, ...) and ``scale_inertia_prior`` (HAMT-AISL-PSO:
     move the actor's prior inertia into [w_min, w_max], see :func:`_scaled_inertia_prior`). Metrics: success, cost, length (m),
     min_clearance (m), max_curvature (1/m), nfev, nit, plan_attempts (optimiser runs),
-    planning_time (s, wall), error_code (the ErrorCode name) and convergence (best cost per
-    iteration, a list).
+    planning_time (s, wall), error_code (the ErrorCode name), convergence (best cost per
+    iteration, a list), split (the map's split in quad_planner's map_splits.yaml: ``train``,
+    ``test`` = held out, or ""), best_known (the map's best-known cost, NaN if none: bundled
+    maps record it in their file, generated ones in ``config/best_known_generated.yaml``) and
+    cost_gap (cost / best_known - 1).
 
 ``track``
     ``quad_control.closed_loop.fly`` with the plant core ``quad_sim.dynamics.Simulator``.
@@ -242,7 +246,8 @@ PLAN_DEFAULTS = {"map": "default", "algorithm": "hamt_aisl_pso"}
 #: Plan parameters that are not config fields (see :func:`_scaled_inertia_prior`).
 PLAN_EXTRAS = ("scale_inertia_prior",)
 PLAN_METRICS = ("success", "cost", "length", "min_clearance", "max_curvature", "nfev", "nit",
-                "plan_attempts", "planning_time", "error_code", "convergence")
+                "plan_attempts", "planning_time", "error_code", "convergence", "split", "best_known",
+                "cost_gap")
 _BUDGET_KEYS = ("max_iterations", "population_size")
 
 
@@ -253,12 +258,13 @@ def _plan_parts(params: Mapping):
     from quad_planner.problem import PlanningError
 
     p = {**PLAN_DEFAULTS, **params}
-    algorithm = str(p["algorithm"]).strip().lower()
+    algorithm = _plugin_algorithm(str(p["algorithm"]).strip())
     try:
         _, config_cls = get_optimizer(algorithm)
     except ValueError:
         raise ParamError("algorithm", f"unknown algorithm {p['algorithm']!r}; valid: "
-                                      f"{', '.join(available())}") from None
+                                      f"{', '.join(available())}, or 'package.module:name' of a "
+                                      "module that registers name in quad_planner.optimizers.OPTIMIZERS") from None
     config_fields = [f.name for f in dataclasses.fields(config_cls)]
     option_fields = [f.name for f in dataclasses.fields(PlannerOptions)]
     allowed = set(PLAN_DEFAULTS) | set(config_fields) | set(option_fields) | set(PLAN_EXTRAS)
@@ -296,6 +302,23 @@ def _plan_parts(params: Mapping):
     return problem, algorithm, config, options
 
 
+def _plugin_algorithm(spec: str) -> str:
+    """The registry name of an ``algorithm`` parameter. ``package.module:name`` first imports the
+    module (importable where the trial runs), which registers ``name`` in
+    ``quad_planner.optimizers.OPTIMIZERS`` when imported: an optimiser outside quad_planner (the
+    benchmarks' pyswarms baseline) runs in the worker processes without a registry change there."""
+    import importlib
+
+    if ":" not in spec:
+        return spec.lower()
+    module_name, _, name = spec.partition(":")
+    try:
+        importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ParamError("algorithm", f"cannot import {module_name!r} for {spec!r}: {exc}") from None
+    return name.strip().lower()
+
+
 def _scaled_inertia_prior(config_cls, overrides: Mapping) -> dict:
     """HAMT-AISL-PSO's actor prior with its inertia entries moved into the trial's range.
 
@@ -328,13 +351,29 @@ def plan_result(params: Mapping, seed: int):
     return plan(problem, algorithm, config, seed=int(seed), options=options)
 
 
+@lru_cache(maxsize=1)
+def _split_of_maps() -> dict:
+    from quad_planner.maps import available_splits, list_maps
+
+    return {spec: name for name in available_splits() for spec in list_maps(name)}
+
+
+def map_split(spec: str) -> str:
+    """The split of ``config/map_splits.yaml`` holding map ``spec`` (``train``, ``test``), or ""."""
+    return _split_of_maps().get(str(spec).strip(), "")
+
+
 def run_plan(params: Mapping, seed: int) -> dict:
+    problem = _plan_parts(params)[0]
     res = plan_result(params, seed)
+    best = problem.best_known.cost if problem.best_known is not None else math.nan
     return {"success": bool(res.success), "cost": float(res.cost), "length": float(res.length),
             "min_clearance": float(res.min_clearance), "max_curvature": float(res.max_curvature),
             "nfev": int(res.nfev), "nit": int(res.nit), "plan_attempts": int(res.attempts),
             "planning_time": float(res.planning_time), "error_code": res.error_code.name,
-            "convergence": [float(v) for v in res.convergence]}
+            "convergence": [float(v) for v in res.convergence],
+            "split": map_split({**PLAN_DEFAULTS, **params}["map"]), "best_known": float(best),
+            "cost_gap": float(res.cost / best - 1.0) if math.isfinite(best) else math.nan}
 
 
 def plan_inputs(params: Mapping) -> list:

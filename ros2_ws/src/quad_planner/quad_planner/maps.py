@@ -26,10 +26,10 @@ from typing import Mapping
 import yaml
 
 from .mapgen import MapGenConfig, config_from_dict, generate
-from .problem import PlanningProblem, available_maps, load_map, load_scenario, maps_dir
+from .problem import BestKnown, PlanningProblem, available_maps, load_map, load_scenario, maps_dir
 
 __all__ = ["resolve_map", "list_maps", "available_splits", "load_splits", "splits_path", "Split", "Splits",
-           "MAP_SPEC_HELP"]
+           "MAP_SPEC_HELP", "generated_best_known_path", "generated_best_known", "update_generated_best_known"]
 
 #: One-line description of the accepted specs, for parameter descriptions and ``--help``.
 MAP_SPEC_HELP = ("bundled map name, generated/<split>/<i> (split maps of config/map_splits.yaml), "
@@ -154,6 +154,63 @@ def list_maps(split: str) -> tuple[str, ...]:
     return _split(split).specs()
 
 
+def generated_best_known_path() -> Path:
+    """``config/best_known_generated.yaml``: best-known solutions of generated split maps, keyed by spec."""
+    return maps_dir().parent / "best_known_generated.yaml"
+
+
+@functools.lru_cache(maxsize=1)
+def _generated_best_known_cached() -> dict:
+    return generated_best_known()
+
+
+def generated_best_known(path: str | os.PathLike | None = None) -> dict[str, BestKnown]:
+    """``{spec: BestKnown}`` of the generated maps' records (``generated/<split>/<i>``; empty
+    if the file does not exist). The records come from ``bench/best_known.py --write``: the
+    best plan over the algorithms and seeds of a long-budget search. Raises ValueError on a
+    malformed file."""
+    path = Path(path) if path is not None else generated_best_known_path()
+    if not path.is_file():
+        return {}
+    with path.open("r", encoding="utf-8") as fh:
+        data = yaml.safe_load(fh) or {}
+    records = data.get("maps", {}) if isinstance(data, Mapping) else None
+    if not isinstance(records, Mapping):
+        raise ValueError(f"{path}: expected a mapping with 'maps: {{<spec>: {{cost, length, how}}}}'")
+    out = {}
+    for spec, body in records.items():
+        if not _GENERATED.match(str(spec)):
+            raise ValueError(f"{path}: maps.{spec}: not a generated/<split>/<i> spec")
+        if not isinstance(body, Mapping) or not {"cost", "length"} <= set(body) <= {"cost", "length", "how"}:
+            raise ValueError(f"{path}: maps.{spec}: expected {{cost, length, how}}, got {body!r}")
+        out[str(spec)] = BestKnown(float(body["cost"]), float(body["length"]), str(body.get("how", "")))
+    return out
+
+
+def update_generated_best_known(records: Mapping[str, BestKnown],
+                                path: str | os.PathLike | None = None) -> tuple[Path, int]:
+    """Merge ``records`` into the generated maps' file, keeping an existing record that is at
+    least as good (lower cost); returns (path, number of records written)."""
+    path = Path(path) if path is not None else generated_best_known_path()
+    current = generated_best_known(path)
+    changed = 0
+    for spec, rec in records.items():
+        if spec not in current or rec.cost < current[spec].cost:
+            current[spec] = rec
+            changed += 1
+    text = ("# Best-known solutions of the generated split maps (quad_planner.maps attaches them to\n"
+            "# resolve_map('generated/<split>/<i>').best_known): the best plan of a long-budget search\n"
+            "# over several algorithms and seeds, written by bench/best_known.py --write (see 'how').\n"
+            "# cost: eq. 18 as implemented (1.0 = the straight line's length); length: m, smoothed path.\n")
+    ordered = sorted(current, key=lambda k: (k.rsplit("/", 1)[0], int(k.rsplit("/", 1)[1])))
+    body = {"maps": {k: {"cost": current[k].cost, "length": current[k].length, "how": current[k].how}
+                     for k in ordered}}
+    path.write_text(text + yaml.safe_dump(body, sort_keys=False, width=200), encoding="utf-8")
+    _generated_best_known_cached.cache_clear()
+    _generated.cache_clear()
+    return path, changed
+
+
 @functools.lru_cache(maxsize=256)
 def _generated(split: str | None, index_or_seed: int) -> PlanningProblem:
     # Generated maps are pure functions of their spec, and immutable, so one
@@ -165,8 +222,10 @@ def _generated(split: str | None, index_or_seed: int) -> PlanningProblem:
         raise ValueError(f"map generated/{split}/{index_or_seed}: index out of range; split {split!r} has "
                          f"generated maps 0..{sp.count - 1}" if sp.count else
                          f"map generated/{split}/{index_or_seed}: split {split!r} has no generated maps")
-    return generate(_default_splits().generator, sp.first_seed + index_or_seed,
-                    name=f"generated/{split}/{index_or_seed}")
+    name = f"generated/{split}/{index_or_seed}"
+    problem = generate(_default_splits().generator, sp.first_seed + index_or_seed, name=name)
+    best = _generated_best_known_cached().get(name)
+    return problem if best is None else problem.replace(best_known=best)
 
 
 def resolve_map(spec: str) -> PlanningProblem:
