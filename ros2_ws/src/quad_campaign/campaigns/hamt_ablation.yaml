@@ -53,7 +53,11 @@ metrics: [cost, cost_gap, length, planning_time, success]
 tables:
   - name: "Held-out maps pooled (test split): gap to the best-known cost by variant (successful plans)"
     rows: [variant]
-    metrics: [cost_gap, success]
+    metrics: [cost_gap, cost, length]
+    where: {split: test, success: true}
+  - name: "Held-out maps pooled: success rate"
+    rows: [variant]
+    metrics: [success]
     where: {split: test}
   - name: "Cost by variant and map (successful plans)"
     rows: [variant]

@@ -61,7 +61,11 @@ metrics: [cost, cost_gap, length, planning_time, nfev, success]
 tables:
   - name: "Held-out maps pooled (test split): gap to the best-known cost, paper budgets and equal budget (successful plans)"
     rows: [row]
-    metrics: [cost_gap, success]
+    metrics: [cost_gap, cost, length]
+    where: {split: test, success: true}
+  - name: "Held-out maps pooled: success rate"
+    rows: [row]
+    metrics: [success]
     where: {split: test}
   - name: "Table 1: path cost (successful plans)"
     rows: [row]

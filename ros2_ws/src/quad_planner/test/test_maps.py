@@ -171,3 +171,35 @@ def test_best_known_record_is_consistent_with_the_geometry(bundled):
     assert record.length >= bound * (1 - 1e-9)
     second = sorted(stated for _, stated in spec["corridors"].values())[1]
     assert record.length < second
+
+
+def test_every_held_out_generated_map_has_a_best_known_record_and_resolve_attaches_it():
+    from quad_planner.maps import list_maps, resolve_map
+    from quad_planner import free_space
+    from quad_planner.maps import generated_best_known
+
+    records = generated_best_known()
+    for spec in list_maps("test"):
+        if not spec.startswith("generated/"):
+            continue
+        problem = resolve_map(spec)
+        assert problem.best_known == records[spec]
+        # A real path: no better than the planar lower bound on any path's length allows.
+        assert problem.best_known.cost >= free_space.path_length_lower_bound(problem) / problem.straight_distance
+        assert "bench/best_known.py" in problem.best_known.how
+
+
+def test_best_known_update_keeps_the_better_record(tmp_path):
+    from quad_planner.maps import generated_best_known, update_generated_best_known
+    from quad_planner.problem import BestKnown
+
+    path = tmp_path / "best.yaml"
+    update_generated_best_known({"generated/test/0": BestKnown(1.2, 900.0, "a")}, path)
+    _, changed = update_generated_best_known({"generated/test/0": BestKnown(1.3, 950.0, "b"),
+                                              "generated/test/1": BestKnown(1.1, 800.0, "c")}, path)
+    assert changed == 1
+    got = generated_best_known(path)
+    assert got["generated/test/0"].how == "a" and got["generated/test/1"].cost == 1.1
+    path.write_text("maps: {default: {cost: 1.0, length: 1.0}}\n")
+    with pytest.raises(ValueError, match="generated/<split>/<i>"):
+        generated_best_known(path)

@@ -1,0 +1,44 @@
+"""The planner tuning protocol (bench/tune_planner.py) on a tiny budget: train maps only, one
+budget and seeded candidates for every algorithm, plans run by the campaign engine."""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+
+import tune_planner  # noqa: E402
+from quad_planner.maps import list_maps  # noqa: E402
+
+
+def test_the_protocol_file_tunes_all_six_with_one_budget():
+    protocol = tune_planner.load_protocol()
+    assert set(protocol["box"]) == {"hamt_aisl_pso", "damt_pso", "aisl_pso", "pso", "ga", "aco"}
+    assert protocol["budget"] == {"max_iterations": 50, "population_size": 180}
+
+
+def test_candidates_are_seeded_valid_and_start_with_the_defaults():
+    protocol = tune_planner.load_protocol()
+    draws = [tune_planner.draw_candidates("damt_pso", protocol["box"]["damt_pso"], 5,
+                                          np.random.default_rng(3), protocol["budget"]) for _ in range(2)]
+    assert draws[0] == draws[1] and draws[0][0] == {}
+    box = protocol["box"]["damt_pso"]
+    for cand in draws[0][1:]:
+        assert box["n_subswarms"]["int"][0] <= cand["n_subswarms"] <= box["n_subswarms"]["int"][1]
+        assert box["c1"][0] <= cand["c1"] <= box["c1"][1]
+
+
+def test_a_tiny_tuning_run_plans_train_maps_only_and_scores_every_candidate():
+    protocol = tune_planner.load_protocol()
+    protocol["budget"] = {"max_iterations": 4, "population_size": 16}
+    protocol["search"].update(candidates=3, maps=2, seeds=1)
+    protocol["confirm"].update(maps=1, seeds=1)
+    report = tune_planner.tune(protocol, ["pso"], workers=2, progress=False)
+    train = set(list_maps("train"))
+    assert set(report["search_maps"]) | set(report["confirm_maps"]) <= train
+    assert not set(report["search_maps"]) & set(report["confirm_maps"])
+    entry = report["algorithms"]["pso"]
+    assert len(entry["scores"]) == 3 and all(s >= 1.0 for s in entry["scores"])  # cost >= its lower bound
+    assert entry["best"] == int(np.argmin(entry["scores"]))
+    assert report["plans"] == 3 * 2 + (2 if entry["best"] else 0)
+    assert entry["adopt"] in (True, False)
