@@ -42,3 +42,21 @@ def test_a_tiny_tuning_run_plans_train_maps_only_and_scores_every_candidate():
     assert entry["best"] == int(np.argmin(entry["scores"]))
     assert report["plans"] == 3 * 2 + (2 if entry["best"] else 0)
     assert entry["adopt"] in (True, False)
+
+
+def test_config_defaults_are_the_adopted_tuning_result():
+    """The defaults are what bench/tune_planner.py adopted (bench/tuning/tuning_result.json)."""
+    import json
+
+    from quad_campaign.trials import _plan_parts
+
+    result = json.loads((Path(tune_planner.BENCH_DIR) / "tuning" / "tuning_result.json").read_text())
+    adopted = {name: e["best_params"] for name, e in result["algorithms"].items() if e["adopt"]}
+    assert adopted, "the stored tuning adopted nothing"
+    for name, params in adopted.items():
+        tuned = _plan_parts({"algorithm": name, "map": "small", **params})[2]
+        default = _plan_parts({"algorithm": name, "map": "small"})[2]
+        for field in type(default).__dataclass_fields__:
+            assert np.allclose(getattr(default, field), getattr(tuned, field), atol=1e-4) \
+                if isinstance(getattr(default, field), (float, tuple)) and field.startswith(("parameter_prior",)) \
+                else getattr(default, field) == getattr(tuned, field), (name, field)

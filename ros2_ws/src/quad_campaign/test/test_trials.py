@@ -90,9 +90,9 @@ def test_an_outside_controller_by_module_and_factory():
 def test_plan_budget_and_inertia_prior():
     m = PLAN.run({"map": "small", "algorithm": "ga", "max_iterations": 3, "population_size": 12}, 0)
     assert m["nit"] >= 3 and len(m["convergence"]) >= 3
-    PLAN.validate({"w_min": 0.4, "w_max": 0.9, "scale_inertia_prior": True})
+    PLAN.validate({"w_min": 0.5, "w_max": 0.95, "scale_inertia_prior": True})
     with pytest.raises(ParamError) as err:
-        PLAN.validate({"w_min": 0.4, "w_max": 0.9})        # the default prior leaves the range
+        PLAN.validate({"w_min": 0.5, "w_max": 0.95})        # the default prior leaves the range
     assert err.value.key == "parameter_prior_end" or err.value.key.startswith("parameter_prior")
     with pytest.raises(ParamError, match="only for hamt_aisl_pso"):
         PLAN.validate({"algorithm": "pso", "scale_inertia_prior": True})

@@ -41,13 +41,18 @@ def run(objective, seed=0, **changes):
     return hamt.minimize(objective, dataclasses.replace(hamt.Config(), **changes), np.random.default_rng(seed))
 
 
+#: Alg. 1's structure as the paper states it (5 subswarms of 36, half of each on its primary
+#: strategy); the tuned defaults (bench/tune_planner.py) use 6 subswarms and a smaller share.
+PAPER_STRUCTURE = {"n_subswarms": 5, "primary_strategy_fraction": 0.5}
+
+
 @pytest.fixture(scope="module")
 def rastrigin_run():
-    return run(Rastrigin(), seed=3)
+    return run(Rastrigin(), seed=3, **PAPER_STRUCTURE)
 
 
 def test_initial_assignment_follows_algorithm_1():
-    cfg = hamt.Config()
+    cfg = dataclasses.replace(hamt.Config(), **PAPER_STRUCTURE)
     codes, primary = hamt._assign_strategies(cfg, [36] * 5)
     for s in range(5):
         block = codes[36 * s: 36 * (s + 1)]
@@ -93,10 +98,11 @@ def test_topology_rules_of_lines_18_19(rastrigin_run):
     assert {"diversity", "stagnation", "q_learning"} <= used
 
 
-def test_migration_fires_every_third_iteration(rastrigin_run):
+def test_migration_fires_every_interval(rastrigin_run):
+    cfg = hamt.Config()
     h = rastrigin_run.history
-    assert h["migrations"] == list(range(3, 50, 3))
-    assert 0 < h["n_migrated"] <= 5 * len(h["migrations"])
+    assert h["migrations"] == list(range(cfg.migration_interval, 50, cfg.migration_interval))
+    assert 0 < h["n_migrated"] <= PAPER_STRUCTURE["n_subswarms"] * len(h["migrations"])
 
 
 def test_migration_interval_is_configurable():
@@ -106,7 +112,7 @@ def test_migration_interval_is_configurable():
 
 def test_restart_fires_after_global_stagnation():
     f = Plateau()
-    res = run(f, max_iterations=30)
+    res = run(f, max_iterations=30, restart_stagnation=8, restart_fraction=0.3)
     # The global best stalls from iteration 1 on; "stalled for more than 8"
     # first holds at iteration 9, and the counter restarts after each restart.
     assert res.history["restarts"] == [9, 18, 27]
@@ -116,7 +122,7 @@ def test_restart_fires_after_global_stagnation():
 
 def test_restarted_particles_start_at_elite_memory():
     f = Plateau()
-    res = run(f, max_iterations=11, restart_noise=1e-6)
+    res = run(f, max_iterations=11, restart_noise=1e-6, restart_stagnation=8, restart_fraction=0.3)
     assert res.history["restarts"] == [9]
     # On a plateau the elite bank holds the first distinct points evaluated, all
     # in the initial population; the 54 restarted particles are evaluated at

@@ -67,10 +67,11 @@ def test_registered_with_paper_budget(name):
 
 
 def test_hamt_defaults_match_algorithm_1():
+    # The schedules (n_subswarms, inertia range, migration, restarts, ...) are the train-split
+    # tuning's (tests/test_tune_planner.py holds them to bench/tuning/tuning_result.json).
     cfg = hamt_aisl_pso.Config()
-    assert cfg.n_subswarms == 5 and cfg.population_size // cfg.n_subswarms == 36
-    assert (cfg.w_min, cfg.w_max) == (0.20, 0.80)
-    assert cfg.migration_interval == 3 and cfg.restart_stagnation == 8 and cfg.restart_fraction == 0.3
+    assert cfg.population_size % cfg.n_subswarms == 0
+    assert cfg.w_min <= cfg.parameter_prior_end[0] < cfg.parameter_prior_start[0] <= cfg.w_max
     assert cfg.initial_topologies == ("ring", "star", "full", "dynamic", "mesh")
     assert cfg.strategies == ("standard", "quantum", "levy", "comprehensive", "hybrid")
 
@@ -202,8 +203,9 @@ def test_history_per_iteration(name):
 
 
 def test_damt_regroups_and_switches_topologies():
-    res = run("damt_pso", Shifted("rastrigin", 8), seed=4)
-    assert res.history["regroups"] == list(range(5, 50, 5))
+    period = damt_pso.Config().regroup_period
+    res = run("damt_pso", Shifted("rastrigin", 8), seed=4, stagnation_limit=3)
+    assert res.history["regroups"] == list(range(period, 50, period))
     reasons = set(res.history["topology_reason"][1:].ravel())
     assert "stagnation" in reasons
     switched = res.history["topology"][1:] != res.history["topology"][:-1]

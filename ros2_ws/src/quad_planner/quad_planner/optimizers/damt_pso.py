@@ -53,7 +53,8 @@ _RING = TOPOLOGIES.index("ring")
 
 @dataclass(frozen=True)
 class Config:
-    """DAMT-PSO settings.  Budget defaults from the paper (Table 3).
+    """DAMT-PSO settings.  Budget defaults from the paper (Table 3); the others retuned on the
+    train maps (``bench/tune_planner.py``, quad_planner/README.md).
 
     Diversity is the box-normalised mean distance to the centroid (about 0.29
     for a uniform swarm); velocities are fractions of the box span.
@@ -61,14 +62,14 @@ class Config:
 
     max_iterations: int = 50            # MaxIt; iteration 0 evaluates the initial population
     population_size: int = 120          # nPop
-    n_subswarms: int = 4                # 4 x 30 particles
-    regroup_period: int = 5             # iterations between random re-partitions
-    w_start: float = 0.9                # inertia at the first update
-    w_end: float = 0.4                  # inertia at the last update
-    c1: float = 1.5                     # cognitive coefficient (eq. 21)
-    c2: float = 1.5                     # neighbourhood coefficient (eq. 21, lbest)
-    velocity_clamp: float = 0.2         # |v| <= velocity_clamp * span per coordinate
-    stagnation_limit: int = 3           # stalled iterations before a topology switch
+    n_subswarms: int = 3                # 3 x 40 particles
+    regroup_period: int = 3             # iterations between random re-partitions
+    w_start: float = 0.9635              # inertia at the first update
+    w_end: float = 0.4489                # inertia at the last update
+    c1: float = 1.0696                   # cognitive coefficient (eq. 21)
+    c2: float = 1.4931                   # neighbourhood coefficient (eq. 21, lbest)
+    velocity_clamp: float = 0.0915       # |v| <= velocity_clamp * span per coordinate
+    stagnation_limit: int = 7           # stalled iterations before a topology switch
     diversity_floor: float = 0.02       # below it a subswarm is forced to RING
     credit_decay: float = 0.7           # weight of the old credit in the running average
     min_credit: float = 0.05            # keeps every topology selectable

@@ -131,7 +131,9 @@ _REASON_DIVERSITY, _REASON_STAGNATION = _REASONS.index("diversity"), _REASONS.in
 
 @dataclass(frozen=True)
 class Config:
-    """HAMT-AISL-PSO settings.  Defaults: paper (Table 3, Alg. 1, sensitivity study).
+    """HAMT-AISL-PSO settings.  Budget: the paper's (Table 3).  The schedules below marked
+    "tuned" were retuned on the train maps (``bench/tune_planner.py``, one protocol and budget
+    for every algorithm, quad_planner/README.md); the rest are the paper's or hand-set.
 
     Distances and scales marked "fraction of span" are relative to the box
     ``upper - lower`` of the objective (dimensionless); diversity is the
@@ -140,10 +142,10 @@ class Config:
     """
 
     max_iterations: int = 50            # MaxIt; iteration 0 evaluates the initial population
-    population_size: int = 180          # nPop (5 subswarms x 36)
-    n_subswarms: int = 5                # paper's sensitivity optimum
-    w_min: float = 0.20                 # inertia range [w_min, w_max] (paper's default)
-    w_max: float = 0.80
+    population_size: int = 180          # nPop (6 subswarms x 30)
+    n_subswarms: int = 6                # train-split tuning (the paper's sensitivity optimum: 5)
+    w_min: float = 0.3599               # inertia range [w_min, w_max] (tuned; the paper's: [0.2, 0.8])
+    w_max: float = 0.8591
     c1_range: Tuple[float, float] = (0.5, 2.5)     # cognitive coefficient bounds
     c2_range: Tuple[float, float] = (0.5, 2.5)     # topology (nbest) coefficient bounds
     c3_range: Tuple[float, float] = (0.0, 1.5)     # quantum-centre coefficient bounds
@@ -155,35 +157,37 @@ class Config:
     # weak: strong early, they drag every subswarm into the corridor of the
     # first feasible path found (on the default map that made about 5 % of runs
     # end 10-20 % above the best-known cost).
-    parameter_prior_start: Tuple[float, ...] = (0.75, 2.0, 1.0, 0.05, 0.1, 0.02)
-    parameter_prior_end: Tuple[float, ...] = (0.30, 1.0, 2.0, 0.6, 0.1, 0.002)
-    velocity_clamp: float = 0.15        # |v| <= velocity_clamp * span per coordinate
-    diversity_threshold: float = 0.12   # theta of Alg. 1 line 18 (normalised diversity)
+    # Tuned: the inertia entries follow the tuned [w_min, w_max] (same relative place as
+    # 0.75 -> 0.30 in the paper's [0.2, 0.8]).
+    parameter_prior_start: Tuple[float, ...] = (0.8175, 2.0, 1.0, 0.05, 0.1, 0.02)
+    parameter_prior_end: Tuple[float, ...] = (0.4431, 1.0, 2.0, 0.6, 0.1, 0.002)
+    velocity_clamp: float = 0.0692       # tuned; |v| <= velocity_clamp * span per coordinate
+    diversity_threshold: float = 0.1504  # tuned; theta of Alg. 1 line 18 (normalised diversity)
     subswarm_stagnation: int = 3        # iterations without subswarm-best improvement = "stagnant"
-    migration_interval: int = 3         # Alg. 1 line 33
-    restart_stagnation: int = 8         # restart when gbest stalled for more than this (line 35)
-    restart_fraction: float = 0.3       # worst share of the swarm restarted (line 36)
+    migration_interval: int = 7         # tuned; Alg. 1 line 33
+    restart_stagnation: int = 15        # tuned; restart when gbest stalled for more than this (line 35)
+    restart_fraction: float = 0.2082     # tuned; worst share of the swarm restarted (line 36)
     restart_noise: float = 0.02         # minimum restart noise std, fraction of span
     memory_size: int = 10               # entries per memory bank
     diverse_memory_probability: float = 0.2  # chance m_i comes from the diverse bank
-    primary_strategy_fraction: float = 0.5   # share of a subswarm fixed to its primary strategy
+    primary_strategy_fraction: float = 0.3854  # tuned; share of a subswarm fixed to its primary strategy
     strategy_window: int = 5            # credit-assignment window (iterations)
     strategy_min_probability: float = 0.05
     strategy_reselect_probability: float = 0.3
     exemplar_refresh: int = 5           # CLPSO refresh gap (failed iterations)
     quantum_contraction: Tuple[float, float] = (1.0, 0.5)  # QPSO coefficient at t = 0 and t = 1
     levy_exponent: float = 1.5          # Lévy stability index
-    levy_flight_scale: float = 0.03     # LEVY strategy kick, fraction of span per unit step
+    levy_flight_scale: float = 0.0111    # tuned; LEVY strategy kick, fraction of span per unit step
     dynamic_informants: int = 3         # random informants of the DYNAMIC topology
     adapt_parameters: bool = True       # False: actor fixed at its prior (ablation)
     learn_topology: bool = True         # False: only Alg. 1's two rules change topologies
-    actor_lr: float = 0.05
+    actor_lr: float = 0.1132          # tuned
     critic_lr: float = 0.1
     rl_discount: float = 0.9
-    exploration_std: float = 0.1        # actor's Gaussian exploration, unit-cube coordinates
-    q_learning_rate: float = 0.2
+    exploration_std: float = 0.0485       # tuned; actor's Gaussian exploration, unit-cube coordinates
+    q_learning_rate: float = 0.0743          # tuned
     q_discount: float = 0.8
-    q_epsilon: float = 0.1
+    q_epsilon: float = 0.0583          # tuned
     initial_topologies: Tuple[str, ...] = TOPOLOGIES  # T[s mod len] for subswarm s
     strategies: Tuple[str, ...] = STRATEGIES          # primary strategy S[s mod len]
 
