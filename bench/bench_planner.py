@@ -53,7 +53,10 @@ current one) against the current one, in the same process:
   alternating seed by seed after a warm-up, their ratio, and the goal (HAMT-AISL-PSO at the
   paper's budget <= 40 ms); plus the numba compile time of the kernels on a cold cache, on a
   warm one, and with a read-only package (numba's user cache).
-* ``--equivalence``: ``--runs`` seeds per algorithm planned by both; how many plans are
+* ``--equivalence``: ``--runs`` seeds per algorithm planned by both, one plan at a time in
+  this process (the old package exists only in this process's temporary folder, so these
+  plans do not go through the campaign engine; neither do ``--speed``'s timed plans, which are
+  sequential by design); how many plans are
   bit-identical and identical to 1e-9, and, where any differ, a two-sided Mann-Whitney U
   test (scipy) of their costs and smoothed lengths.
 
