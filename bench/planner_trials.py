@@ -8,20 +8,18 @@ by default, a cluster with ``RAY_ADDRESS``), not one per script.
 from __future__ import annotations
 
 import os
-import sys
 from typing import Iterable, Mapping
 
 BENCH_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
 def importable_in_workers() -> None:
-    """Put this folder on the workers' import path (before Ray starts): plug-in optimisers such
-    as ``pyswarms_plugin:pyswarms_gbest`` are imported by the trial in the worker process."""
+    """Put this folder on the workers' PYTHONPATH (before Ray starts): plug-in optimisers such as
+    ``pyswarms_plugin:pyswarms_gbest`` are imported by the trial in the worker process (the
+    scripts themselves run from this folder, which python puts first on their import path)."""
     paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
     if BENCH_DIR not in paths:
         os.environ["PYTHONPATH"] = os.pathsep.join([BENCH_DIR] + [p for p in paths if p])
-    if BENCH_DIR not in sys.path:
-        sys.path.insert(0, BENCH_DIR)
 
 
 def plan_campaign(name: str, cases: Mapping[str, Mapping], maps: Iterable[str], seeds: int, seed0: int = 0,

@@ -18,7 +18,8 @@ Only train-split maps are planned; the held-out (test) maps are never seen here.
 Example::
 
     nice -n 10 python bench/tune_planner.py --workers 2
-    python bench/tune_planner.py --algorithms pso --candidates 3 --maps 2 --seeds 1 --confirm-maps 2   # quick
+    python bench/tune_planner.py --algorithms pso --candidates 3 --maps 2 --seeds 1 --confirm-maps 2 \
+        --iterations 5 --population 20                                                          # quick
 """
 from __future__ import annotations
 
@@ -202,6 +203,8 @@ def main(argv=None) -> int:
     parser.add_argument("--maps", type=int, default=None, help="override search.maps")
     parser.add_argument("--seeds", type=int, default=None, help="override search.seeds")
     parser.add_argument("--confirm-maps", type=int, default=None, help="override confirm.maps")
+    parser.add_argument("--iterations", type=int, default=None, help="override budget.max_iterations (quick runs)")
+    parser.add_argument("--population", type=int, default=None, help="override budget.population_size")
     parser.add_argument("--workers", type=int, default=2, help="CPUs of the campaign engine's embedded Ray instance")
     parser.add_argument("--out", default=str(BENCH_DIR / "results" / "tuning"), help="output directory")
     args = parser.parse_args(argv)
@@ -210,7 +213,9 @@ def main(argv=None) -> int:
     except (OSError, ValueError, yaml.YAMLError) as exc:
         parser.error(f"--protocol: {exc}")
     for key, section, field in (("candidates", "search", "candidates"), ("maps", "search", "maps"),
-                                ("seeds", "search", "seeds"), ("confirm_maps", "confirm", "maps")):
+                                ("seeds", "search", "seeds"), ("confirm_maps", "confirm", "maps"),
+                                ("iterations", "budget", "max_iterations"),
+                                ("population", "budget", "population_size")):
         value = getattr(args, key)
         if value is not None:
             if value < 1:

@@ -105,7 +105,7 @@ def test_grid_ranges_cases_zip_and_seeds():
         "kind": "plan", "settings": {"map": "small", "max_iterations": 3, "population_size": 20},
         "factors": {
             "n_subswarms": {"start": 2, "stop": 4},
-            "inertia": {"zip": {"w_min": [0.25, 0.2], "w_max": [0.8, 0.8]}},
+            "inertia": {"zip": {"w_min": [0.25, 0.2], "w_max": [0.9, 0.9]}},
             "variant": {"cases": {"full": {}, "no_ac": {"adapt_parameters": False}}},
         },
         "seeds": {"count": 3, "base": 10},
@@ -115,8 +115,8 @@ def test_grid_ranges_cases_zip_and_seeds():
     kind, params, labels = points[-1]
     assert kind == "plan"
     assert params == {"map": "small", "max_iterations": 3, "population_size": 20, "n_subswarms": 4,
-                      "w_min": 0.2, "w_max": 0.8, "adapt_parameters": False}
-    assert labels == {"n_subswarms": 4, "inertia": "w_min=0.2, w_max=0.8", "variant": "no_ac"}
+                      "w_min": 0.2, "w_max": 0.9, "adapt_parameters": False}
+    assert labels == {"n_subswarms": 4, "inertia": "w_min=0.2, w_max=0.9", "variant": "no_ac"}
     trials = camp.trials()
     assert len(trials) == 12 * 3
     assert [t.seed for t in trials[:3]] == [10, 11, 12]
@@ -129,9 +129,9 @@ def test_grid_ranges_cases_zip_and_seeds():
 
 
 def test_linspace_values():
-    camp = campaign_from_dict({"kind": "plan", "factors": {"w_max": {"linspace": [0.75, 0.9, 4]}},
+    camp = campaign_from_dict({"kind": "plan", "factors": {"w_max": {"linspace": [0.85, 1.0, 4]}},
                                "settings": {"max_iterations": 2}}, source="inline")
-    assert [p["w_max"] for _, p, _ in camp.points()] == [0.75, 0.8, 0.85, 0.9]
+    assert [p["w_max"] for _, p, _ in camp.points()] == [0.85, 0.9, 0.95, 1.0]
 
 
 def test_seeds_that_cannot_matter_run_once():

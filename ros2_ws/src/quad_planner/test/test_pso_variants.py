@@ -203,9 +203,11 @@ def test_history_per_iteration(name):
 
 
 def test_damt_regroups_and_switches_topologies():
-    period = damt_pso.Config().regroup_period
-    res = run("damt_pso", Shifted("rastrigin", 8), seed=4, stagnation_limit=3)
-    assert res.history["regroups"] == list(range(period, 50, period))
+    # The settings before the train-split tuning, under which seed 4 stagnates on this function.
+    before = dict(n_subswarms=4, regroup_period=5, w_start=0.9, w_end=0.4, c1=1.5, c2=1.5,
+                  velocity_clamp=0.2, stagnation_limit=3)
+    res = run("damt_pso", Shifted("rastrigin", 8), seed=4, **before)
+    assert res.history["regroups"] == list(range(5, 50, 5))
     reasons = set(res.history["topology_reason"][1:].ravel())
     assert "stagnation" in reasons
     switched = res.history["topology"][1:] != res.history["topology"][:-1]
