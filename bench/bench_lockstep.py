@@ -1,22 +1,28 @@
 #!/usr/bin/env python3
-"""Lockstep loop speed through ROS: plant <-> controller nodes against a bare rclpy ping-pong.
+"""Lockstep loop speed through ROS: plant <-> controller nodes against the transport floor.
 
-Both are measured in the same run, alternating, on this machine's loopback (own leased
-ROS_DOMAIN_ID):
+All three are measured in the same run, alternating (floor, ping-pong, lockstep per repeat),
+on this machine's loopback (own leased ROS_DOMAIN_ID):
 
-* ping-pong: two bare rclpy processes (default executor) bouncing the loop's message types,
+* transport floor (the reference row, bench/_floor.py): two bare processes bouncing the raw
+  serialised bytes of an Odometry and a ThrustTorque, each waiting on its one subscription
+  with a bare wait set, no executor, with the loop's QoS (quad_util.qos: reliable writers,
+  best-effort LOCKSTEP_QOS readers): what the middleware allows at all;
+* ping-pong (the second reference): two bare rclpy processes (default executor) bouncing the loop's message types,
   nav_msgs/Odometry one way and quad_msgs/ThrustTorque back: the middleware's own limit;
 * lockstep: `ros2 run quad_sim plant` and `ros2 run quad_control controller` (LADRC, spiral)
   in lockstep, everything they publish included (odom, /clock, disturbance, pose, status,
   cmd, reference, tracking_error), steps counted from the plant's status messages (10 Hz of
   simulated time, so the probe itself takes next to no CPU from the two cores it measures).
 
-Goal (issue: plant node): the lockstep loop within 1.5x of the ping-pong (ratio >= 0.67).
+Goals, each as the median of the ratios of the back-to-back pairs of one repeat: lockstep /
+floor >= 0.85 (issue #16), lockstep / ping-pong >= 0.67 (issue: plant node).
 Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 7]
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -25,6 +31,9 @@ import time
 from pathlib import Path
 
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _floor import floor_round_trips  # noqa: E402 - bench/ is no package
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -132,30 +141,36 @@ def main() -> int:
     parser.add_argument('--steps', type=int, default=3000, help='round trips / steps per measurement')
     parser.add_argument('--repeats', type=int, default=7, help='alternating measurements of each')
     args = parser.parse_args()
-    pong_name, loop_name = 'bare ping-pong (Odometry -> ThrustTorque)', 'plant <-> controller lockstep'
-    rows = {pong_name: [], loop_name: []}
+    floor_name = 'transport floor (raw bytes, bare wait sets)'
+    pong_name = 'bare ping-pong (Odometry -> ThrustTorque)'
+    loop_name = 'plant <-> controller lockstep'
+    rows = {floor_name: [], pong_name: [], loop_name: []}
+    print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
         log_dir = ROOT / 'bench' / 'results' / 'lockstep_logs'
         for r in range(args.repeats):
+            rows[floor_name].append(floor_round_trips(env, args.steps))
             rows[pong_name].append(ping_pong(env, args.steps))
             rows[loop_name].append(lockstep(env, args.steps, log_dir))
-            print(f'repeat {r + 1}/{args.repeats}: ping-pong {rows[pong_name][-1]:.0f}/s, '
-                  f'lockstep {rows[loop_name][-1]:.0f} steps/s, '
-                  f'ratio {rows[loop_name][-1] / rows[pong_name][-1]:.2f}', flush=True)
+            floor, pong, loop = (rows[name][-1] for name in (floor_name, pong_name, loop_name))
+            print(f'repeat {r + 1}/{args.repeats}: floor {floor:.0f}/s, ping-pong {pong:.0f}/s, '
+                  f'lockstep {loop:.0f} steps/s; lockstep / floor {loop / floor:.2f}, '
+                  f'/ ping-pong {loop / pong:.2f} (load {os.getloadavg()[0]:.2f})', flush=True)
     print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  RTF at 250 Hz')
     medians = {}
     for name, values in rows.items():
         medians[name] = statistics.median(values)
         print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  {medians[name] / 250:.2f}x')
-    # This machine's speed drifts by tens of percent within a minute: each pair is measured
-    # back to back, so the median of the pair ratios is the steadier figure. Both must pass.
-    of_medians = medians[loop_name] / medians[pong_name]
-    paired = statistics.median(a / b for a, b in zip(rows[loop_name], rows[pong_name]))
-    goal = 1 / 1.5
-    ok = of_medians >= goal and paired >= goal
-    print(f'\nlockstep / ping-pong: ratio of medians {of_medians:.2f}, median of paired ratios {paired:.2f} '
-          f'(goal >= {goal:.2f} for both: {"met" if ok else "NOT met"})')
+    # This machine's speed drifts by tens of percent within a minute: each repeat is measured
+    # back to back, so the median of the paired ratios is the figure the goals are judged on.
+    print()
+    for reference, goal in ((floor_name, 0.85), (pong_name, 1 / 1.5)):
+        paired = statistics.median(a / b for a, b in zip(rows[loop_name], rows[reference]))
+        of_medians = medians[loop_name] / medians[reference]
+        print(f'lockstep / {reference.split(" (")[0]}: median of paired ratios {paired:.2f} '
+              f'(goal >= {goal:.2f}: {"met" if paired >= goal else "NOT met"}), ratio of medians {of_medians:.2f}')
+    print(f'load average after: {os.getloadavg()[0]:.2f}')
     return 0
 
 

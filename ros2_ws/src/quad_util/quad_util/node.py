@@ -16,16 +16,22 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
 
     A ParameterError while creating it logs ``invalid configuration: ...`` and exits with 2.
     `executor_factory(node)` builds the executor (default: rclpy's single-threaded one).
+    With ``QUADSTACK_PROFILE=<folder>`` the node samples where its CPU goes and writes the
+    table there when it stops (quad_util.profiling).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from . import profiling
+
     rclpy.init(args=args)
     node = None
+    sampler = None
     try:
         node = factory()
         executor = executor_factory(node) if executor_factory else SingleThreadedExecutor()
         executor.add_node(node)
+        sampler = profiling.start_from_environment()
         executor.spin()
     except ParameterError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
@@ -33,6 +39,7 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        profiling.finish(sampler, name)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -1,0 +1,195 @@
+#!/usr/bin/env python3
+"""The transport floor of the lockstep loop: the fastest round trip two rclpy processes make.
+
+Two bare processes bounce the serialised bytes of the loop's two messages: a *driver* (the
+plant's role) publishes a nav_msgs/Odometry and waits for the answer, an *echo* (the
+controller's role) waits for the odometry and answers with a quad_msgs/ThrustTorque. Each
+publishes bytes serialised once at start-up (``Publisher.publish(bytes)``), takes the other's
+raw (serialised) message, and waits on its one subscription with a bare rclpy wait set: no
+executor, no conversion to Python objects, no computation. The QoS is the loop's
+(quad_util.qos): writers ``STREAM_QOS`` (reliable, depth 10,000), readers ``LOCKSTEP_QOS``
+(best-effort, depth 100); the topics are the loop's (``odom``, ``cmd``) with frames of the
+plant's length (``world``, ``base_link``), so every byte on the wire has the loop's size.
+
+Like the loop, each round is numbered: the driver writes the round into the odometry's
+header stamp (8 bytes patched into the serialised message), the echo copies that stamp into
+its command, and the driver counts only the answer to the pending round. A best-effort sample
+can be lost: like the plant, the driver then re-sends the pending odometry after
+``RESEND_AFTER`` s (a late answer to a re-sent round is ignored, so no second message ever
+circulates), and reports how often it did.
+
+``floor_round_trips(env, n)`` runs one measurement (both processes fresh, on the domain and
+environment given) and returns round trips per second over `n` round trips after a warm-up;
+bench/bench_lockstep.py and bench/bench_mission.py measure against it in the same run.
+``python bench/_floor.py [--round-trips N]`` measures it alone on a leased domain.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+WARM_UP = 200            # round trips before the clock starts (discovery, first allocations)
+RESEND_AFTER = 0.1       # s without an answer before the driver publishes the odometry again
+MATCH_TIMEOUT = 60.0     # s for the two processes to discover each other
+_STAMP = struct.Struct('<iI')   # header.stamp sec, nanosec: the first field after the encapsulation
+_STAMP_END = 4 + _STAMP.size
+
+
+def _payloads() -> tuple[bytes, bytes]:
+    """Serialised Odometry and ThrustTorque with the plant's and controller's frame names."""
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import ThrustTorque
+    from rclpy.serialization import serialize_message
+
+    odom = Odometry()
+    odom.header.frame_id = 'world'
+    odom.child_frame_id = 'base_link'
+    odom.pose.pose.orientation.w = 1.0
+    cmd = ThrustTorque()
+    cmd.header.frame_id = 'base_link'
+    cmd.thrust = 9.81
+    return serialize_message(odom), serialize_message(cmd)
+
+
+class _Endpoint:
+    """One process's node, its publisher of pre-serialised bytes and its one raw subscription
+    waited on with a bare wait set."""
+
+    def __init__(self, role: str):
+        import rclpy
+        from nav_msgs.msg import Odometry
+        from quad_msgs.msg import ThrustTorque
+        from quad_util.qos import LOCKSTEP_QOS, STREAM_QOS
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+
+        rclpy.init()
+        self.rclpy = rclpy
+        self.node = rclpy.create_node(f'floor_{role}')
+        odom_bytes, cmd_bytes = _payloads()
+        if role == 'driver':
+            self.pub = self.node.create_publisher(Odometry, 'odom', STREAM_QOS)
+            self.sub = self.node.create_subscription(ThrustTorque, 'cmd', lambda _: None, LOCKSTEP_QOS, raw=True)
+            self.payload = odom_bytes
+        else:
+            self.pub = self.node.create_publisher(ThrustTorque, 'cmd', STREAM_QOS)
+            self.sub = self.node.create_subscription(Odometry, 'odom', lambda _: None, LOCKSTEP_QOS, raw=True)
+            self.payload = cmd_bytes
+        self.context = self.node.context
+        self.wait_set = rclpy_implementation.WaitSet(1, 0, 0, 0, 0, 0, self.context.handle)
+
+    def wait_and_take(self, timeout_ns: int) -> bytes | None:
+        """Wait up to `timeout_ns` for the subscription; the serialised message taken, or None."""
+        ws, sub = self.wait_set, self.sub
+        ws.clear_entities()
+        with sub.handle:
+            ws.add_subscription(sub.handle)
+        ws.wait(timeout_ns)
+        if not ws.is_ready('subscription', 0):
+            return None
+        with sub.handle:
+            taken = sub.handle.take_message(sub.msg_type, True)
+        return None if taken is None else taken[0]
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def _echo() -> None:
+    """Answer every odometry with the command bytes, stamped like it, until SIGINT."""
+    end = _Endpoint('echo')
+    publish, head, tail = end.pub.publish, end.payload[:4], end.payload[_STAMP_END:]
+    try:
+        while end.context.ok():
+            odom = end.wait_and_take(500_000_000)
+            if odom is not None:
+                publish(head + odom[4:_STAMP_END] + tail)
+    except (KeyboardInterrupt, end.rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        end.close()
+
+
+def _drive(round_trips: int) -> dict:
+    """Time `round_trips` round trips after WARM_UP; prints and returns the figures."""
+    end = _Endpoint('driver')
+    try:
+        deadline = time.monotonic() + MATCH_TIMEOUT
+        while end.pub.get_subscription_count() == 0 or end.sub.get_publisher_count() == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError('the floor echo process never matched')
+            time.sleep(0.01)
+        publish, wait_and_take = end.pub.publish, end.wait_and_take
+        head, tail = end.payload[:4], end.payload[_STAMP_END:]
+        resend_ns = int(RESEND_AFTER * 1e9)
+        resends = stale = done = 0
+        t0 = None
+        stamp = _STAMP.pack(0, done)
+        publish(head + stamp + tail)
+        while done < WARM_UP + round_trips:
+            answer = wait_and_take(resend_ns)
+            if answer is None:
+                resends += 1
+                if resends > 100:
+                    raise RuntimeError('the floor echo stopped answering (100 re-sends)')
+                publish(head + stamp + tail)
+                continue
+            if answer[4:_STAMP_END] != stamp:
+                stale += 1   # the second answer to a re-sent round
+                continue
+            done += 1
+            if done == WARM_UP:
+                t0 = time.perf_counter()
+            stamp = _STAMP.pack(0, done)
+            publish(head + stamp + tail)
+        elapsed = time.perf_counter() - t0
+        return {'round_trips_per_s': round_trips / elapsed, 'round_trips': round_trips,
+                'seconds': elapsed, 'resends': resends, 'stale_answers': stale}
+    finally:
+        end.close()
+
+
+def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0) -> float:
+    """Round trips/s of the transport floor: two fresh processes on `env`'s ROS domain."""
+    from quad_bringup.launch import NodeProcess
+
+    here = str(Path(__file__).resolve())
+    echo = subprocess.Popen([sys.executable, here, '--role', 'echo'], env=env, start_new_session=True,
+                            stdin=subprocess.DEVNULL)
+    try:
+        out = subprocess.run([sys.executable, here, '--role', 'driver', '--round-trips', str(round_trips)],
+                             env=env, capture_output=True, text=True, timeout=timeout)
+        if out.returncode != 0:
+            raise RuntimeError(f'floor driver failed (exit {out.returncode}): {out.stderr.strip()[-2000:]}')
+        return json.loads(out.stdout.strip().splitlines()[-1])['round_trips_per_s']
+    finally:
+        NodeProcess('floor_echo', [], Path('/dev/null'), env, echo).stop()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--role', choices=['driver', 'echo'], default=None,
+                        help='run one side (internal; without it: measure the floor once on a leased domain)')
+    parser.add_argument('--round-trips', type=int, default=3000, help='round trips timed after the warm-up')
+    args = parser.parse_args()
+    if args.role == 'echo':
+        _echo()
+        return 0
+    if args.role == 'driver':
+        print(json.dumps(_drive(args.round_trips)), flush=True)
+        return 0
+    from quad_bringup.launch import DomainLease, ros_environment
+
+    with DomainLease() as lease:
+        rate = floor_round_trips(ros_environment(lease.domain_id), args.round_trips)
+    print(f'transport floor: {rate:.0f} round trips/s ({rate / 250:.2f}x real time at 250 Hz)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
