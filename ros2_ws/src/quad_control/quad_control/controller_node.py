@@ -46,7 +46,8 @@ from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ControllerSwitch, ThrustTorque
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
-from quad_util.cdr import CdrLayout, MalformedMessage, deserialize_other, read_odometry, read_raw
+from quad_util.cdr import (CdrLayout, MalformedMessage, StampedWriter, deserialize_other, read_odometry,
+                           read_raw)
 from quad_util.config import ON_RESET, READ_ONLY, Checked, check_settings, setting
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, frame_prefix, run_node
@@ -271,7 +272,7 @@ class ControllerNode(Node):
         msg = ControllerSwitch(step=step, from_controller=previous, to_controller=kind, reason=reason,
                                changed=list(changed), bumpless=bumpless)
         msg.header.stamp = stamp
-        msg.header.frame_id = self._cmd.header.frame_id
+        msg.header.frame_id = self._frame_id
         self.switch_pub.publish(msg)
         what = f'{previous} -> {kind}' if kind != previous else f'{kind} with new gains'
         self.get_logger().info(f'switched {what} at step {step} (t = {t:.3f} s, {reason}: '
@@ -350,7 +351,8 @@ class ControllerNode(Node):
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
             # The plant re-sent the step we answered: our answer may have been lost (the
             # lockstep readers are best-effort, quad_util.qos), so send the same one again.
-            self.cmd_pub.publish(self._cmd)
+            if self._cmd_bytes is not None:
+                self.cmd_pub.publish(self._cmd_bytes)
             self.counts['odom.resent_answers'] += 1
             return
         if step < self.last_step:
@@ -385,7 +387,7 @@ class ControllerNode(Node):
                 self._count('command', 'non_finite', f'the control law gave a non-finite command at step {step} '
                             'for finite odometry: sending the level hover failsafe')
         self.last_command = command
-        self._publish(step, stamp, command, reference, state)
+        self._publish(step, sec, nanosec, command, reference, state)
         self.counts['odom.answered'] += 1
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
@@ -449,37 +451,26 @@ class ControllerNode(Node):
 
     # --- outputs --------------------------------------------------------------------------
     def _make_messages(self, prefix: str) -> None:
-        # One message per topic, refilled each step (publish() serialises at once).
-        self._cmd = ThrustTorque()
-        self._cmd.header.frame_id = prefix + 'base_link'
-        self._ref = PoseStamped()
-        self._ref.header.frame_id = 'world'
-        self._err = Vector3Stamped()
-        self._err.header.frame_id = 'world'
+        # The three per-step messages are published as bytes packed straight from the numbers
+        # (quad_util.cdr writers: ~1 us instead of rclpy's 16-33 us conversion of a typed message).
+        self._frame_id = prefix + 'base_link'
+        self._cmd_bytes = None          # the last answer, re-sent as it was
+        self._cmd_writer = StampedWriter(ThrustTorque, self._frame_id)
+        self._ref_writer = StampedWriter(PoseStamped, 'world')
+        self._err_writer = StampedWriter(Vector3Stamped, 'world')
 
-    def _publish(self, step, stamp, command, reference, state) -> None:
-        cmd = self._cmd
-        cmd.header.stamp = stamp
-        cmd.step = step
-        cmd.thrust = float(command.thrust)
-        cmd.torque.x, cmd.torque.y, cmd.torque.z = command.torque
-        self.cmd_pub.publish(cmd)
+    def _publish(self, step, sec, nanosec, command, reference, state) -> None:
+        tx, ty, tz = command.torque
+        self._cmd_bytes = self._cmd_writer(sec, nanosec, step, float(command.thrust), tx, ty, tz)
+        self.cmd_pub.publish(self._cmd_bytes)
 
-        ref = self._ref
-        ref.header.stamp = stamp
         rx, ry, rz = reference.position.tolist()
-        position = ref.pose.position
-        position.x, position.y, position.z = rx, ry, rz
-        ref.pose.orientation.z = math.sin(0.5 * reference.yaw)
-        ref.pose.orientation.w = math.cos(0.5 * reference.yaw)
-        self.ref_pub.publish(ref)
-
+        half_yaw = 0.5 * reference.yaw
+        self.ref_pub.publish(self._ref_writer(sec, nanosec, rx, ry, rz, 0.0, 0.0, math.sin(half_yaw),
+                                              math.cos(half_yaw)))
         if state is not None:
-            err = self._err
-            err.header.stamp = stamp
             px, py, pz = state.position.tolist()
-            err.vector.x, err.vector.y, err.vector.z = rx - px, ry - py, rz - pz
-            self.err_pub.publish(err)
+            self.err_pub.publish(self._err_writer(sec, nanosec, rx - px, ry - py, rz - pz))
 
     def _watchdog(self) -> None:
         timeout = self.params[''].odom_timeout
@@ -491,7 +482,7 @@ class ControllerNode(Node):
         command = self.controller.safe_command()
         cmd = ThrustTorque()
         cmd.header.stamp = self.last_stamp
-        cmd.header.frame_id = self._cmd.header.frame_id
+        cmd.header.frame_id = self._frame_id
         cmd.step = self.last_step
         cmd.thrust = float(command.thrust)
         self.cmd_pub.publish(cmd)

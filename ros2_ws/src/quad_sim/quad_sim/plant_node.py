@@ -52,7 +52,8 @@ from quad_msgs.srv import InjectDisturbance, ResetSim
 from std_srvs.srv import Trigger
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from quad_util.cdr import MalformedMessage, read_raw, read_thrust_torque
+from quad_util.cdr import (MalformedMessage, OdometryWriter, StampedWriter, TransformWriter, clock_bytes,
+                           read_raw, read_thrust_torque)
 from quad_util.config import ON_RESET, READ_ONLY, check_settings, setting
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, frame_prefix, run_node
@@ -318,26 +319,21 @@ class PlantNode(Node):
             self.get_logger().info("lockstep: waiting for the first command on 'cmd' (publishing odometry "
                                    f'for step 0 every {self.params[""].resend_period:g} s until it comes)')
         if time.monotonic() - self._last_publish_wall >= self.params[''].resend_period:
-            self.odom_pub.publish(self._odom)
+            self.odom_pub.publish(self._odom_bytes)
             self._publish_status(waiting=True)
 
     # --- publishing -----------------------------------------------------------------------
-    # One message object per topic, refilled each step: building an Odometry from scratch costs
-    # more than integrating the step (publish() serialises at once, so reuse is safe).
+    # The per-step messages are published as bytes packed straight from the numbers
+    # (quad_util.cdr writers): rclpy's conversion of a typed Odometry costs more than
+    # integrating the step, and filling its fields as much again.
     def _make_messages(self) -> None:
         body = self.frame_prefix + 'base_link'
-        self._odom = Odometry()
-        self._odom.header.frame_id = 'world'
-        self._odom.child_frame_id = body
-        self._clock_msg = Clock()
-        self._wrench = WrenchStamped()
-        self._wrench.header.frame_id = body
-        self._pose = PoseStamped()
-        self._pose.header.frame_id = 'world'
-        self._transform = TransformStamped()
-        self._transform.header.frame_id = 'world'
-        self._transform.child_frame_id = body
-        self._tf = TFMessage(transforms=[self._transform])
+        self._odom_writer = OdometryWriter('world', body)
+        self._odom_bytes = b''          # the pending step's odometry, re-sent as it is
+        self._pose_values = (0.0,) * 6 + (1.0,)   # position, orientation [x, y, z, w] of the odometry
+        self._wrench_writer = StampedWriter(WrenchStamped, body)
+        self._pose_writer = StampedWriter(PoseStamped, 'world')
+        self._tf_writer = TransformWriter('world', body)
 
     def _static_transforms(self) -> TFMessage:
         """<ns>/base_link -> <ns>/rotor_i at the rotor hubs (body FLU, m): where RViz draws them."""
@@ -363,35 +359,22 @@ class PlantNode(Node):
     def _publish_odom(self) -> None:
         px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = self.sim.state_tuple()[:13]
         self._quaternion = (qx, qy, qz, qw)
-        odom = self._odom
-        odom.header.stamp = self._stamp_msg = self._stamp()
-        pose = odom.pose.pose
-        pos, q = pose.position, pose.orientation
-        pos.x, pos.y, pos.z = px, py, pz
-        q.x, q.y, q.z, q.w = qx, qy, qz, qw
-        lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
-        lin.x, lin.y, lin.z = rotate_inverse(self._quaternion, vx, vy, vz)  # twist in base_link
-        ang.x, ang.y, ang.z = wx, wy, wz
-        self.odom_pub.publish(odom)
+        ns = self.step * self.period_ns
+        self._stamp_sec, self._stamp_nanosec = sec, nanosec = divmod(ns, 1_000_000_000)
+        self._pose_values = pose = (px, py, pz, qx, qy, qz, qw)
+        twist = (*rotate_inverse(self._quaternion, vx, vy, vz), wx, wy, wz)   # twist in base_link
+        self._odom_bytes = self._odom_writer(sec, nanosec, pose, twist)
+        self.odom_pub.publish(self._odom_bytes)
         self._last_publish_wall = time.monotonic()
 
     def _publish_telemetry(self) -> None:
         """/clock every step, pose and status decimated, all stamped like the odometry."""
-        stamp = self._stamp_msg
-        self._clock_msg.clock = stamp
-        self.clock_pub.publish(self._clock_msg)
+        sec, nanosec = self._stamp_sec, self._stamp_nanosec
+        self.clock_pub.publish(clock_bytes(sec, nanosec))
         if self.pose_every and self.step % self.pose_every == 0:
-            self._pose.header.stamp = stamp
-            self._pose.pose = self._odom.pose.pose
-            self.pose_pub.publish(self._pose)
+            self.pose_pub.publish(self._pose_writer(sec, nanosec, *self._pose_values))
         if self.tf_every and self.step % self.tf_every == 0:
-            transform = self._transform
-            transform.header.stamp = stamp
-            position, q = self._odom.pose.pose.position, self._odom.pose.pose.orientation
-            translation, rotation = transform.transform.translation, transform.transform.rotation
-            translation.x, translation.y, translation.z = position.x, position.y, position.z
-            rotation.x, rotation.y, rotation.z, rotation.w = q.x, q.y, q.z, q.w
-            self.tf_pub.publish(self._tf)
+            self.tf_pub.publish(self._tf_writer(sec, nanosec, *self._pose_values))
         if self.step % self.status_every == 0:
             self._publish_status(waiting=self.lockstep)
 
@@ -401,14 +384,10 @@ class PlantNode(Node):
         Force rotated into base_link with the attitude at the step's start (pulses define it
         in world), torque already in base_link.
         """
-        wrench = self._wrench
-        ns = (self.step - 1) * self.period_ns
-        wrench.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        force, torque = wrench.wrench.force, wrench.wrench.torque
+        sec, nanosec = divmod((self.step - 1) * self.period_ns, 1_000_000_000)
         fx, fy, fz = info.disturbance_force.tolist()
-        force.x, force.y, force.z = rotate_inverse(quaternion, fx, fy, fz)
-        torque.x, torque.y, torque.z = info.disturbance_torque.tolist()
-        self.dist_pub.publish(wrench)
+        self.dist_pub.publish(self._wrench_writer(sec, nanosec, *rotate_inverse(quaternion, fx, fy, fz),
+                                                  *info.disturbance_torque.tolist()))
 
     def _publish_status(self, waiting: bool) -> None:
         now = time.monotonic()

@@ -21,7 +21,11 @@ beyond the last field and its padding) and garbage (an impossible field: a strin
 NUL, a bool other than 0/1, a sequence longer than its bound). Nothing here allocates by a
 length read from the data, so no payload can make a reader slow or big.
 
-Pure Python (no rclpy): ``CdrLayout.of(message_class)`` reads the field types a generated
+Writers (``OdometryWriter``, ``StampedWriter``, ``TransformWriter``, ``clock_bytes``) go the
+other way for what the loop publishes: the bytes rclpy would serialise, from the numbers, at a
+fraction of the cost of a typed publish (their templates are made by rclpy once, when built).
+
+Pure Python (no rclpy at import): ``CdrLayout.of(message_class)`` reads the field types a generated
 message class carries (``SLOT_TYPES``); importing the message package is the caller's business.
 """
 from __future__ import annotations
@@ -144,6 +148,129 @@ def deserialize_other(data: bytes, msg_type):
         return deserialize_message(data, msg_type)
     except Exception as exc:  # noqa: BLE001 - rclpy raises RMWError/RuntimeError/... by layer
         raise MalformedMessage('garbage', f'rclpy cannot deserialise it: {exc}') from None
+
+
+# --- writers: the loop's messages serialised without building them --------------------------
+
+class _Writer:
+    """Serialised bytes of one message type whose strings are fixed: a template made once by
+    rclpy's serialiser, into which each call packs the stamp and the numbers.
+
+    rclpy's typed ``publish`` converts the Python message field by field before serialising
+    it (an Odometry 33 us here, a ThrustTorque 16 us; publishing bytes costs 5-7 us), and
+    filling the message's fields costs as much again: the plant and the controller publish
+    what these writers return. The bytes are exactly rclpy's (little-endian CDR; a test
+    compares them with ``serialize_message`` of the same message), so every reader, the
+    recorder and a bag see no difference.
+    """
+
+    def __init__(self, template_message, groups, padding=()):
+        from rclpy.serialization import serialize_message
+
+        self._buffer = bytearray(serialize_message(template_message))
+        if self._buffer[:2] != _CDR_LE:
+            raise ValueError(f'{type(template_message).__name__} did not serialise as little-endian CDR')
+        # rclpy leaves alignment padding uninitialised: zeros make the bytes a function of the
+        # numbers alone (bit-identical recordings of bit-identical runs).
+        for start, end in padding:
+            self._buffer[4 + start:4 + end] = bytes(end - start)
+        self._groups = [(4 + offset, struct.Struct(fmt)) for offset, fmt in groups]
+
+    @property
+    def size(self) -> int:
+        return len(self._buffer)
+
+
+def _frame_end(offset: int, frame_id: str) -> int:
+    """Body offset just past a CDR string `frame_id` that starts (unaligned) at `offset`."""
+    return _align(offset, 4) + 4 + len(frame_id.encode()) + 1
+
+
+class OdometryWriter(_Writer):
+    """nav_msgs/Odometry bytes: ``writer(sec, nanosec, pose7, twist6)`` with pose7 =
+    position x, y, z (m, in ``frame_id``) and orientation x, y, z, w, twist6 = linear x, y, z
+    (m/s) and angular x, y, z (rad/s) in ``child_frame_id``; covariances zero."""
+
+    def __init__(self, frame_id: str, child_frame_id: str):
+        from nav_msgs.msg import Odometry
+
+        msg = Odometry()
+        msg.header.frame_id, msg.child_frame_id = frame_id, child_frame_id
+        frame_end = _frame_end(8, frame_id)
+        child_end = _frame_end(frame_end, child_frame_id)
+        pose = _align(child_end, 8)
+        super().__init__(msg, [(pose, '<7d'), (pose + _POSE_TWIST_GAP, '<6d')],
+                         [(frame_end, _align(frame_end, 4)), (child_end, pose)])
+        (self._pose_at, self._pose), (self._twist_at, self._twist) = self._groups
+
+    def __call__(self, sec: int, nanosec: int, pose, twist) -> bytes:
+        buffer = self._buffer
+        _STAMP.pack_into(buffer, 4, sec, nanosec)
+        self._pose.pack_into(buffer, self._pose_at, *pose)
+        self._twist.pack_into(buffer, self._twist_at, *twist)
+        return bytes(buffer)
+
+
+class StampedWriter(_Writer):
+    """Bytes of a message that is a std_msgs/Header then only float64 (and, for
+    quad_msgs/ThrustTorque, its uint64 step first): ``writer(sec, nanosec, *numbers)`` in the
+    order of the message's fields. Types: geometry_msgs PoseStamped (position, orientation
+    [x, y, z, w]), Vector3Stamped, WrenchStamped (force, torque), quad_msgs ThrustTorque (step,
+    thrust, torque)."""
+
+    _FORMATS = {'PoseStamped': '<7d', 'Vector3Stamped': '<3d', 'WrenchStamped': '<6d',
+                'ThrustTorque': '<Q4d'}
+
+    def __init__(self, message_class, frame_id: str):
+        fmt = self._FORMATS.get(message_class.__name__)
+        if fmt is None:
+            raise ValueError(f'no StampedWriter for {message_class.__name__}; '
+                             f'known: {", ".join(sorted(self._FORMATS))}')
+        msg = message_class()
+        msg.header.frame_id = frame_id
+        frame_end = _frame_end(8, frame_id)
+        super().__init__(msg, [(_align(frame_end, 8), fmt)], [(frame_end, _align(frame_end, 8))])
+        ((self._at, self._numbers),) = self._groups
+
+    def __call__(self, sec: int, nanosec: int, *numbers) -> bytes:
+        buffer = self._buffer
+        _STAMP.pack_into(buffer, 4, sec, nanosec)
+        self._numbers.pack_into(buffer, self._at, *numbers)
+        return bytes(buffer)
+
+
+class TransformWriter(_Writer):
+    """tf2_msgs/TFMessage bytes with one transform ``frame_id`` -> ``child_frame_id``:
+    ``writer(sec, nanosec, tx, ty, tz, qx, qy, qz, qw)`` (m, quaternion [x, y, z, w])."""
+
+    def __init__(self, frame_id: str, child_frame_id: str):
+        from geometry_msgs.msg import TransformStamped
+        from tf2_msgs.msg import TFMessage
+
+        transform = TransformStamped()
+        transform.header.frame_id, transform.child_frame_id = frame_id, child_frame_id
+        # The sequence count (4 B), then the transform: its header stamp sits at body offset 4.
+        frame_end = _frame_end(4 + 8, frame_id)
+        child_end = _frame_end(frame_end, child_frame_id)
+        numbers = _align(child_end, 8)
+        super().__init__(TFMessage(transforms=[transform]), [(numbers, '<7d')],
+                         [(frame_end, _align(frame_end, 4)), (child_end, numbers)])
+        ((self._at, self._numbers),) = self._groups
+
+    def __call__(self, sec: int, nanosec: int, *numbers) -> bytes:
+        buffer = self._buffer
+        _STAMP.pack_into(buffer, 8, sec, nanosec)
+        self._numbers.pack_into(buffer, self._at, *numbers)
+        return bytes(buffer)
+
+
+def clock_bytes(sec: int, nanosec: int) -> bytes:
+    """rosgraph_msgs/Clock bytes (simulated time): 4 B of header and the stamp."""
+    return _CLOCK_HEADER + _STAMP.pack(sec, nanosec)
+
+
+_STAMP = struct.Struct('<iI')
+_CLOCK_HEADER = _CDR_LE + b'\x00\x00'
 
 
 # --- a structural check for any message type -----------------------------------------------
