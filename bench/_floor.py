@@ -115,8 +115,17 @@ def _echo() -> None:
         end.close()
 
 
-def _drive(round_trips: int) -> dict:
-    """Time `round_trips` round trips after WARM_UP; prints and returns the figures."""
+def process_cpu_seconds(pid: int) -> float:
+    """User + system CPU s of process `pid`, all its threads (/proc/<pid>/stat)."""
+    import os
+
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _drive(round_trips: int, echo_pid: int | None) -> dict:
+    """Time `round_trips` round trips after WARM_UP; prints and returns the figures, with the
+    CPU both processes spent per round trip (the echo's if `echo_pid` is given)."""
     end = _Endpoint('driver')
     try:
         deadline = time.monotonic() + MATCH_TIMEOUT
@@ -144,29 +153,35 @@ def _drive(round_trips: int) -> dict:
                 continue
             done += 1
             if done == WARM_UP:
-                t0 = time.perf_counter()
+                t0, cpu0 = time.perf_counter(), time.process_time()
+                echo0 = process_cpu_seconds(echo_pid) if echo_pid else 0.0
             stamp = _STAMP.pack(0, done)
             publish(head + stamp + tail)
         elapsed = time.perf_counter() - t0
+        cpu = time.process_time() - cpu0 + (process_cpu_seconds(echo_pid) - echo0 if echo_pid else 0.0)
         return {'round_trips_per_s': round_trips / elapsed, 'round_trips': round_trips,
+                'cpu_us_per_round_trip': 1e6 * cpu / round_trips,
                 'seconds': elapsed, 'resends': resends, 'stale_answers': stale}
     finally:
         end.close()
 
 
-def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0) -> float:
-    """Round trips/s of the transport floor: two fresh processes on `env`'s ROS domain."""
+def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0) -> dict:
+    """One measurement of the transport floor (two fresh processes on `env`'s ROS domain):
+    ``round_trips_per_s``, ``cpu_us_per_round_trip`` (both processes, all threads; /proc
+    counts in 10 ms ticks, so take a few thousand round trips), ``resends``, ``stale_answers``."""
     from quad_bringup.launch import NodeProcess
 
     here = str(Path(__file__).resolve())
     echo = subprocess.Popen([sys.executable, here, '--role', 'echo'], env=env, start_new_session=True,
                             stdin=subprocess.DEVNULL)
     try:
-        out = subprocess.run([sys.executable, here, '--role', 'driver', '--round-trips', str(round_trips)],
+        out = subprocess.run([sys.executable, here, '--role', 'driver', '--round-trips', str(round_trips),
+                              '--echo-pid', str(echo.pid)],
                              env=env, capture_output=True, text=True, timeout=timeout)
         if out.returncode != 0:
             raise RuntimeError(f'floor driver failed (exit {out.returncode}): {out.stderr.strip()[-2000:]}')
-        return json.loads(out.stdout.strip().splitlines()[-1])['round_trips_per_s']
+        return json.loads(out.stdout.strip().splitlines()[-1])
     finally:
         NodeProcess('floor_echo', [], Path('/dev/null'), env, echo).stop()
 
@@ -176,18 +191,21 @@ def main() -> int:
     parser.add_argument('--role', choices=['driver', 'echo'], default=None,
                         help='run one side (internal; without it: measure the floor once on a leased domain)')
     parser.add_argument('--round-trips', type=int, default=3000, help='round trips timed after the warm-up')
+    parser.add_argument('--echo-pid', type=int, default=None, help='(driver) count this process\'s CPU too')
     args = parser.parse_args()
     if args.role == 'echo':
         _echo()
         return 0
     if args.role == 'driver':
-        print(json.dumps(_drive(args.round_trips)), flush=True)
+        print(json.dumps(_drive(args.round_trips, args.echo_pid)), flush=True)
         return 0
     from quad_bringup.launch import DomainLease, ros_environment
 
     with DomainLease() as lease:
-        rate = floor_round_trips(ros_environment(lease.domain_id), args.round_trips)
-    print(f'transport floor: {rate:.0f} round trips/s ({rate / 250:.2f}x real time at 250 Hz)')
+        result = floor_round_trips(ros_environment(lease.domain_id), args.round_trips)
+    rate = result['round_trips_per_s']
+    print(f'transport floor: {rate:.0f} round trips/s ({rate / 250:.2f}x real time at 250 Hz), '
+          f'{result["cpu_us_per_round_trip"]:.0f} us CPU per round trip, {result["resends"]} re-sends')
     return 0
 
 

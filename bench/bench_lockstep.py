@@ -15,6 +15,9 @@ on this machine's loopback (own leased ROS_DOMAIN_ID):
   cmd, reference, tracking_error), steps counted from the plant's status messages (10 Hz of
   simulated time, so the probe itself takes next to no CPU from the two cores it measures).
 
+Also printed: the CPU both processes of the floor and of the loop spend per round trip / step
+(user + system, all threads, /proc), the figure the machine's load disturbs least.
+
 Goals, each as the median of the ratios of the back-to-back pairs of one repeat: lockstep /
 floor >= 0.85 (issue #16), lockstep / ping-pong >= 0.67 (issue: plant node).
 Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 7]
@@ -33,7 +36,7 @@ from pathlib import Path
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _floor import floor_round_trips  # noqa: E402 - bench/ is no package
+from _floor import floor_round_trips, process_cpu_seconds  # noqa: E402 - bench/ is no package
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,11 +108,14 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
     node = rclpy.create_node('bench_probe', context=context)
-    marks = []   # (receive time, step) of the statuses from step 100 on (skips the start-up)
+    marks = []   # (receive time, step, CPU s of plant + controller) of the statuses from step 100 on
+    pids = []
 
     def on_status(msg):
         if msg.started and msg.step >= 100:
-            marks.append((time.perf_counter(), msg.step))
+            if not pids:   # the nodes under their `ros2 run` wrappers, running by now
+                pids.extend(node.node_pid() for node in nodes)
+            marks.append((time.perf_counter(), msg.step, sum(process_cpu_seconds(p) for p in pids)))
 
     node.create_subscription(SimStatus, 'status', on_status,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
@@ -127,8 +133,8 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
             executor.spin_once(timeout_sec=0.1)
         if len(marks) < 2:
             raise RuntimeError(f'no plant status seen past step 100 (logs in {log_dir})')
-        (t0, s0), (t1, s1) = marks[0], marks[-1]
-        return (s1 - s0) / (t1 - t0)
+        (t0, s0, cpu0), (t1, s1, cpu1) = marks[0], marks[-1]
+        return {'steps_per_s': (s1 - s0) / (t1 - t0), 'cpu_us_per_step': 1e6 * (cpu1 - cpu0) / (s1 - s0)}
     finally:
         stop_all(nodes)
         executor.shutdown()
@@ -145,23 +151,31 @@ def main() -> int:
     pong_name = 'bare ping-pong (Odometry -> ThrustTorque)'
     loop_name = 'plant <-> controller lockstep'
     rows = {floor_name: [], pong_name: [], loop_name: []}
+    cpu = {floor_name: [], loop_name: []}   # us of CPU per round trip / step, both processes
     print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
         log_dir = ROOT / 'bench' / 'results' / 'lockstep_logs'
         for r in range(args.repeats):
-            rows[floor_name].append(floor_round_trips(env, args.steps))
+            floor = floor_round_trips(env, args.steps)
+            rows[floor_name].append(floor['round_trips_per_s'])
+            cpu[floor_name].append(floor['cpu_us_per_round_trip'])
             rows[pong_name].append(ping_pong(env, args.steps))
-            rows[loop_name].append(lockstep(env, args.steps, log_dir))
+            loop = lockstep(env, args.steps, log_dir)
+            rows[loop_name].append(loop['steps_per_s'])
+            cpu[loop_name].append(loop['cpu_us_per_step'])
             floor, pong, loop = (rows[name][-1] for name in (floor_name, pong_name, loop_name))
             print(f'repeat {r + 1}/{args.repeats}: floor {floor:.0f}/s, ping-pong {pong:.0f}/s, '
                   f'lockstep {loop:.0f} steps/s; lockstep / floor {loop / floor:.2f}, '
-                  f'/ ping-pong {loop / pong:.2f} (load {os.getloadavg()[0]:.2f})', flush=True)
-    print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  RTF at 250 Hz')
+                  f'/ ping-pong {loop / pong:.2f}; CPU per round trip / step: floor {cpu[floor_name][-1]:.0f} us, '
+                  f'lockstep {cpu[loop_name][-1]:.0f} us (load {os.getloadavg()[0]:.2f})', flush=True)
+    print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  {"RTF at 250 Hz":>13}  CPU us per step')
     medians = {}
     for name, values in rows.items():
         medians[name] = statistics.median(values)
-        print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  {medians[name] / 250:.2f}x')
+        cpu_text = f'{statistics.median(cpu[name]):.0f}' if name in cpu else '-'
+        print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  '
+              f'{medians[name] / 250:>12.2f}x  {cpu_text:>15}')
     # This machine's speed drifts by tens of percent within a minute: each repeat is measured
     # back to back, so the median of the paired ratios is the figure the goals are judged on.
     print()
