@@ -1,19 +1,27 @@
 #!/usr/bin/env python3
-"""Real-time factor of the whole graph on the paper spiral, with every message recorded.
+"""The whole graph on the paper spiral, with every message recorded, against the transport floor.
 
-Runs the orchestrator's `paper_spiral` scenario (plant, controller and recorder as separate
-processes, lockstep at 250 Hz, 40 s simulated) `--repeats` times and prints, per run, the
-simulated and wall time of the flight, the real-time factor, the messages the recorder wrote
-and their rate, and whether every step's messages are in the file (zero loss: one odometry,
-clock, disturbance per step, one cmd, reference and tracking_error per answered step).
+Each repeat measures, back to back on this machine's loopback:
 
-Goal (issue: orchestration): the whole paper-spiral mission >= 4x faster than real time on
-this 2-core machine with every message recorded.
-Run from a shell with `source scripts/env.sh`:  python bench/bench_mission.py [--repeats 2]
+* the transport floor (bench/_floor.py, the same code bench/bench_lockstep.py measures): two
+  bare processes bouncing the raw bytes of an Odometry and a ThrustTorque with the loop's QoS,
+  `--floor-round-trips` round trips;
+* the orchestrator's `paper_spiral` scenario (plant, controller and recorder as separate
+  processes, lockstep at 250 Hz, 40 s simulated): the flight's steps per wall second from the
+  plant's start to its last step, the real-time factor, the recorder's catch-up after the last
+  step (resolution: its 1 s status period), the messages in the bag read back, and whether
+  every step's messages are in it (zero loss: one odometry, clock, disturbance per step, one
+  cmd, reference and tracking_error per answered step).
+
+Goals: the mission's steps/s at least 0.7 x the floor's round trips/s, as the median of the
+ratios of the back-to-back pairs (issue #16), and at least 4x real time (issue: orchestration),
+with every message recorded.
+Run from a shell with `source scripts/env.sh`:  python bench/bench_mission.py [--repeats 3]
 """
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import statistics
 import sys
@@ -21,37 +29,57 @@ import tempfile
 from pathlib import Path
 
 from quad_bringup import mission, scenario
+from quad_bringup.launch import DomainLease, ros_environment
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _floor import floor_round_trips  # noqa: E402 - bench/ is no package
 
 PER_STEP = ('/odom', '/clock', '/disturbance', '/cmd', '/reference', '/tracking_error')
+FLOOR_GOAL, RTF_GOAL = 0.7, 4.0
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--repeats', type=int, default=2)
+    parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--controller', default='ladrc', choices=['pid', 'lqr', 'ladrc'])
     parser.add_argument('--duration', type=float, default=None, help='simulated s (default: the whole spiral)')
+    parser.add_argument('--floor-round-trips', type=int, default=5000, help='round trips per floor measurement')
     args = parser.parse_args()
     scn = scenario.load('paper_spiral')
+    rate_hz = scn.tracking.control_rate_hz
     rows = []
+    print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     for r in range(args.repeats):
+        with DomainLease() as lease:
+            floor = floor_round_trips(ros_environment(lease.domain_id), args.floor_round_trips)['round_trips_per_s']
         out = Path(tempfile.mkdtemp(prefix='bench_mission_'))
         try:
             (result,) = mission.run(scn, [args.controller], out, duration=args.duration, progress=False)
-            steps = round(result.sim_time * scn.tracking.control_rate_hz)
+            steps = round(result.sim_time * rate_hz)
             lossless = all(result.topics.get(t, 0) >= steps for t in PER_STEP)
             total = sum(result.topics.values())
-            rows.append((result.sim_time, result.wall_time, result.real_time_factor, total,
-                         total / result.wall_time, lossless))
-            print(f'run {r + 1}: {result.sim_time:.1f} s simulated in {result.wall_time:.1f} s, '
-                  f'x{result.real_time_factor:.2f}, {total} messages', flush=True)
+            steps_per_s = steps / result.wall_time
+            rows.append((result.sim_time, result.wall_time, result.real_time_factor, steps_per_s, floor,
+                         steps_per_s / floor, result.catch_up_time, total, lossless))
+            print(f'run {r + 1}: floor {floor:.0f} round trips/s; {result.sim_time:.1f} s simulated in '
+                  f'{result.wall_time:.1f} s, {steps_per_s:.0f} steps/s (x{result.real_time_factor:.2f}), '
+                  f'/ floor {steps_per_s / floor:.2f}, recorder caught up {result.catch_up_time:.1f} s later, '
+                  f'{total} messages (load {os.getloadavg()[0]:.2f})', flush=True)
         finally:
             shutil.rmtree(out, ignore_errors=True)
-    print(f'\n{"run":>4} {"sim s":>7} {"wall s":>7} {"RTF":>6} {"messages":>9} {"msg/s":>8}  every step recorded')
-    for i, (sim, wall, rtf, total, rate, lossless) in enumerate(rows, 1):
-        print(f'{i:>4} {sim:7.1f} {wall:7.1f} {rtf:6.2f} {total:9d} {rate:8.0f}  {"yes" if lossless else "NO"}')
-    median = statistics.median(r[2] for r in rows)
-    ok = median >= 4.0 and all(r[5] for r in rows)
-    print(f'\nmedian real-time factor {median:.2f} (goal >= 4.0 with zero loss: {"met" if ok else "NOT met"})')
+    print(f'\n{"run":>4} {"sim s":>7} {"wall s":>7} {"RTF":>6} {"steps/s":>8} {"floor/s":>8} {"/floor":>7} '
+          f'{"catch-up s":>10} {"messages":>9}  every step recorded')
+    for i, (sim, wall, rtf, sps, floor, ratio, catch_up, total, lossless) in enumerate(rows, 1):
+        print(f'{i:>4} {sim:7.1f} {wall:7.1f} {rtf:6.2f} {sps:8.0f} {floor:8.0f} {ratio:7.2f} {catch_up:10.1f} '
+              f'{total:9d}  {"yes" if lossless else "NO"}')
+    rtf = statistics.median(r[2] for r in rows)
+    paired = statistics.median(r[5] for r in rows)
+    lossless = all(r[8] for r in rows)
+    print(f'\nmission / transport floor: median of paired ratios {paired:.2f} (goal >= {FLOOR_GOAL}: '
+          f'{"met" if paired >= FLOOR_GOAL and lossless else "NOT met"})')
+    print(f'median real-time factor {rtf:.2f} (goal >= {RTF_GOAL} with zero loss: '
+          f'{"met" if rtf >= RTF_GOAL and lossless else "NOT met"})')
+    print(f'load average after: {os.getloadavg()[0]:.2f}')
     return 0
 
 

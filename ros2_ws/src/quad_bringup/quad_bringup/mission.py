@@ -54,6 +54,7 @@ class FlightResult:
     recording: Path
     sim_time: float = 0.0
     wall_time: float = 0.0
+    catch_up_time: float = 0.0   # s of wall time after the flight until the recorder held every step
     mae: tuple = (math.nan,) * 3
     max_error: tuple = (math.nan,) * 3
     plan: dict | None = None
@@ -70,6 +71,7 @@ class FlightResult:
     def to_dict(self) -> dict:
         return {'controller': self.controller, 'output': str(self.output), 'recording': str(self.recording),
                 'sim_time': self.sim_time, 'wall_time': self.wall_time, 'real_time_factor': self.real_time_factor,
+                'catch_up_time': self.catch_up_time,
                 'mae': list(self.mae), 'max_error': list(self.max_error), 'plan': self.plan,
                 'topics': self.topics, 'figures': self.figures, 'rrd': self.rrd, 'crashed': self.crashed,
                 'notes': self.notes}
@@ -317,6 +319,7 @@ class Flight:
                        'the recorder to catch up', self.watch)
         except MissionError as exc:
             raise MissionError(f'{exc}: recorded {recorded()}, expected at least {need}') from None
+        self.result.catch_up_time = time.monotonic() - wall0 - self.result.wall_time
 
     def _plan_endpoints(self):
         from quad_planner.maps import resolve_map

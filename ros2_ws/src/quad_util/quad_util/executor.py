@@ -25,9 +25,16 @@ class HotPathExecutor:
 
     ``hot`` is one subscription, a list of them, or a function returning the current list
     (for a node that subscribes as it discovers topics).
+
+    ``batch_period`` (s, default 0: wake at every message) spaces the hot lane's wake-ups at
+    least that far apart, for a consumer that is not on the loop's critical path (the
+    recorder): it then takes a batch per wake-up instead of waking at every message and
+    competing with the lockstep pair for the cores at each step (its DDS reader queues keep
+    receiving meanwhile).
     """
 
-    def __init__(self, hot, service_period: float = 0.05, context=None, other_per_turn: int = 16):
+    def __init__(self, hot, service_period: float = 0.05, context=None, other_per_turn: int = 16,
+                 batch_period: float = 0.0):
         from rclpy.executors import SingleThreadedExecutor, TimeoutException
         from rclpy.impl.implementation_singleton import rclpy_implementation
         from rclpy.subscription import Subscription
@@ -46,6 +53,8 @@ class HotPathExecutor:
         self._wait_size = -1
         self._other_per_turn = other_per_turn
         self._timeout_exception = TimeoutException
+        self._batch_period = batch_period
+        self._last_wake = -1e9
         self.failed_takes = 0
         self._last_take_warning = -1e9
 
@@ -89,9 +98,16 @@ class HotPathExecutor:
         deadline = time.monotonic() + self._period
         try:
             while self._context.ok():
-                remaining = deadline - time.monotonic()
+                now = time.monotonic()
+                if self._batch_period:
+                    pause = min(self._last_wake + self._batch_period, deadline) - now
+                    if pause > 0.0:
+                        time.sleep(pause)
+                        now += pause
+                remaining = deadline - now
                 if remaining <= 0.0 or not self._take_hot(int(remaining * 1e9)):
                     break
+                self._last_wake = time.monotonic()
         except Exception:
             # Ctrl-C shuts the context down from rclpy's signal handler, possibly while a
             # callback is publishing: that is a shutdown, not a failure of the node.

@@ -38,6 +38,7 @@ without it.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import signal
 import sys
@@ -75,6 +76,13 @@ class RecorderConfig:
                          'Python stalls, up to this many messages per topic', ge=1, le=1_000_000,
                          change=READ_ONLY)
     drain_limit: int = setting(2000, 'messages taken per callback before yielding', ge=1, le=1_000_000)
+    batch_period: float = setting(0.02, 'least time between two wake-ups to take messages: the recorder takes '
+                                  'batches instead of competing with the lockstep loop at every step '
+                                  '(0: take every message as it comes)', 's', ge=0.0, le=1.0,
+                                  change=READ_ONLY)
+    nice: int = setting(5, 'os.nice increment of the recorder process at start (0: none): under CPU '
+                        'contention the lockstep pair runs first, the recorder catches up from its queues '
+                        'and the writers\' 10,000-sample histories', ge=0, le=19, change=READ_ONLY)
     compression: str = setting('zstd', 'chunk compression', choices=COMPRESSIONS, change=READ_ONLY)
     chunk_size: int = setting(1024 * 1024, 'uncompressed messages per chunk', 'B', ge=1, le=1 << 30,
                               change=READ_ONLY)
@@ -414,6 +422,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f's; a chunk is written at most this long after its first message '
                         f'(default {defaults.max_chunk_age:g})')
     p.add_argument('--depth', type=int, default=None, help=f'subscription queue depth (default {defaults.depth})')
+    p.add_argument('--batch-period', type=float, default=None,
+                   help=f's between wake-ups taking messages (default {defaults.batch_period:g}; 0: every message)')
+    p.add_argument('--nice', type=int, default=None,
+                   help=f'lower the recorder\'s CPU priority by this much (default {defaults.nice}; 0: unchanged)')
     p.add_argument('--discovery-period', type=float, default=None,
                    help=f's between graph polls (default {defaults.discovery_period:g})')
     p.add_argument('--status-period', type=float, default=None,
@@ -429,7 +441,8 @@ def overrides_from_args(args: argparse.Namespace) -> list:
 
     given = {'output': args.output, 'exclude': args.exclude, 'include_hidden': args.include_hidden,
              'compression': args.compression, 'chunk_size': args.chunk_size,
-             'max_chunk_age': args.max_chunk_age, 'depth': args.depth,
+             'max_chunk_age': args.max_chunk_age, 'depth': args.depth, 'batch_period': args.batch_period,
+             'nice': args.nice,
              'discovery_period': args.discovery_period, 'status_period': args.status_period,
              'overwrite': args.overwrite}
     if args.topics:
@@ -448,6 +461,7 @@ def recorder_command(output: str | Path, topics: Sequence[str] = (), *extra: str
 
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
+    from quad_util import profiling
     from quad_util.executor import HotPathExecutor
     from quad_util.params import ParameterError
     from rclpy.executors import ExternalShutdownException
@@ -478,10 +492,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         recorder = Recorder(overrides_from_args(args), node_name=args.node_name)
         # rclpy's executor would spend most of the recorder's CPU rebuilding its wait set (on
         # a 2-core machine, CPU the lockstep loop needs): wait on the subscriptions alone.
-        executor = HotPathExecutor(recorder.hot_subscriptions)
+        if recorder.config.nice:
+            os.nice(recorder.config.nice)
+        executor = HotPathExecutor(recorder.hot_subscriptions, batch_period=recorder.config.batch_period)
         executor.add_node(recorder.node)
+        sampler = profiling.start_from_environment()
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
+        profiling.finish(sampler, args.node_name)
         summary = recorder.finish()
     except (ParameterError, BagError) as exc:
         print(f'recorder: {exc}', file=sys.stderr)
