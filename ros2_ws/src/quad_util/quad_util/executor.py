@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import time
 
+BATCH_TAKES = 10_000   # messages taken per subscription and wake-up in batch mode, at most
+
 
 class HotPathExecutor:
     """A single-threaded executor with a fast lane for the subscriptions that carry the load.
@@ -28,9 +30,10 @@ class HotPathExecutor:
 
     ``batch_period`` (s, default 0: wake at every message) spaces the hot lane's wake-ups at
     least that far apart, for a consumer that is not on the loop's critical path (the
-    recorder): it then takes a batch per wake-up instead of waking at every message and
-    competing with the lockstep pair for the cores at each step (its DDS reader queues keep
-    receiving meanwhile).
+    recorder): each wake-up then takes everything queued on every ready subscription (up to
+    ``BATCH_TAKES`` each) instead of waking at every message and competing with the lockstep
+    pair for the cores at each step; the DDS reader queues keep receiving meanwhile, so size
+    their depth for ``batch_period`` times the message rate.
     """
 
     def __init__(self, hot, service_period: float = 0.05, context=None, other_per_turn: int = 16,
@@ -54,6 +57,7 @@ class HotPathExecutor:
         self._other_per_turn = other_per_turn
         self._timeout_exception = TimeoutException
         self._batch_period = batch_period
+        self._takes_per_wake = BATCH_TAKES if batch_period > 0.0 else 1
         self._last_wake = -1e9
         self.failed_takes = 0
         self._last_take_warning = -1e9
@@ -78,15 +82,18 @@ class HotPathExecutor:
         for i, sub in enumerate(subs):
             if not ws.is_ready('subscription', i):
                 continue
-            try:
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            except Exception as exc:  # noqa: BLE001 - rclpy's RCLError/RMWError by layer
-                if not self._context.ok():
-                    raise
-                self._failed_take(sub, exc)
-                continue
-            if taken is not None:
+            # One message per wake-up on the loop; in batch mode, what the queue holds.
+            for _ in range(self._takes_per_wake):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                except Exception as exc:  # noqa: BLE001 - rclpy's RCLError/RMWError by layer
+                    if not self._context.ok():
+                        raise
+                    self._failed_take(sub, exc)
+                    break
+                if taken is None:
+                    break
                 took = True
                 if sub._callback_type is self._with_info:
                     sub.callback(*taken)
