@@ -164,7 +164,7 @@ class _Writer:
     recorder and a bag see no difference.
     """
 
-    def __init__(self, template_message, groups, padding=()):
+    def __init__(self, template_message, groups, padding=(), stamp_offset: int = 0):
         from rclpy.serialization import serialize_message
 
         self._buffer = bytearray(serialize_message(template_message))
@@ -175,6 +175,7 @@ class _Writer:
         for start, end in padding:
             self._buffer[4 + start:4 + end] = bytes(end - start)
         self._groups = [(4 + offset, struct.Struct(fmt)) for offset, fmt in groups]
+        self._stamp_at = 4 + stamp_offset
 
     @property
     def size(self) -> int:
@@ -211,7 +212,18 @@ class OdometryWriter(_Writer):
         return bytes(buffer)
 
 
-class StampedWriter(_Writer):
+class _NumbersWriter(_Writer):
+    """A writer with one run of numbers: ``writer(sec, nanosec, *numbers)``."""
+
+    def __call__(self, sec: int, nanosec: int, *numbers) -> bytes:
+        buffer = self._buffer
+        _STAMP.pack_into(buffer, self._stamp_at, sec, nanosec)
+        ((at, run),) = self._groups
+        run.pack_into(buffer, at, *numbers)
+        return bytes(buffer)
+
+
+class StampedWriter(_NumbersWriter):
     """Bytes of a message that is a std_msgs/Header then only float64 (and, for
     quad_msgs/ThrustTorque, its uint64 step first): ``writer(sec, nanosec, *numbers)`` in the
     order of the message's fields. Types: geometry_msgs PoseStamped (position, orientation
@@ -230,16 +242,9 @@ class StampedWriter(_Writer):
         msg.header.frame_id = frame_id
         frame_end = _frame_end(8, frame_id)
         super().__init__(msg, [(_align(frame_end, 8), fmt)], [(frame_end, _align(frame_end, 8))])
-        ((self._at, self._numbers),) = self._groups
-
-    def __call__(self, sec: int, nanosec: int, *numbers) -> bytes:
-        buffer = self._buffer
-        _STAMP.pack_into(buffer, 4, sec, nanosec)
-        self._numbers.pack_into(buffer, self._at, *numbers)
-        return bytes(buffer)
 
 
-class TransformWriter(_Writer):
+class TransformWriter(_NumbersWriter):
     """tf2_msgs/TFMessage bytes with one transform ``frame_id`` -> ``child_frame_id``:
     ``writer(sec, nanosec, tx, ty, tz, qx, qy, qz, qw)`` (m, quaternion [x, y, z, w])."""
 
@@ -254,14 +259,7 @@ class TransformWriter(_Writer):
         child_end = _frame_end(frame_end, child_frame_id)
         numbers = _align(child_end, 8)
         super().__init__(TFMessage(transforms=[transform]), [(numbers, '<7d')],
-                         [(frame_end, _align(frame_end, 4)), (child_end, numbers)])
-        ((self._at, self._numbers),) = self._groups
-
-    def __call__(self, sec: int, nanosec: int, *numbers) -> bytes:
-        buffer = self._buffer
-        _STAMP.pack_into(buffer, 8, sec, nanosec)
-        self._numbers.pack_into(buffer, self._at, *numbers)
-        return bytes(buffer)
+                         [(frame_end, _align(frame_end, 4)), (child_end, numbers)], stamp_offset=4)
 
 
 def clock_bytes(sec: int, nanosec: int) -> bytes:
