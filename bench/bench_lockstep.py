@@ -8,8 +8,9 @@ on this machine's loopback (own leased ROS_DOMAIN_ID):
   serialised bytes of an Odometry and a ThrustTorque, each waiting on its one subscription
   with a bare wait set, no executor, with the loop's QoS (quad_util.qos: reliable writers,
   best-effort LOCKSTEP_QOS readers): what the middleware allows at all;
-* ping-pong (the second reference): two bare rclpy processes (default executor) bouncing the loop's message types,
-  nav_msgs/Odometry one way and quad_msgs/ThrustTorque back: the middleware's own limit;
+* ping-pong (the second reference): two bare rclpy processes (default executor, typed
+  messages) bouncing the loop's message types, nav_msgs/Odometry one way and
+  quad_msgs/ThrustTorque back: what plain rclpy code makes of the same transport;
 * lockstep: `ros2 run quad_sim plant` and `ros2 run quad_control controller` (LADRC, spiral)
   in lockstep, everything they publish included (odom, /clock, disturbance, pose, status,
   cmd, reference, tracking_error), steps counted from the plant's status messages (10 Hz of
@@ -100,7 +101,8 @@ def ping_pong(env: dict, n: int) -> float:
         NodeProcess('pong', [], Path('/dev/null'), env, pong).stop()
 
 
-def lockstep(env: dict, n: int, log_dir: Path) -> float:
+def lockstep(env: dict, n: int, log_dir: Path) -> dict:
+    """Steps/s of the plant <-> controller loop over `n` steps, and the CPU both spend per step."""
     import rclpy
     from quad_msgs.msg import SimStatus
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -114,7 +116,7 @@ def lockstep(env: dict, n: int, log_dir: Path) -> float:
     def on_status(msg):
         if msg.started and msg.step >= 100:
             if not pids:   # the nodes under their `ros2 run` wrappers, running by now
-                pids.extend(node.node_pid() for node in nodes)
+                pids.extend(process.node_pid() for process in nodes)
             marks.append((time.perf_counter(), msg.step, sum(process_cpu_seconds(p) for p in pids)))
 
     node.create_subscription(SimStatus, 'status', on_status,
