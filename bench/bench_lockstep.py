@@ -36,8 +36,7 @@ from pathlib import Path
 
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _floor import floor_round_trips, process_cpu_seconds  # noqa: E402 - bench/ is no package
+from _floor import floor_round_trips, process_cpu_seconds  # bench/, the script's own folder (first on the import path)
 
 ROOT = Path(__file__).resolve().parents[1]
 

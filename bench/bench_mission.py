@@ -31,8 +31,7 @@ from pathlib import Path
 from quad_bringup import mission, scenario
 from quad_bringup.launch import DomainLease, ros_environment
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _floor import floor_round_trips  # noqa: E402 - bench/ is no package
+from _floor import floor_round_trips  # bench/, the script's own folder (first on the import path)
 
 PER_STEP = ('/odom', '/clock', '/disturbance', '/cmd', '/reference', '/tracking_error')
 FLOOR_GOAL, RTF_GOAL = 0.7, 4.0
