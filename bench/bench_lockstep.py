@@ -36,7 +36,7 @@ from pathlib import Path
 
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
 
-from _floor import floor_round_trips, process_cpu_seconds  # bench/, the script's own folder (first on the import path)
+from _floor import floor_round_trips, process_cpu_seconds  # from bench/, the script's folder
 
 ROOT = Path(__file__).resolve().parents[1]
 

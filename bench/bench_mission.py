@@ -31,7 +31,7 @@ from pathlib import Path
 from quad_bringup import mission, scenario
 from quad_bringup.launch import DomainLease, ros_environment
 
-from _floor import floor_round_trips  # bench/, the script's own folder (first on the import path)
+from _floor import floor_round_trips  # from bench/, the script's folder
 
 PER_STEP = ('/odom', '/clock', '/disturbance', '/cmd', '/reference', '/tracking_error')
 FLOOR_GOAL, RTF_GOAL = 0.7, 4.0
