@@ -47,6 +47,7 @@ def main() -> int:
     scn = scenario.load('paper_spiral')
     rate_hz = scn.tracking.control_rate_hz
     rows = []
+    lossless = False
     print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     for r in range(args.repeats):
         with DomainLease() as lease:
@@ -55,7 +56,8 @@ def main() -> int:
         try:
             (result,) = mission.run(scn, [args.controller], out, duration=args.duration, progress=False)
             steps = round(result.sim_time * rate_hz)
-            lossless = all(result.topics.get(t, 0) >= steps for t in PER_STEP)
+            short = {t: result.topics.get(t, 0) for t in PER_STEP if result.topics.get(t, 0) < steps}
+            lossless = not short
             total = sum(result.topics.values())
             steps_per_s = steps / result.wall_time
             rows.append((result.sim_time, result.wall_time, result.real_time_factor, steps_per_s, floor,
@@ -64,8 +66,11 @@ def main() -> int:
                   f'{result.wall_time:.1f} s, {steps_per_s:.0f} steps/s (x{result.real_time_factor:.2f}), '
                   f'/ floor {steps_per_s / floor:.2f}, recorder caught up {result.catch_up_time:.1f} s later, '
                   f'{total} messages (load {os.getloadavg()[0]:.2f})', flush=True)
+            if short:
+                print(f'  MISSING steps: {short} of {steps} steps in the bag; run kept in {out}', flush=True)
         finally:
-            shutil.rmtree(out, ignore_errors=True)
+            if lossless:
+                shutil.rmtree(out, ignore_errors=True)
     print(f'\n{"run":>4} {"sim s":>7} {"wall s":>7} {"RTF":>6} {"steps/s":>8} {"floor/s":>8} {"/floor":>7} '
           f'{"catch-up s":>10} {"messages":>9}  every step recorded')
     for i, (sim, wall, rtf, sps, floor, ratio, catch_up, total, lossless) in enumerate(rows, 1):

@@ -308,7 +308,9 @@ class Flight:
                                      'non-finite, or for a step ahead of the pending one); see '
                                      'logs/plant.log')
         # Every step's messages must be in the file before the recorder stops.
-        need = {'/odom': steps + 1, '/cmd': steps, '/disturbance': steps, '/reference': steps}
+        # (tracking_error is not among them: the controller leaves it out for unusable odometry.)
+        need = {'/odom': steps + 1, '/clock': steps + 1, '/cmd': steps, '/disturbance': steps,
+                '/reference': steps}
 
         def recorded() -> dict:
             topics = probe.recorder.topics if probe.recorder is not None else {}

@@ -54,6 +54,7 @@ from quad_bringup.recorder.status import RecorderStatus, TopicStatus, absolute_t
 from quad_util.config import READ_ONLY, check_settings, setting
 
 EXIT_WRITE_FAILED = 3
+FINAL_QUIET = 0.1   # s without a message that ends the final drain
 
 
 class RecordingFailed(RuntimeError):
@@ -366,10 +367,20 @@ class Recorder:
         self._status_pub.publish(msg)
 
     def finish(self) -> RecordingSummary:
-        """Take what is still queued, publish 'finished', close the file."""
-        deadline = time.monotonic() + self.config.final_drain_timeout
-        while time.monotonic() < deadline and self.drain_all():
-            pass
+        """Take what is still queued, publish 'finished', close the file.
+
+        Messages still in flight (in Fast DDS's shared-memory port, or a reliable sample being
+        repaired) reach the queues a little later, all the more so for a recorder that runs
+        niced: it drains until the queues stayed empty for FINAL_QUIET s, within
+        ``final_drain_timeout``."""
+        now = time.monotonic()
+        deadline, last_taken = now + self.config.final_drain_timeout, now
+        while now < deadline and now - last_taken < FINAL_QUIET:
+            if self.drain_all():
+                last_taken = time.monotonic()
+            else:
+                time.sleep(0.005)
+            now = time.monotonic()
         try:
             summary = self.recording.close()
         except OSError as exc:
