@@ -1,22 +1,32 @@
 #!/usr/bin/env python3
-"""Lockstep loop speed through ROS: plant <-> controller nodes against a bare rclpy ping-pong.
+"""Lockstep loop speed through ROS: plant <-> controller nodes against the transport floor.
 
-Both are measured in the same run, alternating, on this machine's loopback (own leased
-ROS_DOMAIN_ID):
+All three are measured in the same run, alternating (floor, ping-pong, lockstep per repeat),
+on this machine's loopback (own leased ROS_DOMAIN_ID):
 
-* ping-pong: two bare rclpy processes (default executor) bouncing the loop's message types,
-  nav_msgs/Odometry one way and quad_msgs/ThrustTorque back: the middleware's own limit;
+* transport floor (the reference row, bench/_floor.py): two bare processes bouncing the raw
+  serialised bytes of an Odometry and a ThrustTorque, each waiting on its one subscription
+  with a bare wait set, no executor, with the loop's QoS (quad_util.qos: reliable writers,
+  best-effort LOCKSTEP_QOS readers): what the middleware allows at all;
+* ping-pong (the second reference): two bare rclpy processes (default executor, typed
+  messages) bouncing the loop's message types, nav_msgs/Odometry one way and
+  quad_msgs/ThrustTorque back: what plain rclpy code makes of the same transport;
 * lockstep: `ros2 run quad_sim plant` and `ros2 run quad_control controller` (LADRC, spiral)
   in lockstep, everything they publish included (odom, /clock, disturbance, pose, status,
   cmd, reference, tracking_error), steps counted from the plant's status messages (10 Hz of
   simulated time, so the probe itself takes next to no CPU from the two cores it measures).
 
-Goal (issue: plant node): the lockstep loop within 1.5x of the ping-pong (ratio >= 0.67).
+Also printed: the CPU both processes of the floor and of the loop spend per round trip / step
+(user + system, all threads, /proc), the figure the machine's load disturbs least.
+
+Goals, each as the median of the ratios of the back-to-back pairs of one repeat: lockstep /
+floor >= 0.85 (issue #16), lockstep / ping-pong >= 0.67 (issue: plant node).
 Run from a shell with `source scripts/env.sh`:  python bench/bench_lockstep.py [--repeats 7]
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -25,6 +35,8 @@ import time
 from pathlib import Path
 
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
+
+from _floor import floor_round_trips, process_cpu_seconds  # from bench/, the script's folder
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -88,9 +100,10 @@ def ping_pong(env: dict, n: int) -> float:
         NodeProcess('pong', [], Path('/dev/null'), env, pong).stop()
 
 
-def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path, topic: str = 'status') -> float:
-    """Start ``nodes`` and return the steps per second the plant's SimStatus on ``topic`` shows
-    over ``n`` steps (from step 100 on, skipping the start-up); every node is stopped after."""
+def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path, topic: str = 'status') -> dict:
+    """Start ``nodes`` and measure, from the plant's SimStatus on ``topic`` over ``n`` steps (from
+    step 100 on, skipping the start-up), the steps per second and the CPU the nodes spend per
+    step (``{'steps_per_s', 'cpu_us_per_step'}``); every node is stopped after."""
     import rclpy
     from quad_msgs.msg import SimStatus
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -98,11 +111,14 @@ def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path,
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
     node = rclpy.create_node('bench_probe', context=context)
-    marks = []   # (receive time, step) of the statuses from step 100 on (skips the start-up)
+    marks = []   # (receive time, step, CPU s of plant + controller) of the statuses from step 100 on
+    pids = []
 
     def on_status(msg):
         if msg.started and msg.step >= 100:
-            marks.append((time.perf_counter(), msg.step))
+            if not pids:   # the nodes under their `ros2 run` wrappers, running by now
+                pids.extend(process.node_pid() for process in nodes)
+            marks.append((time.perf_counter(), msg.step, sum(process_cpu_seconds(p) for p in pids)))
 
     node.create_subscription(SimStatus, topic, on_status,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
@@ -121,8 +137,8 @@ def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path,
                     raise RuntimeError(f'{process.name} died: {process.log_tail(10)}')
         if len(marks) < 2:
             raise RuntimeError(f'no plant status seen past step 100 (logs in {log_dir})')
-        (t0, s0), (t1, s1) = marks[0], marks[-1]
-        return (s1 - s0) / (t1 - t0)
+        (t0, s0, cpu0), (t1, s1, cpu1) = marks[0], marks[-1]
+        return {'steps_per_s': (s1 - s0) / (t1 - t0), 'cpu_us_per_step': 1e6 * (cpu1 - cpu0) / (s1 - s0)}
     finally:
         stop_all(nodes)
         executor.shutdown()
@@ -130,7 +146,8 @@ def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path,
         rclpy.try_shutdown(context=context)
 
 
-def lockstep(env: dict, n: int, log_dir: Path) -> float:
+def lockstep(env: dict, n: int, log_dir: Path) -> dict:
+    """Steps/s of the plant <-> controller loop over `n` steps, and the CPU both spend per step."""
     return status_step_rate(env, [
         NodeProcess.ros2_run('plant', 'quad_sim', 'plant', ['--ros-args', '-p', 'initial_position:=[5.0, 0.0, 3.0]'],
                              log_dir, env),
@@ -143,30 +160,44 @@ def main() -> int:
     parser.add_argument('--steps', type=int, default=3000, help='round trips / steps per measurement')
     parser.add_argument('--repeats', type=int, default=7, help='alternating measurements of each')
     args = parser.parse_args()
-    pong_name, loop_name = 'bare ping-pong (Odometry -> ThrustTorque)', 'plant <-> controller lockstep'
-    rows = {pong_name: [], loop_name: []}
+    floor_name = 'transport floor (raw bytes, bare wait sets)'
+    pong_name = 'bare ping-pong (Odometry -> ThrustTorque)'
+    loop_name = 'plant <-> controller lockstep'
+    rows = {floor_name: [], pong_name: [], loop_name: []}
+    cpu = {floor_name: [], loop_name: []}   # us of CPU per round trip / step, both processes
+    print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
         log_dir = ROOT / 'bench' / 'results' / 'lockstep_logs'
         for r in range(args.repeats):
+            floor = floor_round_trips(env, args.steps)
+            rows[floor_name].append(floor['round_trips_per_s'])
+            cpu[floor_name].append(floor['cpu_us_per_round_trip'])
             rows[pong_name].append(ping_pong(env, args.steps))
-            rows[loop_name].append(lockstep(env, args.steps, log_dir))
-            print(f'repeat {r + 1}/{args.repeats}: ping-pong {rows[pong_name][-1]:.0f}/s, '
-                  f'lockstep {rows[loop_name][-1]:.0f} steps/s, '
-                  f'ratio {rows[loop_name][-1] / rows[pong_name][-1]:.2f}', flush=True)
-    print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  RTF at 250 Hz')
+            loop = lockstep(env, args.steps, log_dir)
+            rows[loop_name].append(loop['steps_per_s'])
+            cpu[loop_name].append(loop['cpu_us_per_step'])
+            floor, pong, loop = (rows[name][-1] for name in (floor_name, pong_name, loop_name))
+            print(f'repeat {r + 1}/{args.repeats}: floor {floor:.0f}/s, ping-pong {pong:.0f}/s, '
+                  f'lockstep {loop:.0f} steps/s; lockstep / floor {loop / floor:.2f}, '
+                  f'/ ping-pong {loop / pong:.2f}; CPU per round trip / step: floor {cpu[floor_name][-1]:.0f} us, '
+                  f'lockstep {cpu[loop_name][-1]:.0f} us (load {os.getloadavg()[0]:.2f})', flush=True)
+    print(f'\n{"loop":<44} {"median /s":>10} {"min":>8} {"max":>8}  {"RTF at 250 Hz":>13}  CPU us per step')
     medians = {}
     for name, values in rows.items():
         medians[name] = statistics.median(values)
-        print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  {medians[name] / 250:.2f}x')
-    # This machine's speed drifts by tens of percent within a minute: each pair is measured
-    # back to back, so the median of the pair ratios is the steadier figure. Both must pass.
-    of_medians = medians[loop_name] / medians[pong_name]
-    paired = statistics.median(a / b for a, b in zip(rows[loop_name], rows[pong_name]))
-    goal = 1 / 1.5
-    ok = of_medians >= goal and paired >= goal
-    print(f'\nlockstep / ping-pong: ratio of medians {of_medians:.2f}, median of paired ratios {paired:.2f} '
-          f'(goal >= {goal:.2f} for both: {"met" if ok else "NOT met"})')
+        cpu_text = f'{statistics.median(cpu[name]):.0f}' if name in cpu else '-'
+        print(f'{name:<44} {medians[name]:>10.0f} {min(values):>8.0f} {max(values):>8.0f}  '
+              f'{medians[name] / 250:>12.2f}x  {cpu_text:>15}')
+    # This machine's speed drifts by tens of percent within a minute: each repeat is measured
+    # back to back, so the median of the paired ratios is the figure the goals are judged on.
+    print()
+    for reference, goal in ((floor_name, 0.85), (pong_name, 1 / 1.5)):
+        paired = statistics.median(a / b for a, b in zip(rows[loop_name], rows[reference]))
+        of_medians = medians[loop_name] / medians[reference]
+        print(f'lockstep / {reference.split(" (")[0]}: median of paired ratios {paired:.2f} '
+              f'(goal >= {goal:.2f}: {"met" if paired >= goal else "NOT met"}), ratio of medians {of_medians:.2f}')
+    print(f'load average after: {os.getloadavg()[0]:.2f}')
     return 0
 
 

@@ -57,7 +57,7 @@ def graph(count: int, env: dict, log_dir: Path) -> list[NodeProcess]:
 def measure(count: int, env: dict, steps: int, log_dir: Path) -> float:
     """World steps per second (= each vehicle's step rate) over ``steps`` steps."""
     return _lockstep_bench().status_step_rate(env, graph(count, env, log_dir), steps, log_dir,
-                                              topic='status' if count == 1 else '/uav1/status')
+                                              topic='status' if count == 1 else '/uav1/status')['steps_per_s']
 
 
 def _lockstep_bench():

@@ -90,6 +90,7 @@ class FlightResult:
     recording: Path
     sim_time: float = 0.0
     wall_time: float = 0.0
+    catch_up_time: float = 0.0   # s of wall time after the flight until the recorder held every step
     mae: tuple = (math.nan,) * 3
     max_error: tuple = (math.nan,) * 3
     plan: dict | None = None
@@ -107,6 +108,7 @@ class FlightResult:
     def to_dict(self) -> dict:
         return {'controller': self.controller, 'output': str(self.output), 'recording': str(self.recording),
                 'sim_time': self.sim_time, 'wall_time': self.wall_time, 'real_time_factor': self.real_time_factor,
+                'catch_up_time': self.catch_up_time,
                 'mae': list(self.mae), 'max_error': list(self.max_error), 'plan': self.plan,
                 'topics': self.topics, 'figures': self.figures, 'rrd': self.rrd, 'crashed': self.crashed,
                 'notes': self.notes, 'vehicles': [v.to_dict() for v in self.vehicles]}
@@ -375,7 +377,7 @@ class Flight:
         # A crashed vehicle of a world of several is no longer waited for: its controller answers
         # the odometry it happens to read (its lockstep reader is best-effort), so only the
         # world's own streams of it are complete.
-        need = {}
+        need = {'/clock': steps + 1}
         for leg in legs:
             ns = leg.namespace
             need.update({_in(ns, '/odom'): steps + 1, _in(ns, '/disturbance'): steps})
@@ -391,6 +393,7 @@ class Flight:
                        'the recorder to catch up', self.watch)
         except MissionError as exc:
             raise MissionError(f'{exc}: recorded {recorded()}, expected at least {need}') from None
+        self.result.catch_up_time = time.monotonic() - wall0 - self.result.wall_time
 
     def _prepare(self, index: int, spec: VehicleSpec, alone: bool) -> 'Leg':
         """One vehicle's reference (planned or spiral), plant and controller parameters."""

@@ -18,17 +18,23 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     `executor_factory(node)` builds the executor (default: rclpy's single-threaded one). A node
     that hosts others in its process (the world node and its vehicles) lists them in
     ``node.hosted_nodes``: the executor spins them too, and they are destroyed with it.
+    With ``QUADSTACK_PROFILE=<folder>`` the node samples where its CPU goes and writes the
+    table there when it stops (quad_util.profiling).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from . import profiling
+
     rclpy.init(args=args)
     node = None
+    sampler = None
     try:
         node = factory()
         executor = executor_factory(node) if executor_factory else SingleThreadedExecutor()
         for each in (node, *getattr(node, 'hosted_nodes', ())):
             executor.add_node(each)
+        sampler = profiling.start_from_environment()
         executor.spin()
     except ParameterError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
@@ -36,6 +42,7 @@ def run_node(factory, name: str, args=None, executor_factory=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        profiling.finish(sampler, name)
         if node is not None:
             for each in (*getattr(node, 'hosted_nodes', ()), node):
                 each.destroy_node()
