@@ -31,6 +31,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor  # noqa: E402
@@ -66,8 +67,12 @@ def engine_run(camp, workers):
 
 
 def same(a, b) -> bool:
-    strip = [{k: v for k, v in m.items() if k not in TIMING_METRICS} for m in a]
-    return strip == [{k: v for k, v in m.items() if k not in TIMING_METRICS} for m in b]
+    """The metrics of two runs are equal, timing excluded (a NaN, e.g. the gap to a best-known cost
+    the map does not record, equals a NaN)."""
+    def strip(metrics):
+        return [json.dumps({k: v for k, v in m.items() if k not in TIMING_METRICS}, sort_keys=True, default=str)
+                for m in metrics]
+    return strip(a) == strip(b)
 
 
 def main(argv=None) -> int:
