@@ -37,9 +37,9 @@ paper's LADRC MAE on every axis, and below rotorpy SE3's MAE on every axis.
 
 ``--tune`` runs the gain search for the defaults in quad_control's config dataclasses
 (config/controllers.yaml, quad_control.ladrc.FULL_ORDER_ESO), one protocol and one budget for
-every controller (the defaults shipped today still come from the earlier two-flight protocol,
-quad_control README "Tuning": a full run of this one, 2 x ``--budget`` evaluations per controller,
-has yet to finish and be committed): a multiplicative compass search from hand-set gains of comparable
+every controller (the defaults shipped today still come from the earlier two-flight protocol:
+the one full run of this one gave gains that fail quad_control's by-construction tests,
+quad_control README "Tuning"): a multiplicative compass search from hand-set gains of comparable
 bandwidth (TUNE_START) with the same acceptance rule, ``--budget`` evaluations per stage, each
 flying every flight of the TRAINING set quad_control/config/tuning_flights.yaml (written down
 there: spirals of other radii, heights and speeds, a figure-eight path, a hover, pulses on other

@@ -2,10 +2,9 @@
 # search flies these flights and nothing else. Read by quad_control.tuning.load_training_set().
 # Status: the gain defaults shipped today (config dataclasses, config/controllers.yaml,
 # ladrc.FULL_ORDER_ESO) still come from the earlier two-flight protocol (quad_control README,
-# "Tuning"), which also never saw the benchmark; a full search over this set (4 controllers x 2
-# stages x 160 evaluations; the command's default budget is 120) did not finish on the shared
-# 2-core machine and has to be run and its gains committed before the defaults can be said to
-# come from this file.
+# "Tuning"), which also never saw the benchmark. The one full search over this set (4 controllers
+# x 2 stages x 120 evaluations) gave gains at stability limits that fail quad_control's
+# by-construction tests, so they are not shipped (README "Tuning" has the numbers).
 #
 # Never in it: the benchmark (the paper spiral, R 5 m, 3 turns, 3 -> 10 m, 40 s, with the four
 # pulses of quad_bringup's scenarios/tracking/paper_spiral.yaml, mass x1.1 / inertia x1.15) and
