@@ -216,7 +216,13 @@ def test_tf_namespaced_per_vehicle_at_a_live_rate(launch, rclpy_node):
                                    QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
     launch('quad_sim', 'plant', '--ros-args', '-r', '__ns:=/uav1', *SPIRAL_START)
     launch('quad_control', 'controller', '--ros-args', '-r', '__ns:=/uav1')
-    spin_until(rclpy_node.executor, lambda: len(tf) > 50 and static, 120.0, what='/tf and /tf_static')
+    # The probe's /tf and odom readers match the plant at their own moments, and the loop runs
+    # at ~10x real time: wait until the two streams overlap by enough stamps.
+    def overlap() -> int:
+        return sum(1 for m in tf if stamp_ns(m.transforms[0]) in odom)
+
+    spin_until(rclpy_node.executor, lambda: len(tf) > 50 and static and overlap() >= 20, 120.0,
+               what='/tf and /tf_static, 20 /tf stamps also seen on odom')
     (info,) = rclpy_node.get_publishers_info_by_topic('/tf')
     assert str(info.topic_type_hash) == TF_MESSAGE_HASH, 'the type hash of ROS 2 Jazzy'
     assert {(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms} == {
