@@ -27,6 +27,7 @@ import statistics
 import sys
 from pathlib import Path
 
+from bench_lockstep import status_step_rate  # from bench/, the script's folder
 from quad_bringup.launch import DomainLease, NodeProcess, ros_environment, stop_all
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,18 +57,8 @@ def graph(count: int, env: dict, log_dir: Path) -> list[NodeProcess]:
 
 def measure(count: int, env: dict, steps: int, log_dir: Path) -> float:
     """World steps per second (= each vehicle's step rate) over ``steps`` steps."""
-    return _lockstep_bench().status_step_rate(env, graph(count, env, log_dir), steps, log_dir,
-                                              topic='status' if count == 1 else '/uav1/status')['steps_per_s']
-
-
-def _lockstep_bench():
-    """bench_lockstep.py beside this file (bench/ is no package): its status-rate probe."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location('bench_lockstep', Path(__file__).with_name('bench_lockstep.py'))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return status_step_rate(env, graph(count, env, log_dir), steps, log_dir,
+                            topic='status' if count == 1 else '/uav1/status')['steps_per_s']
 
 
 def main() -> int:
