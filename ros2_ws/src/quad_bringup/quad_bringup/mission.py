@@ -543,10 +543,9 @@ class Flight:
 
 def plant_uncertainty_parameters(vehicle) -> dict:
     """The plant node's model-uncertainty parameters of a vehicle (they override its file)."""
-    return {'mass_scale': vehicle.mass_scale, 'inertia_scale': vehicle.inertia_scale,
-            'motor_time_constant_scale': vehicle.motor_time_constant_scale,
-            'thrust_coefficient_scale': vehicle.thrust_coefficient_scale,
-            'drag_coefficient_scale': vehicle.drag_coefficient_scale,
+    from quad_sim.vehicle import MODEL_SCALES
+
+    return {**{name: getattr(vehicle, name) for name in MODEL_SCALES},
             'com_offset': [float(v) for v in vehicle.com_offset]}
 
 

@@ -83,7 +83,7 @@ from .dynamics import PlantConfig, Simulator
 from .lockstep import Verdict, WorldClock
 from .odometry import Odometer, OdometryNoise
 from .state import QuadState, WrenchCommand, rotate_inverse
-from .vehicle import hover_rotor_speeds, load_vehicle, torque_authority, true_rotor_positions
+from .vehicle import MODEL_SCALES, hover_rotor_speeds, load_vehicle, torque_authority, true_rotor_positions
 
 
 @dataclass(frozen=True)
@@ -216,11 +216,7 @@ class PlantNode(Node):
         self.period = self.period_ns * 1e-9
         schedule = self._loaded[p.disturbance_file]
         try:
-            vehicle = load_vehicle(p.vehicle_file or None, mass_scale=p.mass_scale,
-                                   inertia_scale=p.inertia_scale,
-                                   motor_time_constant_scale=p.motor_time_constant_scale,
-                                   thrust_coefficient_scale=p.thrust_coefficient_scale,
-                                   drag_coefficient_scale=p.drag_coefficient_scale,
+            vehicle = load_vehicle(p.vehicle_file or None, **{name: getattr(p, name) for name in MODEL_SCALES},
                                    com_offset=tuple(p.com_offset))
             config = PlantConfig(physics_rate_hz=p.physics_rate_hz, small_angle=p.small_angle,
                                  motor_lag=p.motor_lag)
@@ -691,9 +687,9 @@ class World:
 
 def _uncertainty(vehicle) -> str:
     """The true plant's departures from the nominal model, for the start-up log line."""
-    parts = [f'{name} {getattr(vehicle, name):g}' for name in
-             ('inertia_scale', 'motor_time_constant_scale', 'thrust_coefficient_scale', 'drag_coefficient_scale')
-             if getattr(vehicle, name) != 1.0]
+    # mass_scale is on the log line already.
+    parts = [f'{name} {getattr(vehicle, name):g}' for name in MODEL_SCALES
+             if name != 'mass_scale' and getattr(vehicle, name) != 1.0]
     if any(vehicle.com_offset):
         parts.append(f'com_offset {list(vehicle.com_offset)} m')
     return ', '.join(parts) or 'mass only'

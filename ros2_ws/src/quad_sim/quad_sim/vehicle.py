@@ -66,6 +66,11 @@ ROTOR_SPIN = (1.0, -1.0, 1.0, -1.0)
 #: File name of the packaged default vehicle (resolved by ``quad_sim.paths.config_path``).
 DEFAULT_VEHICLE_FILE = "vehicle_default.yaml"
 
+#: The true plant's departures from the nominal model that are ratios (1 = nominal); with
+#: ``com_offset`` they are the model uncertainty the controllers do not know.
+MODEL_SCALES = ("mass_scale", "inertia_scale", "motor_time_constant_scale", "thrust_coefficient_scale",
+                "drag_coefficient_scale")
+
 
 def _finite_tuple(value, size: int, name: str) -> tuple:
     try:
@@ -235,9 +240,7 @@ class VehicleParams:
 
     def nominal(self) -> "VehicleParams":
         """The same vehicle without model uncertainty (every ``*_scale`` = 1)."""
-        return dataclasses.replace(self, mass_scale=1.0, inertia_scale=1.0,
-                                   motor_time_constant_scale=1.0, thrust_coefficient_scale=1.0,
-                                   drag_coefficient_scale=1.0, com_offset=(0.0, 0.0, 0.0))
+        return dataclasses.replace(self, **dict.fromkeys(MODEL_SCALES, 1.0), com_offset=(0.0, 0.0, 0.0))
 
     @property
     def uncertain(self) -> bool:
