@@ -90,3 +90,31 @@ def launch(processes):
                          ['ros2', 'run', package, executable, *args])
 
     return start
+
+
+def _start_when_matched(node, odom_subscribers: int, subscriptions=()) -> None:
+    """Start a plant launched with autostart:=false once both ends of every link are matched:
+    the plant sees its subscribers and the controller, and each of our `subscriptions` sees
+    its publisher. A volatile reader that matches late never gets what was written before.
+    """
+    from quad_bringup.waiting import spin_until
+    from quad_msgs.msg import SimStatus
+    from std_srvs.srv import Trigger
+
+    status = []
+    sub = node.create_subscription(SimStatus, 'status', status.append, 10)
+    spin_until(node.executor, lambda: status and status[-1].odom_subscribers >= odom_subscribers
+               and status[-1].cmd_publishers >= 1 and all(sub.get_publisher_count() >= 1 for sub in subscriptions),
+               30.0, what='plant, controller and test matched')
+    node.destroy_subscription(sub)
+    client = node.create_client(Trigger, 'start')
+    assert client.wait_for_service(timeout_sec=20.0)
+    future = client.call_async(Trigger.Request())
+    spin_until(node.executor, future.done, 20.0, what='the start service')
+    assert future.result().success
+
+
+@pytest.fixture
+def start_when_matched():
+    """The plant-start helper above, for graph tests that need every reader matched first."""
+    return _start_when_matched

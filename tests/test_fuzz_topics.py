@@ -482,7 +482,8 @@ def test_controller_survives_any_path(launch, rclpy_node):
 
 # --- the recorder, fuzzed on the loop's own topics by a foreign tool ------------------------------
 
-def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, rclpy_node, tmp_path):
+def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, rclpy_node, tmp_path,
+                                                           start_when_matched):
     from diagnostic_msgs.msg import DiagnosticStatus
     from nav_msgs.msg import Odometry
     from quad_bringup.recorder.node import recorder_command
@@ -505,12 +506,17 @@ def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, r
                '/cmd': rclpy_node.create_publisher(ThrustTorque, '/cmd', STREAM_QOS)}
     empties = {'/odom': rclpy_node.create_publisher(Odometry, '/odom', STREAM_QOS),
                '/cmd': rclpy_node.create_publisher(ThrustTorque, '/cmd', STREAM_QOS)}
-    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[0.0, 0.0, 50.0]')
+    # Started only once the plant's writer has matched the recorder too (as the mission does):
+    # a volatile reader matched late never gets the steps before, which under load were the
+    # first ~1700 (the recorder's side matching first says nothing of the writer's).
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', 'initial_position:=[0.0, 0.0, 50.0]',
+                   '-p', 'autostart:=false')
     controller = launch('quad_control', 'controller', '--ros-args', '-p', 'reference:=hover',
                         '-p', 'hover.position:=[0.0, 0.0, 50.0]')
     spin_until(rclpy_node.executor, lambda: 's' in status and status['s'].covers(['/odom', '/cmd', '/status'],
                                                                                     {'/odom': 3, '/cmd': 3}),
                30.0, what='the recorder to match every publisher')
+    start_when_matched(rclpy_node, odom_subscribers=2)
     spin_until(rclpy_node.executor, lambda: 's' in plant_status and plant_status['s'].step > 500, 30.0,
                what='the loop running')
 
@@ -552,10 +558,16 @@ def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, r
                                                     for t in ('/odom', '/cmd')}, (clean, fuzzed))
     last_step = plant_status['s'].step
     assert plant.alive() and controller.alive() and recorder.alive()
-    assert fuzzed >= 0.5 * clean, (fuzzed, clean)
+    # Medians of the interleaved 0.15 s windows: a wedge (every fuzzed window slow) fails, a
+    # window that the machine's load stalled (0 steps, seen under CPU hogs) does not.
+    median_clean, median_fuzzed = (sorted(r)[len(r) // 2] for r in rates)
+    assert median_fuzzed >= 0.5 * median_clean, (rates, fuzzed, clean)
     # The plant and the controller met the same payloads and counted them too.
+    # (its status is periodic: the latest one may predate the last payload)
+    spin_until(rclpy_node.executor, lambda: plant_status['s'].rejected_commands >= expected['/cmd'], 10.0,
+               what='the plant to count every bad command')
     assert plant_status['s'].rejected_commands == expected['/cmd']
-    spin_until(rclpy_node.executor, lambda: status['s'].topics['/odom'].messages >= last_step, 10.0,
+    spin_until(rclpy_node.executor, lambda: status['s'].topics['/odom'].messages > last_step, 10.0,
                what='the recorder to catch up')
     controller.stop()
     plant.stop()
@@ -571,4 +583,7 @@ def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, r
             if channel.topic == '/odom':
                 stamps.add(decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec)
     # Every step's odometry is in the file (nothing bad was: every message decoded).
-    assert set(range(0, last_step * PERIOD_NS + 1, PERIOD_NS)) <= stamps
+    missing = sorted(set(range(0, last_step * PERIOD_NS + 1, PERIOD_NS)) - stamps)
+    assert not missing, (f'{len(missing)} of {last_step + 1} steps missing, steps '
+                         f'{[m // PERIOD_NS for m in missing[:20]]}...{[m // PERIOD_NS for m in missing[-5:]]}; '
+                         f'{len(stamps)} recorded')
