@@ -136,6 +136,9 @@ class TrialKind:
     #: regular expressions of metric names whose number depends on the trial (pulse<i>_peak).
     metric_patterns: tuple = ()
     description: str = ""
+    #: Run once when a worker process starts (engine): imports the kind's code and loads its
+    #: compiled kernels, the cost a fresh worker otherwise pays inside its first trial.
+    warm_up: Callable[[], None] = lambda: None
 
     def knows_metric(self, name: str) -> bool:
         return name in self.metrics or any(re.fullmatch(p, name) for p in self.metric_patterns)
@@ -386,6 +389,12 @@ def run_plan(params: Mapping, seed: int) -> dict:
             "convergence": [float(v) for v in res.convergence],
             "split": map_split({**PLAN_DEFAULTS, **params}["map"]), "best_known": float(best),
             "cost_gap": float(res.cost / best - 1.0) if math.isfinite(best) else math.nan}
+
+
+def warm_up_plan() -> None:
+    """A two-iteration plan on the default map: imports the planner and loads the numba
+    kernels every algorithm's objective shares (numba's on-disk cache)."""
+    plan_result({"max_iterations": 2, "population_size": 20}, 0)
 
 
 def plan_inputs(params: Mapping) -> list:
@@ -679,6 +688,11 @@ def run_track(params: Mapping, seed: int) -> dict:
     return metrics_row(tracking_metrics(log, pulses), log, flight.rate_hz, flight.path_length)
 
 
+def warm_up_track() -> None:
+    """A 0.1 s flight of the default scenario (imports the plant and controller cores)."""
+    run_track({"duration": 0.1}, 0)
+
+
 def metrics_row(m, log, rate_hz: float, path_length: float = math.nan) -> dict:
     """The ``track`` metrics (module docstring) of a flight's
     :class:`quad_control.closed_loop.TrackingMetrics` and its log."""
@@ -816,12 +830,12 @@ KINDS: dict[str, TrialKind] = {
     "plan": TrialKind(
         name="plan", run=run_plan, validate=validate_plan, defaults=PLAN_DEFAULTS,
         metrics=PLAN_METRICS, num_cpus=1.0, packages=("quad_planner",),
-        inputs=plan_inputs,
+        inputs=plan_inputs, warm_up=warm_up_plan,
         description="quad_planner.planning.plan() on a map: any algorithm, config field, budget"),
     "track": TrialKind(
         name="track", run=run_track, validate=validate_track, defaults=TRACK_DEFAULTS,
         metrics=TRACK_METRICS, num_cpus=1.0, packages=("quad_control", "quad_sim", "quad_planner"),
-        stochastic=track_stochastic, inputs=track_inputs,
+        stochastic=track_stochastic, inputs=track_inputs, warm_up=warm_up_track,
         metric_patterns=(r"pulse\d+_peak", r"pulse\d+_recovery", r"pulse\d+_mean_error"),
         description="closed-loop flight (quad_control.closed_loop.fly on the quad_sim plant core)"),
     "mission": TrialKind(

@@ -128,3 +128,14 @@ def test_mission_parameters_are_checked_without_starting_anything():
         assert err.value.key == key
     assert not mission.stochastic({"scenario": "smoke"})
     assert mission.stochastic({"scenario": "planned_mission"})
+
+
+def test_every_kind_warms_up_and_a_failed_warm_up_only_logs(capsys):
+    from quad_campaign.engine import _warm_worker
+    from quad_campaign.trials import KINDS
+
+    for kind in KINDS.values():
+        kind.warm_up()                   # the plan and track cores fly once, a mission does nothing
+    _warm_worker(("plan", "no_such_kind"))   # a worker must start whatever its warm-up does
+    err = capsys.readouterr().err
+    assert "warm-up of kind 'no_such_kind' failed" in err and "'plan'" not in err
