@@ -159,7 +159,7 @@ def run_benchmark_plans(args, bench_algorithms):
             reference[name] = {"algorithm": name, "max_iterations": base_it * args.reference_factor}
     bench = {name: {"algorithm": PYSWARMS_CASES.get(name, name)} for name in bench_algorithms}
     results = []
-    with quad_campaign.session(workers=args.workers, warm=("plan",)):
+    with quad_campaign.session(workers=args.workers):
         if reference:
             rows = run_plans("bench_planner_reference", reference, [args.map], args.reference_seeds, 10_000)
             results += [_result_row("reference", r) for r in rows]

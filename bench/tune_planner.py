@@ -123,7 +123,7 @@ def tune(protocol: dict, algorithms, workers: int | None = None, progress: bool 
             cases[f"{name}#{i}"] = {"algorithm": name, **budget, **params}
     report = {"protocol": protocol, "search_maps": search_maps, "confirm_maps": confirm_maps,
               "lower_bounds": bounds, "algorithms": {}}
-    with session(workers=workers, warm=("plan",)):
+    with session(workers=workers):
         t0 = time.perf_counter()
         rows = run_plans("planner_tuning_search", cases, search_maps, int(search["seeds"]), 0,
                          workers=workers, progress=progress)

@@ -19,9 +19,9 @@ Engine facts (README "Engine" has the user view):
   failed attempt is recorded in ``failed_attempts`` with its node, which Ray's transparent
   retries would hide. A trial still failing after that keeps status ``error`` (or ``lost``);
   nothing is dropped.
-* Every worker of the job warms the campaign's trial kinds as it starts (Ray's
-  ``worker_process_setup_hook``, :attr:`TrialKind.warm_up`: imports and numba kernel loads,
-  about 1 s), so a trial's ``wall_time`` is the trial's alone (the first ones held that second).
+* A worker's first trial of each kind is preceded by the kind's warm-up (imports and numba
+  kernel loads, about 1 s; :attr:`TrialKind.warm_up`), outside the trial's ``wall_time``, so
+  ``wall_time`` is the trial's alone (the first ones held that second).
 * Results are appended to ``<output>/trials.jsonl`` (one JSON row per finished trial, flushed
   at once) as they arrive; results.parquet, results.csv, summary.md and the figures are written
   from it at the end, and also after an interrupt. ``resume`` keeps the journal's rows whose
@@ -89,10 +89,33 @@ class CampaignRun:
 
 
 # --- the task ----------------------------------------------------------------------------------
+#: Trial kinds this worker process has warmed (:func:`_trial_task`).
+_WARM: set = set()
+
+
+def _warm(kind_name: str) -> None:
+    """Run the kind's warm-up once per process; a failure is left to the trial to report."""
+    if kind_name in _WARM:
+        return
+    _WARM.add(kind_name)
+    try:
+        get_kind(kind_name).warm_up()
+    except Exception:  # the trial itself reports what is wrong
+        pass
+
+
 def _trial_task(kind_name: str, params: dict, seed: int) -> dict:
-    """One trial inside a Ray worker: the metrics, or the error, never an exception."""
+    """One trial inside a Ray worker: the metrics, or the error, never an exception.
+
+    A worker's first trial of a kind first runs the kind's ``warm_up`` (imports and numba
+    kernel loads, about 1 s), outside the trial's ``wall_time``. (Ray's
+    ``worker_process_setup_hook`` would do it as the worker starts, but a job with a runtime
+    environment cannot use the workers Ray starts ahead of time: its first tasks then waited
+    1.1 s longer for new workers, measured here.) A failed warm-up is left to the trial.
+    """
     import ray
 
+    _warm(kind_name)
     t0 = time.perf_counter()
     node = ray.get_runtime_context().get_node_id()
     try:
@@ -106,19 +129,6 @@ def _trial_task(kind_name: str, params: dict, seed: int) -> dict:
 
 
 _REMOTE = None
-
-
-def _warm_worker(kinds: tuple) -> None:
-    """Ray's worker_process_setup_hook: each new worker warms the campaign's trial kinds
-    (:attr:`TrialKind.warm_up`) before its first task, so no trial's wall time holds the
-    imports and kernel loads, and the workers Ray starts ahead of the first task do that work
-    while the driver is still starting. A failure is only logged: the trial reports its own."""
-    for name in kinds:
-        try:
-            get_kind(name).warm_up()
-        except Exception as exc:  # never keep a worker from starting
-            print(f"quad_campaign: warm-up of kind {name!r} failed: {type(exc).__name__}: {exc}",
-                  file=sys.stderr)
 
 
 def _remote():
@@ -253,9 +263,8 @@ def embedded_ray_env() -> dict:
     return env
 
 
-def _start_ray(address: str | None, workers: int | None, min_cpus: float = 1.0, warm: tuple = ()):
-    """(started_here, address text, cpus) after connecting to or starting Ray; the workers of
-    the job warm the trial kinds ``warm`` as they start (:func:`_warm_worker`)."""
+def _start_ray(address: str | None, workers: int | None, min_cpus: float = 1.0):
+    """(started_here, address text, cpus) after connecting to or starting Ray."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     embedded = not address and "ray" not in sys.modules
     if embedded:
@@ -265,14 +274,8 @@ def _start_ray(address: str | None, workers: int | None, min_cpus: float = 1.0, 
 
     if ray.is_initialized():
         return False, "existing", ray.cluster_resources().get("CPU", 1.0)
-    kinds = tuple(warm)
-
-    def warm_kinds() -> None:       # a named function: Ray exports the hook by its name
-        _warm_worker(kinds)
-
-    runtime_env = {"worker_process_setup_hook": warm_kinds} if kinds else None
     if address:
-        ray.init(address=address, log_to_driver=False, logging_level="WARNING", runtime_env=runtime_env)
+        ray.init(address=address, log_to_driver=False, logging_level="WARNING")
         return True, address, ray.cluster_resources().get("CPU", 1.0)
     if not embedded:
         # Ray was imported before this call (by the caller): its import-time switch was read
@@ -292,7 +295,7 @@ def _start_ray(address: str | None, workers: int | None, min_cpus: float = 1.0, 
     try:
         # address="local": always a new instance, never a cluster `ray start` left running.
         ray.init(address="local", num_cpus=cpus, include_dashboard=False, log_to_driver=False,
-                 logging_level="WARNING", object_store_memory=200 * 1024 * 1024, runtime_env=runtime_env)
+                 logging_level="WARNING", object_store_memory=200 * 1024 * 1024)
     finally:
         if blocked is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
@@ -372,8 +375,7 @@ def execute(campaign: Campaign | str | os.PathLike, workers: int | None = None,
             import ray
 
             t_start = time.perf_counter()
-            started, addr_text, cpus = _start_ray(address, workers, camp.kind.num_cpus,
-                                                  warm=tuple(k.name for k in camp.kind.kinds))
+            started, addr_text, cpus = _start_ray(address, workers, camp.kind.num_cpus)
             startup = time.perf_counter() - t_start
             largest = max((n.get("Resources", {}).get("CPU", 0.0) for n in ray.nodes() if n.get("Alive")),
                           default=0.0)
@@ -491,14 +493,13 @@ class session:
     instance (or joins ``address`` / ``RAY_ADDRESS``) unless Ray is already initialised, and shuts
     down only what it started."""
 
-    def __init__(self, workers: int | None = None, address: str | None = None, warm: tuple = ()) -> None:
+    def __init__(self, workers: int | None = None, address: str | None = None) -> None:
         self.workers = workers
         self.address = address or os.environ.get("RAY_ADDRESS") or None
-        self.warm = tuple(warm)     # trial kinds the workers warm as they start
         self.started = False
 
     def __enter__(self) -> "session":
-        self.started, self.kind, self.cpus = _start_ray(self.address, self.workers, warm=self.warm)
+        self.started, self.kind, self.cpus = _start_ray(self.address, self.workers)
         return self
 
     def __exit__(self, *exc) -> None:

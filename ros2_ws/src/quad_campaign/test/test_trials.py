@@ -130,12 +130,13 @@ def test_mission_parameters_are_checked_without_starting_anything():
     assert mission.stochastic({"scenario": "planned_mission"})
 
 
-def test_every_kind_warms_up_and_a_failed_warm_up_only_logs(capsys):
-    from quad_campaign.engine import _warm_worker
+def test_every_kind_warms_up_once_per_process_and_a_failed_warm_up_is_left_to_the_trial():
+    from quad_campaign import engine
     from quad_campaign.trials import KINDS
 
     for kind in KINDS.values():
         kind.warm_up()                   # the plan and track cores fly once, a mission does nothing
-    _warm_worker(("plan", "no_such_kind"))   # a worker must start whatever its warm-up does
-    err = capsys.readouterr().err
-    assert "warm-up of kind 'no_such_kind' failed" in err and "'plan'" not in err
+    engine._WARM.clear()
+    engine._warm("plan")
+    engine._warm("no_such_kind")         # get_kind raises: swallowed, the trial reports it
+    assert engine._WARM == {"plan", "no_such_kind"}
