@@ -19,7 +19,10 @@ metrics excluded).
 
 Goals (printed with pass/fail): engine overhead at most 10 % (wall time of (a) with 2 workers
 / (b) with 2 processes - 1), and engine trials/s with 2 workers at least 1.8x that with 1
-worker on 2 cores. This machine is shared: compare the numbers of one run side by side.
+worker on 2 cores. Also printed: the overhead split into Ray's start + stop (once per command)
+and the rest per trial, and the campaign size from which the overhead goal holds end to end at
+that split (``--trials N`` measures any size). This machine is shared: compare the numbers of
+one run side by side.
 
 Run: ``source scripts/env.sh; python bench/bench_campaign.py`` (about 3 minutes).
 """
@@ -116,6 +119,15 @@ def main(argv=None) -> int:
     print(f"engine overhead vs pool (2 workers): {100 * overhead:+.1f} % end to end, "
           f"{100 * overhead_core:+.1f} % without Ray start/stop  "
           f"(goal <= {100 * GOAL_OVERHEAD:.0f} %: {'PASS' if overhead <= GOAL_OVERHEAD else 'FAIL'})")
+    # Where the overhead goes: Ray's start and stop are paid once per command, the rest per trial.
+    fixed = eng2 - eng2_core
+    per_trial = (eng2_core - pool2) / n
+    budget = GOAL_OVERHEAD * pool2 / n - per_trial     # per trial, left for the fixed cost
+    crossover = (f"the goal holds end to end from about {fixed / budget:,.0f} such trials"
+                 if budget > 0 else "no campaign size meets the goal end to end")
+    print(f"engine overhead split: {fixed:.2f} s Ray start + stop once per command, "
+          f"{1e3 * per_trial:+.1f} ms per trial ({100 * per_trial * n / pool2:+.1f} % of the pool's "
+          f"{1e3 * pool2 / n:.1f} ms); {crossover}")
     print(f"engine trials/s, 2 vs 1 workers: {speedup:.2f}x end to end, {speedup_core:.2f}x without "
           f"Ray start/stop; pool {pool_speedup:.2f}x  (goal >= {GOAL_SPEEDUP}x: "
           f"{'PASS' if speedup >= GOAL_SPEEDUP else 'FAIL'})")
