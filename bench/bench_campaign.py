@@ -19,8 +19,9 @@ metrics excluded).
 
 Goals (printed with pass/fail): engine overhead at most 10 % (wall time of (a) with 2 workers
 / (b) with 2 processes - 1), and engine trials/s with 2 workers at least 1.8x that with 1
-worker on 2 cores. Also printed: the overhead split into Ray's start + stop (once per command)
-and the rest per trial, and the campaign size from which the overhead goal holds end to end at
+worker on 2 cores. Also printed: the overhead split into what a command pays once (Ray's start
+and stop, its workers' start-up and warm-up: the run's time outside any trial) and the rest per
+trial, and the campaign size from which the overhead goal holds end to end at
 that split (``--trials N`` measures any size). This machine is shared: compare the numbers of
 one run side by side.
 
@@ -61,12 +62,14 @@ def pool_run(trials, processes):
 
 
 def engine_run(camp, workers):
-    """(wall s incl. Ray start/stop, wall s without them, metrics per trial) on the engine."""
+    """(wall s incl. Ray start/stop, wall s without them, s the workers spent inside trials per
+    worker, metrics per trial) on the engine."""
     t0 = time.perf_counter()
     run = execute(camp, workers=workers, progress=False, figures=False)
     wall = time.perf_counter() - t0
-    metrics = [r["metrics"] for r in sorted(run.rows, key=lambda r: r["trial"])]
-    return wall, wall - run.startup_time - run.shutdown_time, metrics
+    rows = sorted(run.rows, key=lambda r: r["trial"])
+    in_trials = sum(r["wall_time"] for r in rows) / workers
+    return wall, wall - run.startup_time - run.shutdown_time, in_trials, [r["metrics"] for r in rows]
 
 
 def same(a, b) -> bool:
@@ -93,9 +96,9 @@ def main(argv=None) -> int:
 
     pool2, pool2_metrics = pool_run(trials, 2)
     print(f"  pool   2 processes: {pool2:7.2f} s", flush=True)
-    eng2, eng2_core, eng2_metrics = engine_run(camp, 2)
+    eng2, eng2_core, eng2_trials, eng2_metrics = engine_run(camp, 2)
     print(f"  engine 2 workers:   {eng2:7.2f} s ({eng2_core:.2f} s without Ray start/stop)", flush=True)
-    eng1, eng1_core, eng1_metrics = engine_run(camp, 1)
+    eng1, eng1_core, _, eng1_metrics = engine_run(camp, 1)
     print(f"  engine 1 worker:    {eng1:7.2f} s ({eng1_core:.2f} s without Ray start/stop)", flush=True)
     pool1, pool1_metrics = pool_run(trials, 1)
     print(f"  pool   1 process:   {pool1:7.2f} s", flush=True)
@@ -119,15 +122,17 @@ def main(argv=None) -> int:
     print(f"engine overhead vs pool (2 workers): {100 * overhead:+.1f} % end to end, "
           f"{100 * overhead_core:+.1f} % without Ray start/stop  "
           f"(goal <= {100 * GOAL_OVERHEAD:.0f} %: {'PASS' if overhead <= GOAL_OVERHEAD else 'FAIL'})")
-    # Where the overhead goes: Ray's start and stop are paid once per command, the rest per trial.
-    fixed = eng2 - eng2_core
-    per_trial = (eng2_core - pool2) / n
+    # Where the overhead goes: Ray's start and stop, and the workers' start and warm-up (time of
+    # the run outside any trial), are paid once per command; the rest scales with the trials.
+    fixed = eng2 - eng2_trials
+    per_trial = (eng2_trials - pool2) / n
     budget = GOAL_OVERHEAD * pool2 / n - per_trial     # per trial, left for the fixed cost
     crossover = (f"the goal holds end to end from about {fixed / budget:,.0f} such trials"
                  if budget > 0 else "no campaign size meets the goal end to end")
-    print(f"engine overhead split: {fixed:.2f} s Ray start + stop once per command, "
-          f"{1e3 * per_trial:+.1f} ms per trial ({100 * per_trial * n / pool2:+.1f} % of the pool's "
-          f"{1e3 * pool2 / n:.1f} ms); {crossover}")
+    print(f"engine overhead split (2 workers): {eng2 - eng2_core:.2f} s Ray start + stop and "
+          f"{eng2_core - eng2_trials:.2f} s worker start-up and warm-up, once per command; "
+          f"{1e3 * per_trial:+.2f} ms per trial in the trials ({100 * per_trial * n / pool2:+.1f} % of "
+          f"the pool's {1e3 * pool2 / n:.1f} ms); {crossover}")
     print(f"engine trials/s, 2 vs 1 workers: {speedup:.2f}x end to end, {speedup_core:.2f}x without "
           f"Ray start/stop; pool {pool_speedup:.2f}x  (goal >= {GOAL_SPEEDUP}x: "
           f"{'PASS' if speedup >= GOAL_SPEEDUP else 'FAIL'})")
