@@ -188,24 +188,79 @@ TUNE_MIN_IMPROVEMENT = 0.005
 #: stage once): the same budget for every controller.
 TUNE_BUDGET = 120
 
+#: Control rate of every training flight (the tracking scenario's), Hz.
+TUNE_RATE_HZ = 250.0
+
 #: Cost of a crashed tracking flight (m), on top of its MAE.
 CRASH_COST = 10.0
+
+#: Weight of the step penalty (its violations in m, rad and fractions of a range): at the crash
+#: cost's scale, so that 1 mm of unsettled error costs more than a 20 % better tracking MAE and
+#: the search treats the by-construction checks as constraints rather than trading them away
+#: (at weight 1 the earlier run kept a PID whose steps limit-cycled at 2.5 cm).
+CONSTRAINT_WEIGHT = 10.0
+
+
+#: A step flight has settled when, over its last SETTLE_WINDOW s, the error norm stays within
+#: the training set's ``settle`` (m) - not only its last sample, which a limit cycle crosses
+#: twice per period - and no command component (thrust, torque x, y, z) swings over more than
+#: COMMAND_SWING of its range (the cascade's thrust range, 2 J0 times the angular-acceleration
+#: limit): a relay-like oscillation can hold the position while riding a limit, as a yaw loop
+#: with omega_o_yaw 36 rad/s did. The same check for every controller; test_hover.py asks the
+#: same of its 1 m steps (settled within 5 cm over the last 2 s of 8).
+SETTLE_WINDOW = 1.0
+COMMAND_SWING = 0.25
+
+
+def command_ranges(controller):
+    """Span (4,) of each command component the cascade of ``controller`` can give: thrust N,
+    torque x, y, z N*m."""
+    cas = controller.cascade
+    return np.concatenate([[cas.thrust_range[1] - cas.thrust_range[0]],
+                           2.0 * cas.inertia * cas.alpha_limit])
 
 
 def step_penalty(training, name, overrides, steps):
     """0 when every step flight of ``steps`` is clean, else the summed size of the violations:
-    a crash counts 1, else the tilt beyond the cascade's ``max_tilt`` (rad) plus the final
-    error beyond ``training.settle`` (m)."""
-    track = get_kind("track")
+    a crash counts 1, else the tilt beyond the cascade's ``max_tilt`` (rad), plus the largest
+    error norm over the last SETTLE_WINDOW s beyond ``training.settle`` (m), plus the largest
+    command swing over that window beyond COMMAND_SWING of the component's range."""
+    from quad_campaign.trials import fly_track
+
     max_tilt = CONFIGS[name](**(overrides or {})).max_tilt
     penalty = 0.0
     for flight in steps:
-        m = track.run({**flight.params, **trial_params(name, overrides)}, flight.seed)
+        m, log = fly_track({**flight.params, **trial_params(name, overrides)}, flight.seed)
         if m["crashed"]:
             penalty += 1.0
             continue
-        penalty += max(0.0, m["max_tilt"] - max_tilt) + max(0.0, m["final_error"] - training.settle)
+        last = log.t >= log.t[-1] - SETTLE_WINDOW
+        tail_error = float(np.linalg.norm(log.error[last], axis=1).max())
+        swing = float((np.ptp(log.command[last], axis=0) / command_ranges(log_controller(name, overrides))).max())
+        penalty += (max(0.0, m["max_tilt"] - max_tilt) + max(0.0, tail_error - training.settle)
+                    + max(0.0, swing - COMMAND_SWING))
     return penalty
+
+
+def log_controller(name, overrides):
+    """A controller ``name`` with ``overrides`` on the nominal vehicle at the training set's
+    250 Hz (what the limits and the sampling check read; the flights build their own)."""
+    from quad_control.registry import make_controller
+    from quad_sim.vehicle import load_vehicle
+
+    return make_controller(name, load_vehicle(), TUNE_RATE_HZ, dict(overrides or {}))
+
+
+def infeasible(name, overrides):
+    """Why the gains ``overrides`` of ``name`` ask more than the control rate gives
+    (quad_control.tuning.sampling_violations; empty: they do not). Such a candidate is rejected
+    without flying: it costs no evaluation of the budget."""
+    from quad_control.tuning import sampling_violations
+
+    try:
+        return sampling_violations(log_controller(name, overrides))
+    except ValueError as exc:
+        return [str(exc)]
 
 
 def tuning_cost(training, name, overrides, steps):
@@ -220,7 +275,8 @@ def tuning_cost(training, name, overrides, steps):
         except ValueError:
             return math.inf
         total += m["mae_x"] + m["mae_y"] + m["mae_z"] + (CRASH_COST if m["crashed"] else 0.0)
-    return total / len(training.tracking) + step_penalty(training, name, overrides, steps)
+    return (total / len(training.tracking)
+            + CONSTRAINT_WEIGHT * step_penalty(training, name, overrides, steps))
 
 
 def compass_search(name, training, budget, start=None, log_every=True, steps=None):
@@ -229,12 +285,17 @@ def compass_search(name, training, budget, start=None, log_every=True, steps=Non
     Each knob in turn is multiplied by f and by 1/f; a step that lowers the cost by at least
     TUNE_MIN_IMPROVEMENT is kept at once. After a sweep without improvement f <- sqrt(f).
     Stops after ``budget`` evaluations (each flies every training flight once) or when
-    f < 1.05.
+    f < 1.05. A step to gains beyond the control rate (:func:`infeasible`) is rejected unflown
+    and not counted.
     """
     steps = training.steps if steps is None else steps
     x = dict(TUNE_START[name] if start is None else start)
+    why = infeasible(name, x)
+    if why:
+        raise ValueError(f"{name}: the search cannot start from gains the control rate cannot "
+                         f"realise: {'; '.join(why)}")
     best = tuning_cost(training, name, x, steps)
-    evals = 1
+    evals, rejected = 1, 0
     factor = 1.6
     print(f"[{name}] start cost {best:.5f}", flush=True)
     while evals < budget and factor > 1.05:
@@ -245,6 +306,9 @@ def compass_search(name, training, budget, start=None, log_every=True, steps=Non
                     break
                 trial = dict(x)
                 trial[k] = x[k] * f
+                if infeasible(name, trial):
+                    rejected += 1
+                    continue
                 cost = tuning_cost(training, name, trial, steps)
                 evals += 1
                 if cost < best * (1.0 - TUNE_MIN_IMPROVEMENT):
@@ -254,6 +318,9 @@ def compass_search(name, training, budget, start=None, log_every=True, steps=Non
                     break
         if not improved:
             factor = math.sqrt(factor)
+    if rejected:
+        print(f"[{name}] {rejected} candidate(s) rejected unflown: beyond the control rate "
+              "(quad_control.tuning.sampling_violations)", flush=True)
     return x, best, evals
 
 
@@ -265,10 +332,42 @@ def tuning_stages(training):
     return (training.steps[:1], training.steps)
 
 
-def run_tuning(names, budget, ladrc_options=None, training_file=None):
+def significant(value, digits=4):
+    """``value`` rounded to ``digits`` significant digits, as a float (how defaults are written)."""
+    return float(f"{value:.{digits}g}")
+
+
+def tuned_variant(name, options):
+    """Key of a tuning result: the controller name, then each fixed option's value
+    (``ladrc_full`` for ``{"eso_order": "full"}``)."""
+    return "_".join([name] + [str(v) for _, v in sorted((options or {}).items())])
+
+
+def write_tuned(path, name, options, x, cost, evals, cpu, budget):
+    """Merge one controller's result into the tuning-result YAML ``path`` (created if absent):
+    ``<variant>: {options, gains (4 significant digits, the defaults' precision), cost,
+    evaluations, cpu_min, budget}``. quad_control's test_tuned_defaults.py checks that the
+    config defaults equal these gains."""
+    import yaml
+
+    path = Path(path)
+    data = (yaml.safe_load(path.read_text(encoding="utf-8")) or {}) if path.exists() else {}
+    data[tuned_variant(name, options)] = {
+        "options": dict(options or {}),
+        "gains": {k: significant(v) for k, v in x.items() if k in TUNE_KNOBS[name]},
+        "cost": significant(cost), "evaluations": int(evals), "cpu_min": round(cpu / 60.0, 1),
+        "budget": int(budget)}
+    header = ("# Results of `python bench/bench_tracking.py --tune --tuned-file <this file>` "
+              "(one entry per\n# controller variant). The config defaults equal these gains "
+              "(test/test_tuned_defaults.py).\n")
+    path.write_text(header + yaml.safe_dump(data, sort_keys=True), encoding="utf-8")
+
+
+def run_tuning(names, budget, ladrc_options=None, training_file=None, tuned_file=None):
     """Two-stage compass search per controller on the training set (quad_control.tuning);
     ``ladrc_options`` (fixed, not searched) select the LADRC variant, e.g. {"eso_order": "full"}.
-    Prints the gains and the CPU time each controller took."""
+    Prints the gains and the CPU time each controller took; with ``tuned_file`` also merges
+    them into that YAML (:func:`write_tuned`)."""
     from quad_control.tuning import load_training_set
 
     training = load_training_set(training_file)
@@ -290,6 +389,9 @@ def run_tuning(names, budget, ladrc_options=None, training_file=None):
                   flush=True)
         cpu = time.process_time() - cpu0
         results[name] = (x, cost, total, cpu)
+        if tuned_file:
+            options = {k: v for k, v in x.items() if k not in TUNE_KNOBS[name]}
+            write_tuned(tuned_file, name, options, x, cost, total, cpu, budget)
         print(f"\n[{name}] gains (tuning cost {cost:.5f} m, {total} evaluations, "
               f"{cpu / 60.0:.1f} CPU-min):")
         for k, v in x.items():
@@ -536,6 +638,9 @@ def main(argv=None):
                              "(default: %(default)s)")
     parser.add_argument("--training-set", default=None,
                         help="tuning: training-set YAML (default: quad_control's config/tuning_flights.yaml)")
+    parser.add_argument("--tuned-file", default=None,
+                        help="tuning: also merge the result into this YAML (the shipped one is "
+                             "quad_control's config/tuned_gains.yaml, which the defaults must equal)")
     parser.add_argument("--eso-order", choices=ESO_ORDERS, default=None,
                         help="tuning: LADRC's observer order (default: LADRCConfig's)")
     parser.add_argument("--eso-position-input", choices=ESO_POSITION_INPUTS, default=None,
@@ -555,7 +660,7 @@ def main(argv=None):
             parser.error(f"--tune: name at least one of {', '.join(TUNE_KNOBS)} in --controllers")
         if args.budget < 1:
             parser.error("--budget: must be >= 1")
-        run_tuning(tuned, args.budget, options, args.training_set)
+        run_tuning(tuned, args.budget, options, args.training_set, args.tuned_file)
         return 0
     # Pulses stay at the scenario's times when --duration changes the spiral.
     settings = {"scenario": scenario_file, "pulse_timing": "absolute"}

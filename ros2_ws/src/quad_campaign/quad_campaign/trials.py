@@ -656,6 +656,13 @@ def track_stochastic(params: Mapping) -> bool:
 
 
 def run_track(params: Mapping, seed: int) -> dict:
+    return fly_track(params, seed)[0]
+
+
+def fly_track(params: Mapping, seed: int):
+    """``(metrics row, quad_control.closed_loop.FlightLog)`` of the track trial ``params`` with
+    ``seed``: :func:`run_track`'s flight, for callers that judge more than the row (the
+    controller tuning's step-settling check reads the commands of the last second)."""
     from quad_control.closed_loop import fly, tracking_metrics
     from quad_sim.dynamics import Simulator
     from quad_sim.odometry import Odometer
@@ -676,7 +683,7 @@ def run_track(params: Mapping, seed: int) -> dict:
     log = fly(sim, flight.controller, flight.reference, flight.duration, flight.rate_hz,
               odometer=odometer)
     pulses = flight.schedule.pulses if flight.schedule is not None else ()
-    return metrics_row(tracking_metrics(log, pulses), log, flight.rate_hz, flight.path_length)
+    return metrics_row(tracking_metrics(log, pulses), log, flight.rate_hz, flight.path_length), log
 
 
 def metrics_row(m, log, rate_hz: float, path_length: float = math.nan) -> dict:

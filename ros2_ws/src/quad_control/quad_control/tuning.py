@@ -9,6 +9,10 @@ Each :class:`TrainingFlight` holds the parameters of one ``track`` trial of quad
 (flat dotted keys, ``spiral.radius``; this module only reads them, the campaign's trial kind
 flies them), its noise seed and its role: ``track`` flights make the cost (summed per-axis
 MAE of the true position), ``step`` flights the step-response penalty. Pure (no ROS).
+
+The search also keeps every candidate inside what the control rate can realise
+(:func:`sampling_violations`): every closed-loop and observer pole of the linear channel
+models at most :data:`MAX_POLE_DT` / dt rad/s, every measurement filter at or below Nyquist.
 """
 from __future__ import annotations
 
@@ -17,6 +21,7 @@ import os
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+import numpy as np
 import yaml
 
 from quad_sim.paths import package_config_path
@@ -104,4 +109,63 @@ def load_training_set(path: str | os.PathLike | None = None) -> TrainingSet:
     out = TrainingSet(tuple(flights), float(settle), path)
     if not out.tracking or not out.steps:
         raise ValueError(f"{path}: needs at least one flight of each role ({', '.join(ROLES)})")
+    return out
+
+
+#: Largest |s| dt of any closed-loop or observer pole of a tuned channel: the control rate must
+#: be at least 4 pi / 0.5 ~ 12.6 times every loop's bandwidth in Hz (the usual rule of thumb
+#: for a sampled design to behave like its continuous model is 10-30 times). Beyond it the
+#: discrete loops no longer follow the continuous designs the options and tests assume (the
+#: forward-Euler ESO diverges at omega_o dt = 2; the search over the training set without this
+#: bound drove LADRC's omega_o_rp to 671 rad/s = 2.7 / dt).
+MAX_POLE_DT = 0.5
+
+
+def channel_gains(controller) -> dict:
+    """(kp, kd, ki) per channel (``xy``, ``z``, ``rp``, ``yaw``) of a PID or LQR controller:
+    each channel is a double integrator closed by a = kp e + ki int(e) - kd rate (position loops
+    in 1/s^2, 1/s, 1/s^3 on metres, attitude loops the same on radians), so its closed-loop
+    poles are the roots of s^3 + kd s^2 + kp s + ki. LQR's come from its cascade realisation
+    (``position_gains``, ``attitude_gains``)."""
+    c = controller.config
+    if controller.name == "pid":
+        return {"xy": (c.kp_xy, c.kd_xy, c.ki_xy), "z": (c.kp_z, c.kd_z, c.ki_z),
+                "rp": (c.kp_rp, c.kd_rp, c.ki_rp), "yaw": (c.kp_yaw, c.kd_yaw, c.ki_yaw)}
+    if controller.name == "lqr":
+        pos, att = controller.position_gains, controller.attitude_gains
+        return {"xy": tuple(pos[0]), "z": tuple(pos[2]), "rp": tuple(att[0]), "yaw": tuple(att[2])}
+    raise ValueError(f"channel_gains: no (kp, kd, ki) channels in controller {controller.name!r}")
+
+
+def loop_rates(controller) -> dict:
+    """Largest pole magnitude (rad/s) of each linear channel model of ``controller``: for PID and
+    LQR the roots of :func:`channel_gains`' polynomials; for LADRC the controller bandwidths
+    ``omega_c_*`` (double pole at -omega_c) and observer bandwidths ``omega_o_*`` (every ESO pole
+    at -omega_o)."""
+    c = controller.config
+    if controller.name == "ladrc":
+        return {f"{kind}_{axis}": float(getattr(c, f"omega_{kind[0]}_{axis}"))
+                for kind in ("controller", "observer") for axis in ("xy", "z", "rp", "yaw")}
+    return {axis: float(np.abs(np.roots([1.0, kd, kp, ki])).max())
+            for axis, (kp, kd, ki) in channel_gains(controller).items()}
+
+
+def filter_cutoffs(controller) -> dict:
+    """Cutoffs (Hz) of the measurement low-pass filters of ``controller`` that are on (> 0)."""
+    c = controller.config
+    names = {"pid": ("d_cutoff_pos_hz", "d_cutoff_att_hz"),
+             "lqr": ("rate_cutoff_pos_hz", "rate_cutoff_att_hz")}.get(controller.name, ())
+    return {n: float(getattr(c, n)) for n in names if getattr(c, n) > 0.0}
+
+
+def sampling_violations(controller, max_pole_dt: float = MAX_POLE_DT) -> list:
+    """What ``controller`` asks of its control rate that the rate cannot give, as messages (empty:
+    none): a channel pole beyond ``max_pole_dt`` / dt (:func:`loop_rates`), a filter cutoff above
+    Nyquist (a "filter" there is no filter at this rate; :func:`filter_cutoffs`)."""
+    dt = 1.0 / controller.rate_hz
+    out = [f"{name}: pole {rate:.4g} rad/s, |s| dt = {rate * dt:.3g} > {max_pole_dt:g}"
+           for name, rate in loop_rates(controller).items() if rate * dt > max_pole_dt]
+    nyquist = 0.5 * controller.rate_hz
+    out += [f"{name}: {hz:.4g} Hz above Nyquist ({nyquist:g} Hz)"
+            for name, hz in filter_cutoffs(controller).items() if hz > nyquist]
     return out
