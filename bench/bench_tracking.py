@@ -35,20 +35,23 @@ has not settled within 5 cm after 6 s.
 Goals (printed with pass/fail, per sensing condition): LADRC's MAE at most half of the
 paper's LADRC MAE on every axis, and below rotorpy SE3's MAE on every axis.
 
-``--tune`` runs the gain search for the defaults in quad_control's config dataclasses
-(config/controllers.yaml, quad_control.ladrc.FULL_ORDER_ESO), one protocol and one budget for
-every controller (the defaults shipped today still come from the earlier two-flight protocol:
-the one full run of this one gave gains that fail quad_control's by-construction tests,
-quad_control README "Tuning"): a multiplicative compass search from hand-set gains of comparable
-bandwidth (TUNE_START) with the same acceptance rule, ``--budget`` evaluations per stage, each
-flying every flight of the TRAINING set quad_control/config/tuning_flights.yaml (written down
-there: spirals of other radii, heights and speeds, a figure-eight path, a hover, pulses on other
-axes and of other sizes and times, plants lighter and heavier than the benchmark's with slower
-motors, odometry noise of other seeds and a step of latency, and 1 m steps from hover). The
-benchmark and the campaigns' test flights are never in it (a test checks it). The cost is the
-summed per-axis MAE of the true position averaged over the tracking flights, plus a penalty
-unless the step flights settle without crash or tilt beyond the cascade's limit. Two stages
-(tuning_stages): first with the first step only, then, from that result, with all of them.
+``--tune`` runs the gain search behind the defaults in quad_control's config dataclasses
+(config/controllers.yaml, quad_control.ladrc.FULL_ORDER_ESO; ``--tuned-file`` records the result,
+config/tuned_gains.yaml, which the defaults must equal), one protocol and one budget for every
+controller: a multiplicative compass search from hand-set gains of comparable bandwidth
+(TUNE_START) with the same acceptance rule, ``--budget`` evaluations per stage, each flying every
+flight of the TRAINING set quad_control/config/tuning_flights.yaml (written down there: spirals
+of other radii, heights and speeds, a figure-eight path, a hover, pulses on other axes and of
+other sizes and times, plants lighter and heavier than the benchmark's with slower motors,
+odometry noise of other seeds and a step of latency, and 1 m steps from hover). The benchmark
+and the campaigns' test flights are never in it (a test checks it). The cost is the summed
+per-axis MAE of the true position averaged over the tracking flights, plus CONSTRAINT_WEIGHT
+times a penalty unless every step flight settles (error within ``settle`` over its whole last
+second, no command swinging over a quarter of its range there) without crash or tilt beyond
+the cascade's limit. Candidates that ask more than the control rate gives (a channel pole
+beyond 0.5 / dt, a filter above Nyquist: quad_control.tuning.sampling_violations) are rejected
+unflown. Two stages (tuning_stages): first with the first step only, then, from that result,
+with all of them.
 
 Every flight is a ``track`` trial of quad_campaign (the campaign engine): the benchmark rows and
 the transient table run as campaigns on an embedded Ray instance (``--workers``, default all
@@ -194,7 +197,14 @@ TUNE_RATE_HZ = 250.0
 #: Cost of a crashed tracking flight (m), on top of its MAE.
 CRASH_COST = 10.0
 
-#: Weight of the step penalty (its violations in m, rad and fractions of a range): at the crash
+#: Penalty (m) per pulse of a tracking flight that has not brought the error back within twice
+#: its pre-pulse band by the end of its window (pulse end + 2 s, cut at the next pulse:
+#: quad_control.closed_loop.RecoveryBand's defaults, the track trial's pulse<i>_recovery NaN).
+#: test_tracking_bounds.py asks the same of its pulse within 4 s; without this term the search
+#: kept an LQR whose integral mode took 4.7 s there.
+UNRECOVERED_PULSE = 0.01
+
+#: Weight of the penalties (its violations in m, rad and fractions of a range): at the crash
 #: cost's scale, so that 1 mm of unsettled error costs more than a 20 % better tracking MAE and
 #: the search treats the by-construction checks as constraints rather than trading them away
 #: (at weight 1 the earlier run kept a PID whose steps limit-cycled at 2.5 cm).
@@ -266,17 +276,20 @@ def infeasible(name, overrides):
 def tuning_cost(training, name, overrides, steps):
     """Mean over the training set's tracking flights of the summed per-axis MAE of the *true*
     position (their odometry noise keeps gains from growing without bound), CRASH_COST per
-    crash, plus the step-response penalty over ``steps`` (:func:`step_penalty`)."""
+    crash, plus CONSTRAINT_WEIGHT times the penalties: UNRECOVERED_PULSE for each pulse of a
+    tracking flight not back in its band within its window, and the step-response penalty over
+    ``steps`` (:func:`step_penalty`)."""
     track = get_kind("track")
-    total = 0.0
+    total, unrecovered = 0.0, 0
     for flight in training.tracking:
         try:
             m = track.run({**flight.params, **trial_params(name, overrides)}, flight.seed)
         except ValueError:
             return math.inf
         total += m["mae_x"] + m["mae_y"] + m["mae_z"] + (CRASH_COST if m["crashed"] else 0.0)
-    return (total / len(training.tracking)
-            + CONSTRAINT_WEIGHT * step_penalty(training, name, overrides, steps))
+        unrecovered += m["pulses_unrecovered"]
+    penalty = UNRECOVERED_PULSE * unrecovered + step_penalty(training, name, overrides, steps)
+    return total / len(training.tracking) + CONSTRAINT_WEIGHT * penalty
 
 
 def compass_search(name, training, budget, start=None, log_every=True, steps=None):
