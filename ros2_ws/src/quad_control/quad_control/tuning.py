@@ -10,9 +10,11 @@ Each :class:`TrainingFlight` holds the parameters of one ``track`` trial of quad
 flies them), its noise seed and its role: ``track`` flights make the cost (summed per-axis
 MAE of the true position), ``step`` flights the step-response penalty. Pure (no ROS).
 
-The search also keeps every candidate inside what the control rate can realise
+The search also keeps every candidate inside what the control rate and the cascade can realise
 (:func:`sampling_violations`): every closed-loop and observer pole of the linear channel
-models at most :data:`MAX_POLE_DT` / dt rad/s, every measurement filter at or below Nyquist.
+models at most :data:`MAX_POLE_DT` / dt rad/s, every measurement filter at or below Nyquist,
+the attitude loop at least :data:`MIN_CASCADE_SEPARATION` times faster than the horizontal
+position loop.
 """
 from __future__ import annotations
 
@@ -158,14 +160,38 @@ def filter_cutoffs(controller) -> dict:
     return {n: float(getattr(c, n)) for n in names if getattr(c, n) > 0.0}
 
 
-def sampling_violations(controller, max_pole_dt: float = MAX_POLE_DT) -> list:
-    """What ``controller`` asks of its control rate that the rate cannot give, as messages (empty:
-    none): a channel pole beyond ``max_pole_dt`` / dt (:func:`loop_rates`), a filter cutoff above
-    Nyquist (a "filter" there is no filter at this rate; :func:`filter_cutoffs`)."""
+#: Smallest ratio of the attitude (roll/pitch) loop's rate to the horizontal position loop's
+#: (:func:`loop_rates`, fastest pole of each): the cascade treats the attitude as reached when
+#: the position law asks for it, which holds only if the inner loop is several times faster
+#: (the usual design rule is 3-5). Closer, the loops couple: the unconstrained search's PID
+#: (13.5 vs 16.5 rad/s) limit-cycled at 2 cm in hover, and a LADRC with omega_c_xy 6.4 against
+#: omega_c_rp 14.9 rad/s did the same once its nonlinear feedback (``nlsef_enabled``) slowed the
+#: attitude loop for large errors.
+MIN_CASCADE_SEPARATION = 3.0
+
+
+def _cascade_rates(controller) -> tuple:
+    rates = loop_rates(controller)
+    if controller.name == "ladrc":
+        return rates["controller_xy"], rates["controller_rp"]
+    return rates["xy"], rates["rp"]
+
+
+def sampling_violations(controller, max_pole_dt: float = MAX_POLE_DT,
+                        min_separation: float = MIN_CASCADE_SEPARATION) -> list:
+    """What ``controller`` asks of its control rate and cascade that they cannot give, as
+    messages (empty: none): a channel pole beyond ``max_pole_dt`` / dt (:func:`loop_rates`), a
+    filter cutoff above Nyquist (a "filter" there is no filter at this rate;
+    :func:`filter_cutoffs`), an attitude loop less than ``min_separation`` times faster than the
+    horizontal position loop it serves."""
     dt = 1.0 / controller.rate_hz
     out = [f"{name}: pole {rate:.4g} rad/s, |s| dt = {rate * dt:.3g} > {max_pole_dt:g}"
            for name, rate in loop_rates(controller).items() if rate * dt > max_pole_dt]
     nyquist = 0.5 * controller.rate_hz
     out += [f"{name}: {hz:.4g} Hz above Nyquist ({nyquist:g} Hz)"
             for name, hz in filter_cutoffs(controller).items() if hz > nyquist]
+    outer, inner = _cascade_rates(controller)
+    if inner < min_separation * outer:
+        out.append(f"cascade: attitude loop {inner:.4g} rad/s is less than {min_separation:g} x the "
+                   f"horizontal position loop's {outer:.4g} rad/s")
     return out

@@ -15,8 +15,8 @@ import yaml
 
 from quad_control.ladrc import FULL_ORDER_ESO
 from quad_control.registry import CONFIGS, make_controller
-from quad_control.tuning import (MAX_POLE_DT, channel_gains, filter_cutoffs, loop_rates,
-                                 sampling_violations)
+from quad_control.tuning import (MAX_POLE_DT, MIN_CASCADE_SEPARATION, channel_gains,
+                                 filter_cutoffs, loop_rates, sampling_violations)
 from quad_sim.paths import package_config_path
 from quad_sim.vehicle import load_vehicle
 
@@ -103,3 +103,18 @@ def test_gains_beyond_the_rate_are_named():
     # A filter switched off (<= 0) is no filter to check.
     off = make_controller("lqr", vehicle, RATE, {"rate_cutoff_pos_hz": 0.0})
     assert "rate_cutoff_pos_hz" not in filter_cutoffs(off)
+
+
+def test_an_attitude_loop_too_close_to_the_position_loop_is_named():
+    vehicle = load_vehicle()
+    # LADRC: the position loop's double pole at -omega_c_xy, the attitude loop's at -omega_c_rp.
+    close = make_controller("ladrc", vehicle, RATE, {"omega_c_xy": 6.4, "omega_c_rp": 14.85})
+    (message,) = sampling_violations(close)
+    assert message.startswith("cascade:") and "6.4" in message
+    apart = make_controller("ladrc", vehicle, RATE,
+                            {"omega_c_xy": 14.85 / MIN_CASCADE_SEPARATION, "omega_c_rp": 14.85})
+    assert sampling_violations(apart) == []
+    # PID: the unconstrained search's position loop (13.5 rad/s) against its attitude loop (16.5).
+    pid = make_controller("pid", vehicle, RATE, {"kp_xy": 16.38, "kd_xy": 14.75, "ki_xy": 0.3906,
+                                                 "kp_rp": 125.0, "kd_rp": 24.0, "ki_rp": 19.53})
+    assert [m for m in sampling_violations(pid) if m.startswith("cascade:")]
