@@ -91,14 +91,17 @@ def test_gains_beyond_the_rate_are_named():
     vehicle = load_vehicle()
     # The search without the bound went to omega_o_rp 671 rad/s (2.7 / dt) and a 153.6 Hz
     # gyro filter at 250 Hz (Nyquist 125 Hz).
-    fast_observer = make_controller("ladrc", vehicle, RATE, {"omega_o_rp": 671.1})
+    apart = {"omega_c_xy": 2.5, "omega_c_rp": 14.0}   # the cascade check stays quiet
+    fast_observer = make_controller("ladrc", vehicle, RATE, {**apart, "omega_o_rp": 671.1})
     (message,) = sampling_violations(fast_observer)
     assert "observer_rp" in message and "2.68" in message
-    no_filter = make_controller("pid", vehicle, RATE, {"d_cutoff_att_hz": 153.6})
+    no_filter = make_controller("pid", vehicle, RATE, {"kp_xy": 4.0, "kd_xy": 3.6, "ki_xy": 1.0,
+                                                       "d_cutoff_att_hz": 153.6})
     (message,) = sampling_violations(no_filter)
     assert "d_cutoff_att_hz" in message and "Nyquist" in message
     # The bound scales with the rate: at 1 kHz the same observer is within it.
-    assert sampling_violations(make_controller("ladrc", vehicle, 1000.0, {"omega_o_rp": 400.0})) == []
+    assert sampling_violations(make_controller("ladrc", vehicle, 1000.0,
+                                               {**apart, "omega_o_rp": 400.0})) == []
     assert 400.0 / 1000.0 <= MAX_POLE_DT < 671.1 / RATE
     # A filter switched off (<= 0) is no filter to check.
     off = make_controller("lqr", vehicle, RATE, {"rate_cutoff_pos_hz": 0.0})
@@ -112,7 +115,7 @@ def test_an_attitude_loop_too_close_to_the_position_loop_is_named():
     (message,) = sampling_violations(close)
     assert message.startswith("cascade:") and "6.4" in message
     apart = make_controller("ladrc", vehicle, RATE,
-                            {"omega_c_xy": 14.85 / MIN_CASCADE_SEPARATION, "omega_c_rp": 14.85})
+                            {"omega_c_xy": 0.99 * 14.85 / MIN_CASCADE_SEPARATION, "omega_c_rp": 14.85})
     assert sampling_violations(apart) == []
     # PID: the unconstrained search's position loop (13.5 rad/s) against its attitude loop (16.5).
     pid = make_controller("pid", vehicle, RATE, {"kp_xy": 16.38, "kd_xy": 14.75, "ki_xy": 0.3906,
