@@ -178,8 +178,10 @@ TUNE_START = {
             "q_int_z": 10.0, "q_att_rp": 4.0, "q_rate_rp": 0.05, "r_torque_rp": 50.0,
             "q_att_yaw": 4.0, "r_torque_yaw": 50.0, "rate_cutoff_pos_hz": 30.0,
             "rate_cutoff_att_hz": 60.0},
+    # Every LADRC observer at 4 x its loop's bandwidth, inside the usual 3-5 x rule
+    # (quad_control.tuning.MIN_OBSERVER_SEPARATION).
     "ladrc": {"omega_c_xy": 2.5, "omega_o_xy": 10.0, "omega_c_z": 3.0, "omega_o_z": 12.0,
-              "omega_c_rp": 14.0, "omega_o_rp": 40.0, "omega_c_yaw": 6.0, "omega_o_yaw": 20.0,
+              "omega_c_rp": 14.0, "omega_o_rp": 56.0, "omega_c_yaw": 6.0, "omega_o_yaw": 24.0,
               "b0_scale": 1.0},
 }
 

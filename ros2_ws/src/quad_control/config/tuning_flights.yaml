@@ -1,10 +1,10 @@
 # The TRAINING set of the controller tuning (`python bench/bench_tracking.py --tune`): the gain
 # search flies these flights and nothing else. Read by quad_control.tuning.load_training_set().
-# Status: the gain defaults shipped today (config dataclasses, config/controllers.yaml,
-# ladrc.FULL_ORDER_ESO) still come from the earlier two-flight protocol (quad_control README,
-# "Tuning"), which also never saw the benchmark. The one full search over this set (4 controllers
-# x 2 stages x 120 evaluations) gave gains at stability limits that fail quad_control's
-# by-construction tests, so they are not shipped (README "Tuning" has the numbers).
+# The gain defaults shipped (config dataclasses, config/controllers.yaml, ladrc.FULL_ORDER_ESO)
+# are this search's result, recorded in config/tuned_gains.yaml (test/test_tuned_defaults.py
+# checks the defaults equal it). Besides the flights' cost, the search keeps every candidate
+# within what the control rate and the cascade realise (quad_control.tuning.sampling_violations)
+# and treats failed step, pulse and settling checks as constraints (quad_control README "Tuning").
 #
 # Never in it: the benchmark (the paper spiral, R 5 m, 3 turns, 3 -> 10 m, 40 s, with the four
 # pulses of quad_bringup's scenarios/tracking/paper_spiral.yaml, mass x1.1 / inertia x1.15) and
@@ -16,10 +16,11 @@
 # Each flight is a `track` trial of quad_campaign (parameters as in quad_campaign.trials: the
 # scenario only supplies the vehicle file and the 250 Hz control rate; every field the
 # benchmark sets is overridden) and a seed (odometry noise; the benchmark and campaigns use
-# seeds 0-9). role `track`: its summed per-axis MAE of the true position is the tuning cost;
-# role `step`: a 1 m step from hover, penalised if it crashes, tilts beyond the cascade's limit
-# or has not settled within `settle` m at the end (stage 1 of the search checks the first step
-# only, stage 2 all of them).
+# seeds 0-9). role `track`: its summed per-axis MAE of the true position is the tuning cost, and
+# each of its pulses must be back in its band within its window; role `step`: a 1 m step from
+# hover, penalised if it crashes, tilts beyond the cascade's limit, leaves `settle` m at any time
+# in its last second or swings a command over a quarter of its range there (stage 1 of the
+# search checks the first step only, stage 2 all of them).
 #
 # Together they span speeds of 0 (hover) to about 4.3 m/s, path curvatures of 1/8 to about
 # 1/1.5 1/m, plants 10 % lighter to 25 % heavier than the model with motors up to 1.4x slower,

@@ -14,7 +14,8 @@ The search also keeps every candidate inside what the control rate and the casca
 (:func:`sampling_violations`): every closed-loop and observer pole of the linear channel
 models at most :data:`MAX_POLE_DT` / dt rad/s, every measurement filter at or below Nyquist,
 the attitude loop at least :data:`MIN_CASCADE_SEPARATION` times faster than the horizontal
-position loop.
+position loop, every observer at least :data:`MIN_OBSERVER_SEPARATION` times faster than its
+channel's loop.
 """
 from __future__ import annotations
 
@@ -170,6 +171,15 @@ def filter_cutoffs(controller) -> dict:
 MIN_CASCADE_SEPARATION = 3.0
 
 
+#: Smallest ratio of an extended state observer's bandwidth to the bandwidth of the loop it
+#: serves (LADRC's ``omega_o_*`` against ``omega_c_*``, per channel). The loop acts on the
+#: observer's estimates, so they must settle faster than the loop moves: the usual ADRC rule is
+#: omega_o = 3-10 omega_c. With omega_o_yaw 12.5 against omega_c_yaw 12.1 rad/s the yaw loop
+#: went unstable once the tracking differentiator (``td_enabled``) added its lag. PID and LQR
+#: have no observers; their measurement filters are checked against Nyquist only.
+MIN_OBSERVER_SEPARATION = 3.0
+
+
 def _cascade_rates(controller) -> tuple:
     rates = loop_rates(controller)
     if controller.name == "ladrc":
@@ -178,12 +188,14 @@ def _cascade_rates(controller) -> tuple:
 
 
 def sampling_violations(controller, max_pole_dt: float = MAX_POLE_DT,
-                        min_separation: float = MIN_CASCADE_SEPARATION) -> list:
+                        min_separation: float = MIN_CASCADE_SEPARATION,
+                        min_observer_separation: float = MIN_OBSERVER_SEPARATION) -> list:
     """What ``controller`` asks of its control rate and cascade that they cannot give, as
     messages (empty: none): a channel pole beyond ``max_pole_dt`` / dt (:func:`loop_rates`), a
     filter cutoff above Nyquist (a "filter" there is no filter at this rate;
     :func:`filter_cutoffs`), an attitude loop less than ``min_separation`` times faster than the
-    horizontal position loop it serves."""
+    horizontal position loop it serves, an observer less than ``min_observer_separation`` times
+    faster than its channel's loop."""
     dt = 1.0 / controller.rate_hz
     out = [f"{name}: pole {rate:.4g} rad/s, |s| dt = {rate * dt:.3g} > {max_pole_dt:g}"
            for name, rate in loop_rates(controller).items() if rate * dt > max_pole_dt]
@@ -194,4 +206,11 @@ def sampling_violations(controller, max_pole_dt: float = MAX_POLE_DT,
     if inner < min_separation * outer:
         out.append(f"cascade: attitude loop {inner:.4g} rad/s is less than {min_separation:g} x the "
                    f"horizontal position loop's {outer:.4g} rad/s")
+    if controller.name == "ladrc":
+        rates = loop_rates(controller)
+        for axis in ("xy", "z", "rp", "yaw"):
+            loop, observer = rates[f"controller_{axis}"], rates[f"observer_{axis}"]
+            if observer < min_observer_separation * loop:
+                out.append(f"observer_{axis}: {observer:.4g} rad/s is less than "
+                           f"{min_observer_separation:g} x its loop's {loop:.4g} rad/s")
     return out

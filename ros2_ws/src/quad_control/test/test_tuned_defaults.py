@@ -4,8 +4,9 @@ control rate can realise.
 config/tuned_gains.yaml is written by ``python bench/bench_tracking.py --tune --tuned-file ...``
 (one entry per controller variant). The config dataclasses' defaults and
 ``ladrc.FULL_ORDER_ESO`` must equal its gains: a rerun of the tuning that finds other gains, or
-a hand edit of a default, fails here until the two agree again. The 10-minute search itself is
-not rerun by any test.
+a hand edit of a default, fails here until the two agree again. An entry marked
+``not_adopted`` (with the reason) is a result whose gains failed a by-construction test and were
+not shipped. The 10-minute search itself is not rerun by any test.
 """
 import math
 
@@ -15,7 +16,8 @@ import yaml
 
 from quad_control.ladrc import FULL_ORDER_ESO
 from quad_control.registry import CONFIGS, make_controller
-from quad_control.tuning import (MAX_POLE_DT, MIN_CASCADE_SEPARATION, channel_gains,
+from quad_control.tuning import (MAX_POLE_DT, MIN_CASCADE_SEPARATION, MIN_OBSERVER_SEPARATION,
+                                 channel_gains,
                                  filter_cutoffs, loop_rates, sampling_violations)
 from quad_sim.paths import package_config_path
 from quad_sim.vehicle import load_vehicle
@@ -48,6 +50,11 @@ def defaults_of(variant):
 def test_defaults_equal_the_tuning_result(tuned, variant):
     entry = tuned[variant]
     assert entry["options"] == VARIANTS[variant][1]
+    if "not_adopted" in entry:
+        # A result that fails a by-construction test is recorded, not shipped, and says why.
+        assert isinstance(entry["not_adopted"], str) and len(entry["not_adopted"]) > 20
+        assert any(defaults_of(variant)[k] != v for k, v in entry["gains"].items())
+        return
     defaults = defaults_of(variant)
     for knob, value in entry["gains"].items():
         assert defaults[knob] == value, f"{variant}.{knob}: default {defaults[knob]} != tuned {value}"
@@ -121,3 +128,15 @@ def test_an_attitude_loop_too_close_to_the_position_loop_is_named():
     pid = make_controller("pid", vehicle, RATE, {"kp_xy": 16.38, "kd_xy": 14.75, "ki_xy": 0.3906,
                                                  "kp_rp": 125.0, "kd_rp": 24.0, "ki_rp": 19.53})
     assert [m for m in sampling_violations(pid) if m.startswith("cascade:")]
+
+
+def test_an_observer_too_close_to_its_loop_is_named():
+    vehicle = load_vehicle()
+    apart = {"omega_c_xy": 2.5, "omega_c_rp": 14.0, "omega_o_rp": 56.0, "omega_o_xy": 10.0,
+             "omega_c_z": 3.0, "omega_o_z": 12.0, "omega_c_yaw": 6.0, "omega_o_yaw": 24.0}
+    assert sampling_violations(make_controller("ladrc", vehicle, RATE, apart)) == []
+    # The yaw observer of the search without this bound: 12.5 rad/s against a 12.1 rad/s loop.
+    close = make_controller("ladrc", vehicle, RATE, {**apart, "omega_c_yaw": 12.14, "omega_o_yaw": 12.5})
+    (message,) = sampling_violations(close)
+    assert message.startswith("observer_yaw:") and "12.14" in message
+    assert 12.5 < MIN_OBSERVER_SEPARATION * 12.14
