@@ -25,6 +25,10 @@ from quad_sim.vehicle import load_vehicle
 import quad_control
 
 RATE = 250.0
+#: LADRC gains clear of every check (bench_tracking's TUNE_START), so each test below names
+#: only the violation it makes.
+LADRC_CLEAR = {"omega_c_xy": 2.5, "omega_o_xy": 10.0, "omega_c_z": 3.0, "omega_o_z": 12.0,
+               "omega_c_rp": 14.0, "omega_o_rp": 56.0, "omega_c_yaw": 6.0, "omega_o_yaw": 24.0}
 VARIANTS = {"pid": ("pid", {}), "lqr": ("lqr", {}), "ladrc": ("ladrc", {}),
             "ladrc_full": ("ladrc", {"eso_order": "full"})}
 
@@ -98,7 +102,7 @@ def test_gains_beyond_the_rate_are_named():
     vehicle = load_vehicle()
     # The search without the bound went to omega_o_rp 671 rad/s (2.7 / dt) and a 153.6 Hz
     # gyro filter at 250 Hz (Nyquist 125 Hz).
-    apart = {"omega_c_xy": 2.5, "omega_c_rp": 14.0}   # the cascade check stays quiet
+    apart = LADRC_CLEAR
     fast_observer = make_controller("ladrc", vehicle, RATE, {**apart, "omega_o_rp": 671.1})
     (message,) = sampling_violations(fast_observer)
     assert "observer_rp" in message and "2.68" in message
@@ -118,11 +122,13 @@ def test_gains_beyond_the_rate_are_named():
 def test_an_attitude_loop_too_close_to_the_position_loop_is_named():
     vehicle = load_vehicle()
     # LADRC: the position loop's double pole at -omega_c_xy, the attitude loop's at -omega_c_rp.
-    close = make_controller("ladrc", vehicle, RATE, {"omega_c_xy": 6.4, "omega_c_rp": 14.85})
+    close = make_controller("ladrc", vehicle, RATE, {**LADRC_CLEAR, "omega_c_xy": 6.4,
+                                                     "omega_o_xy": 26.0, "omega_c_rp": 14.85})
     (message,) = sampling_violations(close)
     assert message.startswith("cascade:") and "6.4" in message
     apart = make_controller("ladrc", vehicle, RATE,
-                            {"omega_c_xy": 0.99 * 14.85 / MIN_CASCADE_SEPARATION, "omega_c_rp": 14.85})
+                            {**LADRC_CLEAR, "omega_c_xy": 0.99 * 14.85 / MIN_CASCADE_SEPARATION,
+                             "omega_o_xy": 20.0, "omega_c_rp": 14.85})
     assert sampling_violations(apart) == []
     # PID: the unconstrained search's position loop (13.5 rad/s) against its attitude loop (16.5).
     pid = make_controller("pid", vehicle, RATE, {"kp_xy": 16.38, "kd_xy": 14.75, "ki_xy": 0.3906,
@@ -132,8 +138,7 @@ def test_an_attitude_loop_too_close_to_the_position_loop_is_named():
 
 def test_an_observer_too_close_to_its_loop_is_named():
     vehicle = load_vehicle()
-    apart = {"omega_c_xy": 2.5, "omega_c_rp": 14.0, "omega_o_rp": 56.0, "omega_o_xy": 10.0,
-             "omega_c_z": 3.0, "omega_o_z": 12.0, "omega_c_yaw": 6.0, "omega_o_yaw": 24.0}
+    apart = LADRC_CLEAR
     assert sampling_violations(make_controller("ladrc", vehicle, RATE, apart)) == []
     # The yaw observer of the search without this bound: 12.5 rad/s against a 12.1 rad/s loop.
     close = make_controller("ladrc", vehicle, RATE, {**apart, "omega_c_yaw": 12.14, "omega_o_yaw": 12.5})
