@@ -12,15 +12,15 @@ controller:
     pid.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     pid.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
     pid.feedforward: true  # use the reference's velocity, acceleration and yaw rate; false: the paper's eq. 38 form, the law sees the reference position and yaw only
-    pid.kp_xy: 53.05  # 1/s^2, horizontal position proportional gain
+    pid.kp_xy: 33.16  # 1/s^2, horizontal position proportional gain
     pid.ki_xy: 0.3906  # 1/s^3, horizontal position integral gain
-    pid.kd_xy: 14.75  # 1/s, horizontal velocity (derivative) gain
-    pid.kp_z: 127.3  # 1/s^2, altitude proportional gain
+    pid.kd_xy: 11.66  # 1/s, horizontal velocity (derivative) gain
+    pid.kp_z: 62.91  # 1/s^2, altitude proportional gain
     pid.ki_z: 80.53  # 1/s^3, altitude integral gain
     pid.kd_z: 18.43  # 1/s, vertical velocity (derivative) gain
-    pid.kp_rp: 512.0  # 1/s^2, roll/pitch angle proportional gain
-    pid.ki_rp: 19.53  # 1/s^3, roll/pitch angle integral gain
-    pid.kd_rp: 61.44  # 1/s, roll/pitch rate (derivative) gain
+    pid.kp_rp: 320.0  # 1/s^2, roll/pitch angle proportional gain
+    pid.ki_rp: 50.0  # 1/s^3, roll/pitch angle integral gain
+    pid.kd_rp: 38.4  # 1/s, roll/pitch rate (derivative) gain
     pid.kp_yaw: 40.0  # 1/s^2, yaw angle proportional gain
     pid.ki_yaw: 5.0  # 1/s^3, yaw angle integral gain
     pid.kd_yaw: 10.0  # 1/s, yaw rate (derivative) gain
@@ -28,8 +28,8 @@ controller:
     pid.i_limit_z: 4.0  # m/s^2, bound of the vertical integral contribution
     pid.i_limit_rp: 40.0  # rad/s^2, bound of the roll/pitch integral contribution
     pid.i_limit_yaw: 3.0  # rad/s^2, bound of the yaw integral contribution
-    pid.d_cutoff_pos_hz: 97.15  # Hz, derivative-term velocity filter cutoff (<= 0: off)
-    pid.d_cutoff_att_hz: 60.0  # Hz, derivative-term gyro-rate filter cutoff (<= 0: off)
+    pid.d_cutoff_pos_hz: 30.0  # Hz, derivative-term velocity filter cutoff (<= 0: off)
+    pid.d_cutoff_att_hz: 96.0  # Hz, derivative-term gyro-rate filter cutoff (<= 0: off)
     lqr.max_tilt: 0.6  # rad, largest angle between the thrust vector and world +z
     lqr.max_acceleration_xy: 6.0  # m/s^2, horizontal desired-acceleration limit
     lqr.max_acceleration_z: 6.0  # m/s^2, vertical desired-acceleration limit (both signs)

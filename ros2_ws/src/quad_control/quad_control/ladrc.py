@@ -141,9 +141,9 @@ class LADRCConfig(CascadeConfig):
 #: The paper's third-order LESO (eqs. 34-35) with its own gains from the same tuning search as
 #: the defaults (bench/bench_tracking.py --tune --controllers ladrc --eso-order full):
 #: ``LADRCConfig(**FULL_ORDER_ESO)``.
-FULL_ORDER_ESO = {"eso_order": "full", "omega_c_xy": 3.772, "omega_c_z": 6.439, "omega_c_rp": 17.71,
-                  "omega_c_yaw": 2.344, "omega_o_xy": 10.0, "omega_o_z": 21.59, "omega_o_rp": 96.56,
-                  "omega_o_yaw": 4.883, "b0_scale": 0.8891}
+FULL_ORDER_ESO = {"eso_order": "full", "b0_scale": 0.7906, "omega_c_rp": 14.0, "omega_c_xy": 4.0,
+                  "omega_c_yaw": 1.465, "omega_c_z": 4.8, "omega_o_rp": 70.84,
+                  "omega_o_xy": 14.23, "omega_o_yaw": 26.99, "omega_o_z": 15.18}
 
 
 # --- building blocks ---------------------------------------------------------------------

@@ -37,15 +37,15 @@ from .base import CascadeConfig, CascadeController, _f, exact_discrete_lowpass
 class PIDConfig(CascadeConfig):
     """PID gains (SI). Position gains act on metres, attitude gains on radians."""
 
-    kp_xy: float = _f(53.05, "1/s^2", "horizontal position proportional gain", gt=0.0)
+    kp_xy: float = _f(33.16, "1/s^2", "horizontal position proportional gain", gt=0.0)
     ki_xy: float = _f(0.3906, "1/s^3", "horizontal position integral gain", ge=0.0)
-    kd_xy: float = _f(14.75, "1/s", "horizontal velocity (derivative) gain", ge=0.0)
-    kp_z: float = _f(127.3, "1/s^2", "altitude proportional gain", gt=0.0)
+    kd_xy: float = _f(11.66, "1/s", "horizontal velocity (derivative) gain", ge=0.0)
+    kp_z: float = _f(62.91, "1/s^2", "altitude proportional gain", gt=0.0)
     ki_z: float = _f(80.53, "1/s^3", "altitude integral gain", ge=0.0)
     kd_z: float = _f(18.43, "1/s", "vertical velocity (derivative) gain", ge=0.0)
-    kp_rp: float = _f(512.0, "1/s^2", "roll/pitch angle proportional gain", gt=0.0)
-    ki_rp: float = _f(19.53, "1/s^3", "roll/pitch angle integral gain", ge=0.0)
-    kd_rp: float = _f(61.44, "1/s", "roll/pitch rate (derivative) gain", ge=0.0)
+    kp_rp: float = _f(320.0, "1/s^2", "roll/pitch angle proportional gain", gt=0.0)
+    ki_rp: float = _f(50.0, "1/s^3", "roll/pitch angle integral gain", ge=0.0)
+    kd_rp: float = _f(38.4, "1/s", "roll/pitch rate (derivative) gain", ge=0.0)
     kp_yaw: float = _f(40.0, "1/s^2", "yaw angle proportional gain", gt=0.0)
     ki_yaw: float = _f(5.0, "1/s^3", "yaw angle integral gain", ge=0.0)
     kd_yaw: float = _f(10.0, "1/s", "yaw rate (derivative) gain", ge=0.0)
@@ -53,8 +53,8 @@ class PIDConfig(CascadeConfig):
     i_limit_z: float = _f(4.0, "m/s^2", "bound of the vertical integral contribution", ge=0.0)
     i_limit_rp: float = _f(40.0, "rad/s^2", "bound of the roll/pitch integral contribution", ge=0.0)
     i_limit_yaw: float = _f(3.0, "rad/s^2", "bound of the yaw integral contribution", ge=0.0)
-    d_cutoff_pos_hz: float = _f(97.15, "Hz", "derivative-term velocity filter cutoff (<= 0: off)")
-    d_cutoff_att_hz: float = _f(60.0, "Hz", "derivative-term gyro-rate filter cutoff (<= 0: off)")
+    d_cutoff_pos_hz: float = _f(30.0, "Hz", "derivative-term velocity filter cutoff (<= 0: off)")
+    d_cutoff_att_hz: float = _f(96.0, "Hz", "derivative-term gyro-rate filter cutoff (<= 0: off)")
 
 
 class PIDBank:
