@@ -9,7 +9,7 @@ torque) and ``u`` the channel's virtual input: the world acceleration (m/s^2) fo
 the body angular acceleration (rad/s^2) for roll, pitch, yaw. The shared cascade turns those
 into force and torque with the nominal mass and inertia (F = m0 u, tau = J0 u), so in physical
 units b0 = 1/m0 (position) and 1/J0 (attitude), from ``params.nominal()``. In virtual units
-b0 = ``b0_scale`` (1 is exactly the nominal model; the tuned default is 0.625).
+b0 = ``b0_scale`` (1 is exactly the nominal model; the default is 0.625).
 
 Extended state observer (``eso_order``), both orders with every observer pole at s = -w_o
 (``omega_o_*``, the bandwidth parametrisation of eq. 35):
@@ -31,9 +31,11 @@ Extended state observer (``eso_order``), both orders with every observer pole at
   with beta = (3 w_o, 3 w_o^2, w_o^3) (eq. 35). ``FULL_ORDER_ESO`` holds its own tuned gains.
 
 Both were tuned with the same search and budget as PID and LQR (bench/bench_tracking.py
---tune). On the paper's spiral with its four pulses and exact odometry (the paper's setting)
-the reduced-order LADRC has the lowest MAE of the three controllers on every axis, the paper's
-Table 4 ordering; with the full-order LESO it loses to PID on x and y.
+--tune; the reduced order's defaults by the earlier two-flight protocol, FULL_ORDER_ESO by the
+constrained training-set protocol, quad_control README "Tuning"). On the paper's spiral with
+its four pulses and exact odometry (the paper's setting) the reduced-order LADRC has the lowest
+MAE of the three controllers on every axis (1.74/1.85/0.07 mm against PID 2.92/2.97/0.56); with
+the full-order LESO (4.43/4.47/1.24 mm) it loses to PID on every axis.
 
 Linear state-error feedback (eq. 38, with the reference derivatives fed forward)::
 
@@ -59,7 +61,7 @@ Observer inputs. ``eso_position_input = "thrust"`` (default) feeds the position 
 acceleration the commanded thrust produces along the *current* body axis, which keeps the
 attitude loop's lag out of z3; ``"setpoint"`` (the textbook cascade) feeds them the limited
 acceleration set-point handed to the attitude loop, so that lag is part of the estimated total
-disturbance and gets compensated. Tuned the same way, the thrust-fed observers track better
+disturbance and gets compensated. Tuned the same way (the earlier two-flight protocol), the thrust-fed observers track better
 (tuning cost 0.0071 vs 0.0124 m with the reduced order, 0.0113 vs 0.0129 m with the full one).
 With ``eso_actuator_lag`` (default on) every observer input also passes through the nominal
 first-order motor lag (``motor_time_constant``) before entering the observer.
@@ -97,9 +99,11 @@ ESO_POSITION_INPUTS = ("setpoint", "thrust")
 class LADRCConfig(CascadeConfig):
     """LADRC bandwidths (rad/s) and options."""
 
-    # Defaults: bench/bench_tracking.py --tune --controllers ladrc (the same two-stage search
-    # and budget as PID and LQR) for the default options; FULL_ORDER_ESO below holds the gains
-    # tuned the same way for the paper's third-order LESO.
+    # Defaults: the earlier two-flight protocol of bench/bench_tracking.py --tune (same search
+    # and budget as PID and LQR). The current protocol's result for these options is recorded
+    # in config/tuned_gains.yaml but not adopted: it fails the tracking-differentiator option's
+    # tests (quad_control README "Tuning"). FULL_ORDER_ESO below holds the current protocol's
+    # gains for the paper's third-order LESO.
     omega_c_xy: float = _f(4.499, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)",
                            gt=0.0)
     omega_c_z: float = _f(8.638, "rad/s", "altitude controller bandwidth", gt=0.0)
