@@ -106,8 +106,19 @@ def test_sigkill_mid_mission_is_named_cleaned_up_and_recorded(victim, ros_env, r
     kill_at = float(rng.uniform(0.15, 0.6)) * FLIGHT          # s simulated, seeded per victim
     status = StatusLog(rclpy_node)
     out = tmp_path / victim
-    proc = start_mission(ros_env, ros_domain, out, '--scenario', 'planned_mission', '--duration', str(FLIGHT))
-    spin_until(rclpy_node.executor, lambda: proc.poll() is not None or (status.rows and status.rows[-1][2] >= kill_at),
+    # The recorder's guarantee is everything up to RECORDER_LOSS s of wall time before the kill:
+    # a kill sooner than that after the start (at ~10x real time the whole 12 s flight takes
+    # ~1.5 s) would leave it nothing to show. So the recorder dies at its simulated moment of a
+    # longer flight and no sooner than RECORDER_LOSS + 1 s after the loop started.
+    duration = FLIGHT if victim != 'recorder' else 5 * FLIGHT
+
+    def kill_moment() -> bool:
+        if not status.rows or status.rows[-1][2] < kill_at:
+            return False
+        return victim != 'recorder' or time.monotonic() - status.rows[0][0] >= RECORDER_LOSS + 1.0
+
+    proc = start_mission(ros_env, ros_domain, out, '--scenario', 'planned_mission', '--duration', str(duration))
+    spin_until(rclpy_node.executor, lambda: proc.poll() is not None or kill_moment(),
                180.0, what=f'simulated time {kill_at:.2f} s')
     assert proc.poll() is None, proc.communicate()
     pids = node_pids(victim, ros_domain)
