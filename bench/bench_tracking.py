@@ -48,7 +48,10 @@ and the campaigns' test flights are never in it (a test checks it). The cost is 
 per-axis MAE of the true position averaged over the tracking flights, plus CONSTRAINT_WEIGHT
 times a penalty unless every step flight settles (error within ``settle`` over its whole last
 second, no command swinging over a quarter of its range there) without crash or tilt beyond
-the cascade's limit. Candidates that ask more than the control rate gives (a channel pole
+the cascade's limit, and the first step flight of a stage, flown again with each documented
+option the by-construction tests fly on the defaults (OPTION_STEPS: LADRC's tracking
+differentiator, nonlinear error feedback, ...), ends within OPTION_SETTLE. Candidates that
+ask more than the control rate gives (a channel pole
 beyond 0.5 / dt, a filter above Nyquist: quad_control.tuning.sampling_violations) are rejected
 unflown. Two stages (tuning_stages): first with the first step only, then, from that result,
 with all of them.
@@ -232,15 +235,56 @@ def command_ranges(controller):
                            2.0 * cas.inertia * cas.alpha_limit])
 
 
+#: Documented options each controller's by-construction tests fly a step with on the default
+#: gains (test_ladrc.py's test_options_fly_a_step: the tracking differentiator, the nonlinear
+#: error feedback, both, the ESO without the actuator lag, the ESO fed the set-point). Gains
+#: that only work without them are not defaults, so the first step flight of every stage is also
+#: flown with each of them. Options that select another variant (eso_order) are left out: that
+#: variant has its own gains. PID and LQR have no such option (LQR's ``integral`` is part of its
+#: design, off only in a unit test of the gain matrix).
+OPTION_STEPS = {
+    "pid": (),
+    "lqr": (),
+    "ladrc": ({"td_enabled": True}, {"nlsef_enabled": True},
+              {"td_enabled": True, "nlsef_enabled": True}, {"eso_actuator_lag": False},
+              {"eso_position_input": "setpoint"}),
+}
+
+#: An option's step flight passes when it does not crash and its error norm stays within
+#: OPTION_SETTLE (m) over the last SETTLE_WINDOW s: the bound test_options_fly_a_step puts on
+#: its final error. The options are alternatives the defaults are not tuned for, so the tilt,
+#: the command swing and ``settle`` are not asked of them (the shipped defaults ride the tilt
+#: limit with the TD).
+OPTION_SETTLE = 0.1
+
+
+def option_penalty(name, overrides, flight):
+    """Summed violations (1 per crash, else m beyond OPTION_SETTLE) of ``flight`` flown with
+    ``overrides`` and each of OPTION_STEPS[name]."""
+    from quad_campaign.trials import fly_track
+
+    penalty = 0.0
+    for option in OPTION_STEPS[name]:
+        flown = {**(overrides or {}), **option}
+        m, log = fly_track({**flight.params, **trial_params(name, flown)}, flight.seed)
+        if m["crashed"]:
+            penalty += 1.0
+            continue
+        last = log.t >= log.t[-1] - SETTLE_WINDOW
+        penalty += max(0.0, float(np.linalg.norm(log.error[last], axis=1).max()) - OPTION_SETTLE)
+    return penalty
+
+
 def step_penalty(training, name, overrides, steps):
     """0 when every step flight of ``steps`` is clean, else the summed size of the violations:
     a crash counts 1, else the tilt beyond the cascade's ``max_tilt`` (rad), plus the largest
     error norm over the last SETTLE_WINDOW s beyond ``training.settle`` (m), plus the largest
-    command swing over that window beyond COMMAND_SWING of the component's range."""
+    command swing over that window beyond COMMAND_SWING of the component's range; plus the
+    first step flown with each documented option (:func:`option_penalty`)."""
     from quad_campaign.trials import fly_track
 
     max_tilt = CONFIGS[name](**(overrides or {})).max_tilt
-    penalty = 0.0
+    penalty = option_penalty(name, overrides, steps[0]) if steps else 0.0
     for flight in steps:
         m, log = fly_track({**flight.params, **trial_params(name, overrides)}, flight.seed)
         if m["crashed"]:
