@@ -176,15 +176,10 @@ TUNE_START = {
     "pid": {"kp_xy": 4.0, "ki_xy": 1.0, "kd_xy": 3.6, "kp_z": 6.0, "ki_z": 3.0, "kd_z": 4.5,
             "kp_rp": 200.0, "ki_rp": 50.0, "kd_rp": 24.0, "kp_yaw": 40.0, "kd_yaw": 10.0,
             "d_cutoff_pos_hz": 30.0, "d_cutoff_att_hz": 60.0},
-    # LQR starts from the weights it shipped with before this protocol (tuned by the earlier
-    # two-flight protocol), which pass every by-construction test: from the hand-set weights
-    # (q_pos_xy 20, q_vel_xy 4, q_int_xy 4, q_pos_z 40, q_vel_z 4, q_int_z 10, q_att_rp 4,
-    # q_rate_rp 0.05, r_torque_rp 50, q_att_yaw 4, r_torque_yaw 50, cut-offs 30 / 60 Hz) the
-    # search ended still penalised (an unrecovered training pulse, tilt and unsettled steps).
-    "lqr": {"q_pos_xy": 81.92, "q_vel_xy": 0.2384, "q_int_xy": 113.9, "q_pos_z": 419.4,
-            "q_vel_z": 6.4, "q_int_z": 167.8, "q_att_rp": 0.6104, "q_rate_rp": 0.5243,
-            "r_torque_rp": 1.164, "q_att_yaw": 4.0, "r_torque_yaw": 50.0,
-            "rate_cutoff_pos_hz": 122.9, "rate_cutoff_att_hz": 60.0},
+    "lqr": {"q_pos_xy": 20.0, "q_vel_xy": 4.0, "q_int_xy": 4.0, "q_pos_z": 40.0, "q_vel_z": 4.0,
+            "q_int_z": 10.0, "q_att_rp": 4.0, "q_rate_rp": 0.05, "r_torque_rp": 50.0,
+            "q_att_yaw": 4.0, "r_torque_yaw": 50.0, "rate_cutoff_pos_hz": 30.0,
+            "rate_cutoff_att_hz": 60.0},
     # Every LADRC observer at 4 x its loop's bandwidth, inside the usual 3-5 x rule
     # (quad_control.tuning.MIN_OBSERVER_SEPARATION).
     "ladrc": {"omega_c_xy": 2.5, "omega_o_xy": 10.0, "omega_c_z": 3.0, "omega_o_z": 12.0,
