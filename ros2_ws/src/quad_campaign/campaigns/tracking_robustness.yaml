@@ -10,8 +10,8 @@ differs_from_paper: >-
   densities: 5.6 mm, 5.6 cm/s, 0.32 deg, 0.0056 rad/s per sample at 250 Hz) and gps_imu
   (an RTK-GNSS + MEMS-IMU estimate: 2 cm, 5 cm/s, 0.5 deg, 0.005 rad/s), white per sample
   (quad_sim.odometry.OdometryNoise.level has the sources; the plant-side odometry model the plant node
-  publishes with). The gains are quad_control's defaults (PID and the full-order LESO from the constrained tuning on
-  the training set, LQR and the reduced LADRC from the earlier two-flight protocol, quad_control README
+  publishes with). The gains are quad_control's defaults (PID and both LADRC observers from the constrained tuning on
+  the training set, LQR from the earlier two-flight protocol, quad_control README
   "Tuning"); the written-down training set quad_control/config/tuning_flights.yaml holds none of these
   flights (a test checks it). In-pulse metrics (pulse_mae_*, pulse_peak_max,
   pulse_recovery_max): windows from each pulse's start to its end + 2 s, cut at the next pulse; recovered = back

@@ -66,15 +66,15 @@ controller:
     ladrc.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     ladrc.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
     ladrc.feedforward: true  # use the reference's velocity, acceleration and yaw rate; false: the paper's eq. 38 form, the law sees the reference position and yaw only
-    ladrc.omega_c_xy: 4.499  # rad/s, horizontal controller bandwidth (kp = w^2, kd = 2 w)
-    ladrc.omega_c_z: 8.638  # rad/s, altitude controller bandwidth
-    ladrc.omega_c_rp: 15.75  # rad/s, roll/pitch controller bandwidth
-    ladrc.omega_c_yaw: 12.14  # rad/s, yaw controller bandwidth
-    ladrc.omega_o_xy: 19.08  # rad/s, horizontal observer bandwidth (every observer pole at -w_o)
-    ladrc.omega_o_z: 30.72  # rad/s, altitude observer bandwidth
-    ladrc.omega_o_rp: 129.5  # rad/s, roll/pitch observer bandwidth
-    ladrc.omega_o_yaw: 40.48  # rad/s, yaw observer bandwidth
-    ladrc.b0_scale: 0.625  # 1, input gain b0 relative to the nominal model (1 = nominal)
+    ladrc.omega_c_xy: 3.162  # rad/s, horizontal controller bandwidth (kp = w^2, kd = 2 w)
+    ladrc.omega_c_z: 5.725  # rad/s, altitude controller bandwidth
+    ladrc.omega_c_rp: 16.7  # rad/s, roll/pitch controller bandwidth
+    ladrc.omega_c_yaw: 6.0  # rad/s, yaw controller bandwidth
+    ladrc.omega_o_xy: 10.0  # rad/s, horizontal observer bandwidth (every observer pole at -w_o)
+    ladrc.omega_o_z: 19.2  # rad/s, altitude observer bandwidth
+    ladrc.omega_o_rp: 56.0  # rad/s, roll/pitch observer bandwidth
+    ladrc.omega_o_yaw: 18.97  # rad/s, yaw observer bandwidth
+    ladrc.b0_scale: 0.5893  # 1, input gain b0 relative to the nominal model (1 = nominal)
     ladrc.eso_actuator_lag: true  # pass the observer input through the nominal motor lag
     ladrc.eso_position_input: "thrust"  # position observers' input: setpoint, thrust
     ladrc.eso_discretisation: "zoh_current"  # one of zoh_current, zoh, euler

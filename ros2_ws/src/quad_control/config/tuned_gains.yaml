@@ -2,23 +2,19 @@
 # controller variant). The config defaults equal these gains (test/test_tuned_defaults.py).
 ladrc:
   budget: 120
-  cost: 0.01458
-  cpu_min: 5.7
-  evaluations: 186
+  cost: 0.01631
+  cpu_min: 7.5
+  evaluations: 177
   gains:
-    b0_scale: 0.5557
-    omega_c_rp: 17.71
+    b0_scale: 0.5893
+    omega_c_rp: 16.7
     omega_c_xy: 3.162
-    omega_c_yaw: 3.75
-    omega_c_z: 6.829
-    omega_o_rp: 59.39
-    omega_o_xy: 10.61
-    omega_o_yaw: 24.0
-    omega_o_z: 22.9
-  not_adopted: with the tracking differentiator option (td_enabled) these gains fail test_ladrc.py's option
-    step (0.18 m in the last second, tilt 1.2 rad) and test_tracking_differentiator_softens_the_step;
-    the protocol flies no option, so LADRC keeps the earlier two-flight protocol's gains (quad_control
-    README, Tuning)
+    omega_c_yaw: 6.0
+    omega_c_z: 5.725
+    omega_o_rp: 56.0
+    omega_o_xy: 10.0
+    omega_o_yaw: 18.97
+    omega_o_z: 19.2
   options: {}
 ladrc_full:
   budget: 120
@@ -56,10 +52,11 @@ lqr:
     r_torque_yaw: 50.0
     rate_cutoff_att_hz: 96.0
     rate_cutoff_pos_hz: 18.75
-  not_adopted: 'fails test_tracking_bounds.py''s spiral bound and 4 s pulse recovery (lqr, feed-forward);
-    the search ended with penalties left (one unrecovered training pulse, 0.608 rad tilt in the heavy
-    descent, 2.07 cm in the light step''s last second): LQR keeps the earlier two-flight protocol''s gains
-    (quad_control README, Tuning)'
+  not_adopted: 'fails test_tracking_bounds.py''s spiral bound and 4 s pulse recovery
+    (lqr, feed-forward); the search ended with penalties left (one unrecovered training
+    pulse, 0.608 rad tilt in the heavy descent, 2.07 cm in the light step''s last
+    second): LQR keeps the earlier two-flight protocol''s gains (quad_control README,
+    Tuning)'
   options: {}
 pid:
   budget: 120

@@ -9,7 +9,7 @@ torque) and ``u`` the channel's virtual input: the world acceleration (m/s^2) fo
 the body angular acceleration (rad/s^2) for roll, pitch, yaw. The shared cascade turns those
 into force and torque with the nominal mass and inertia (F = m0 u, tau = J0 u), so in physical
 units b0 = 1/m0 (position) and 1/J0 (attitude), from ``params.nominal()``. In virtual units
-b0 = ``b0_scale`` (1 is exactly the nominal model; the default is 0.625).
+b0 = ``b0_scale`` (1 is exactly the nominal model; the default is 0.5893).
 
 Extended state observer (``eso_order``), both orders with every observer pole at s = -w_o
 (``omega_o_*``, the bandwidth parametrisation of eq. 35):
@@ -31,8 +31,7 @@ Extended state observer (``eso_order``), both orders with every observer pole at
   with beta = (3 w_o, 3 w_o^2, w_o^3) (eq. 35). ``FULL_ORDER_ESO`` holds its own tuned gains.
 
 Both were tuned with the same search and budget as PID and LQR (bench/bench_tracking.py
---tune; the reduced order's defaults by the earlier two-flight protocol, FULL_ORDER_ESO by the
-constrained training-set protocol, quad_control README "Tuning"). On the paper's spiral with
+--tune, the constrained training-set protocol, quad_control README "Tuning"). On the paper's spiral with
 its four pulses and exact odometry (the paper's setting) the reduced-order LADRC has the lowest
 MAE of the three controllers on every axis (1.74/1.85/0.07 mm against PID 2.92/2.97/0.56); with
 the full-order LESO (4.43/4.47/1.24 mm) it loses to PID on every axis.
@@ -99,22 +98,21 @@ ESO_POSITION_INPUTS = ("setpoint", "thrust")
 class LADRCConfig(CascadeConfig):
     """LADRC bandwidths (rad/s) and options."""
 
-    # Defaults: the earlier two-flight protocol of bench/bench_tracking.py --tune (same search
-    # and budget as PID and LQR). The current protocol's result for these options is recorded
-    # in config/tuned_gains.yaml but not adopted: it fails the tracking-differentiator option's
-    # tests (quad_control README "Tuning"). FULL_ORDER_ESO below holds the current protocol's
-    # gains for the paper's third-order LESO.
-    omega_c_xy: float = _f(4.499, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)",
+    # Defaults: the constrained training-set protocol of bench/bench_tracking.py --tune (same
+    # search and budget as PID and LQR; its option steps fly td_enabled, nlsef_enabled, ...),
+    # recorded in config/tuned_gains.yaml. FULL_ORDER_ESO below holds the same protocol's gains
+    # for the paper's third-order LESO.
+    omega_c_xy: float = _f(3.162, "rad/s", "horizontal controller bandwidth (kp = w^2, kd = 2 w)",
                            gt=0.0)
-    omega_c_z: float = _f(8.638, "rad/s", "altitude controller bandwidth", gt=0.0)
-    omega_c_rp: float = _f(15.75, "rad/s", "roll/pitch controller bandwidth", gt=0.0)
-    omega_c_yaw: float = _f(12.14, "rad/s", "yaw controller bandwidth", gt=0.0)
-    omega_o_xy: float = _f(19.08, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)",
+    omega_c_z: float = _f(5.725, "rad/s", "altitude controller bandwidth", gt=0.0)
+    omega_c_rp: float = _f(16.7, "rad/s", "roll/pitch controller bandwidth", gt=0.0)
+    omega_c_yaw: float = _f(6.0, "rad/s", "yaw controller bandwidth", gt=0.0)
+    omega_o_xy: float = _f(10.0, "rad/s", "horizontal observer bandwidth (every observer pole at -w_o)",
                            gt=0.0)
-    omega_o_z: float = _f(30.72, "rad/s", "altitude observer bandwidth", gt=0.0)
-    omega_o_rp: float = _f(129.5, "rad/s", "roll/pitch observer bandwidth", gt=0.0)
-    omega_o_yaw: float = _f(40.48, "rad/s", "yaw observer bandwidth", gt=0.0)
-    b0_scale: float = _f(0.625, "1", "input gain b0 relative to the nominal model (1 = nominal)",
+    omega_o_z: float = _f(19.2, "rad/s", "altitude observer bandwidth", gt=0.0)
+    omega_o_rp: float = _f(56.0, "rad/s", "roll/pitch observer bandwidth", gt=0.0)
+    omega_o_yaw: float = _f(18.97, "rad/s", "yaw observer bandwidth", gt=0.0)
+    b0_scale: float = _f(0.5893, "1", "input gain b0 relative to the nominal model (1 = nominal)",
                          gt=0.0)
     eso_actuator_lag: bool = _f(True, "-", "pass the observer input through the nominal motor lag")
     eso_position_input: str = _f("thrust", "-", "position observers' input: "
