@@ -136,8 +136,8 @@ class TrialKind:
     #: regular expressions of metric names whose number depends on the trial (pulse<i>_peak).
     metric_patterns: tuple = ()
     description: str = ""
-    #: Run once when a worker process starts (engine): imports the kind's code and loads its
-    #: compiled kernels, the cost a fresh worker otherwise pays inside its first trial.
+    #: Run once per worker process before its first trial of the kind (engine), outside that
+    #: trial's wall time: imports the kind's code and loads its compiled kernels.
     warm_up: Callable[[], None] = lambda: None
 
     def knows_metric(self, name: str) -> bool:
