@@ -93,7 +93,9 @@ def test_parameters_are_described_refused_as_at_start_up_and_applied(launch, rcl
         result = set_parameter(rclpy_node, '/controller', name, value)
         assert not result.successful, (name, value)
         refusals[(name, value)] = result.reason
-    assert get_parameter(rclpy_node, '/controller', 'ladrc.omega_c_xy') == 4.499, 'a refused value is not kept'
+    from quad_control.ladrc import LADRCConfig
+    assert get_parameter(rclpy_node, '/controller', 'ladrc.omega_c_xy') == LADRCConfig().omega_c_xy, \
+        'a refused value is not kept'
     assert 'read-only' in set_parameter(rclpy_node, '/controller', 'control_rate_hz', 100.0).reason
     assert 'read-only' in set_parameter(rclpy_node, '/plant', 'lockstep', False).reason
     refused = set_parameter(rclpy_node, '/planner', 'default_algorithm', 'nope')
