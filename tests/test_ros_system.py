@@ -243,8 +243,16 @@ def test_tf_namespaced_per_vehicle_at_a_live_rate(launch, rclpy_node):
 
     assert set_parameter(rclpy_node, '/uav1/plant', 'tf_rate_hz', 25.0).successful
     count = len(tf)
-    spin_until(rclpy_node.executor, lambda: len(tf) > count + 30, 120.0, what='/tf at the new rate')
-    later = np.diff([stamp_ns(m.transforms[0]) for m in tf[-20:]])
+
+    def after_switch():
+        # The probe's deep queue may still hold samples the plant sent at the old rate before the
+        # set: the new rate starts at the first step that is not 20 ms after the one before.
+        gaps = np.diff([stamp_ns(m.transforms[0]) for m in tf[count:]])
+        changed = np.flatnonzero(gaps != 20_000_000)
+        return gaps[changed[0]:] if changed.size else gaps[:0]
+
+    spin_until(rclpy_node.executor, lambda: len(after_switch()) >= 20, 120.0, what='/tf at the new rate')
+    later = after_switch()
     # 25 Hz of simulated time: consecutive stamps 40 ms apart (a sample lost in transport
     # would leave a multiple of 40 ms, never the 20 ms of the old rate).
     assert later.min() == 40_000_000 and np.all(later % 40_000_000 == 0), later
