@@ -269,9 +269,13 @@ def option_penalty(name, overrides, flight):
         if m["crashed"]:
             penalty += 1.0
             continue
-        last = log.t >= log.t[-1] - SETTLE_WINDOW
-        penalty += max(0.0, float(np.linalg.norm(log.error[last], axis=1).max()) - OPTION_SETTLE)
+        penalty += max(0.0, tail_error(log, log.t >= log.t[-1] - SETTLE_WINDOW) - OPTION_SETTLE)
     return penalty
+
+
+def tail_error(log, last):
+    """Largest error norm (m) of the flight ``log`` over the samples ``last``."""
+    return float(np.linalg.norm(log.error[last], axis=1).max())
 
 
 def step_penalty(training, name, overrides, steps):
@@ -284,15 +288,15 @@ def step_penalty(training, name, overrides, steps):
 
     max_tilt = CONFIGS[name](**(overrides or {})).max_tilt
     penalty = option_penalty(name, overrides, steps[0]) if steps else 0.0
+    ranges = command_ranges(log_controller(name, overrides)) if steps else None   # the same for every flight
     for flight in steps:
         m, log = fly_track({**flight.params, **trial_params(name, overrides)}, flight.seed)
         if m["crashed"]:
             penalty += 1.0
             continue
         last = log.t >= log.t[-1] - SETTLE_WINDOW
-        tail_error = float(np.linalg.norm(log.error[last], axis=1).max())
-        swing = float((np.ptp(log.command[last], axis=0) / command_ranges(log_controller(name, overrides))).max())
-        penalty += (max(0.0, m["max_tilt"] - max_tilt) + max(0.0, tail_error - training.settle)
+        swing = float((np.ptp(log.command[last], axis=0) / ranges).max())
+        penalty += (max(0.0, m["max_tilt"] - max_tilt) + max(0.0, tail_error(log, last) - training.settle)
                     + max(0.0, swing - COMMAND_SWING))
     return penalty
 
