@@ -38,26 +38,26 @@ controller:
     lqr.max_angular_acceleration_rp: 80.0  # rad/s^2, roll/pitch angular-acceleration limit
     lqr.max_angular_acceleration_yaw: 4.0  # rad/s^2, yaw angular-acceleration limit
     lqr.feedforward: true  # use the reference's velocity, acceleration and yaw rate; false: the paper's eq. 38 form, the law sees the reference position and yaw only
-    lqr.q_pos_xy: 81.92  # 1/m^2, weight of horizontal position error
-    lqr.q_pos_z: 419.4  # 1/m^2, weight of altitude error
-    lqr.q_vel_xy: 0.2384  # s^2/m^2, weight of horizontal velocity error
-    lqr.q_vel_z: 6.4  # s^2/m^2, weight of vertical velocity error
-    lqr.q_att_rp: 0.6104  # 1/rad^2, weight of roll/pitch angle
-    lqr.q_att_yaw: 4.0  # 1/rad^2, weight of yaw error
-    lqr.q_rate_rp: 0.5243  # s^2/rad^2, weight of roll/pitch rates
+    lqr.q_pos_xy: 410.3  # 1/m^2, weight of horizontal position error
+    lqr.q_pos_z: 10.59  # 1/m^2, weight of altitude error
+    lqr.q_vel_xy: 5.646  # s^2/m^2, weight of horizontal velocity error
+    lqr.q_vel_z: 1.485  # s^2/m^2, weight of vertical velocity error
+    lqr.q_att_rp: 7.153  # 1/rad^2, weight of roll/pitch angle
+    lqr.q_att_yaw: 84.9  # 1/rad^2, weight of yaw error
+    lqr.q_rate_rp: 1.881  # s^2/rad^2, weight of roll/pitch rates
     lqr.q_rate_yaw: 0.05  # s^2/rad^2, weight of yaw rate
     lqr.r_thrust: 0.05  # 1/N^2, weight of collective thrust deviation
-    lqr.r_torque_rp: 1.164  # 1/(N*m)^2, weight of roll/pitch torque
+    lqr.r_torque_rp: 4.768  # 1/(N*m)^2, weight of roll/pitch torque
     lqr.r_torque_yaw: 50.0  # 1/(N*m)^2, weight of yaw torque
     lqr.integral: true  # append integrators of the x, y, z and yaw errors
-    lqr.q_int_xy: 113.9  # 1/(m*s)^2, weight of the horizontal error integral
-    lqr.q_int_z: 167.8  # 1/(m*s)^2, weight of the altitude error integral
+    lqr.q_int_xy: 1.085  # 1/(m*s)^2, weight of the horizontal error integral
+    lqr.q_int_z: 27.11  # 1/(m*s)^2, weight of the altitude error integral
     lqr.q_int_yaw: 1.0  # 1/(rad*s)^2, weight of the yaw error integral
     lqr.i_limit_xy: 3.0  # m/s^2, bound of the horizontal integral contribution
     lqr.i_limit_z: 4.0  # m/s^2, bound of the vertical integral contribution
     lqr.i_limit_yaw: 3.0  # rad/s^2, bound of the yaw integral contribution
-    lqr.rate_cutoff_pos_hz: 122.9  # Hz, measured-velocity low-pass cutoff (<= 0: off)
-    lqr.rate_cutoff_att_hz: 60.0  # Hz, measured body-rate low-pass cutoff (<= 0: off)
+    lqr.rate_cutoff_pos_hz: 11.72  # Hz, measured-velocity low-pass cutoff (<= 0: off)
+    lqr.rate_cutoff_att_hz: 96.0  # Hz, measured body-rate low-pass cutoff (<= 0: off)
     ladrc.max_tilt: 0.6  # rad, largest angle between the thrust vector and world +z
     ladrc.max_acceleration_xy: 6.0  # m/s^2, horizontal desired-acceleration limit
     ladrc.max_acceleration_z: 6.0  # m/s^2, vertical desired-acceleration limit (both signs)

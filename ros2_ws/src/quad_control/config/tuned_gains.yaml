@@ -18,45 +18,40 @@ ladrc:
   options: {}
 ladrc_full:
   budget: 120
-  cost: 0.03077
-  cpu_min: 6.8
-  evaluations: 223
+  cost: 0.03483
+  cpu_min: 10.2
+  evaluations: 240
   gains:
     b0_scale: 0.7906
-    omega_c_rp: 14.0
-    omega_c_xy: 4.0
-    omega_c_yaw: 1.465
-    omega_c_z: 4.8
-    omega_o_rp: 70.84
-    omega_o_xy: 14.23
-    omega_o_yaw: 26.99
-    omega_o_z: 15.18
+    omega_c_rp: 15.75
+    omega_c_xy: 2.812
+    omega_c_yaw: 2.344
+    omega_c_z: 4.268
+    omega_o_rp: 79.67
+    omega_o_xy: 12.65
+    omega_o_yaw: 16.87
+    omega_o_z: 13.5
   options:
     eso_order: full
 lqr:
   budget: 120
-  cost: 0.2215
-  cpu_min: 9.6
+  cost: 0.03323
+  cpu_min: 10.1
   evaluations: 240
   gains:
-    q_att_rp: 0.3815
-    q_att_yaw: 4.0
-    q_int_xy: 16.38
-    q_int_z: 65.54
-    q_pos_xy: 51.2
-    q_pos_z: 25.0
-    q_rate_rp: 0.2048
-    q_vel_xy: 0.149
-    q_vel_z: 6.4
-    r_torque_rp: 1.164
+    q_att_rp: 7.153
+    q_att_yaw: 84.9
+    q_int_xy: 1.085
+    q_int_z: 27.11
+    q_pos_xy: 410.3
+    q_pos_z: 10.59
+    q_rate_rp: 1.881
+    q_vel_xy: 5.646
+    q_vel_z: 1.485
+    r_torque_rp: 4.768
     r_torque_yaw: 50.0
     rate_cutoff_att_hz: 96.0
-    rate_cutoff_pos_hz: 18.75
-  not_adopted: 'fails test_tracking_bounds.py''s spiral bound and 4 s pulse recovery
-    (lqr, feed-forward); the search ended with penalties left (one unrecovered training
-    pulse, 0.608 rad tilt in the heavy descent, 2.07 cm in the light step''s last
-    second): LQR keeps the earlier two-flight protocol''s gains (quad_control README,
-    Tuning)'
+    rate_cutoff_pos_hz: 11.72
   options: {}
 pid:
   budget: 120

@@ -143,9 +143,10 @@ class LADRCConfig(CascadeConfig):
 #: The paper's third-order LESO (eqs. 34-35) with its own gains from the same tuning search as
 #: the defaults (bench/bench_tracking.py --tune --controllers ladrc --eso-order full):
 #: ``LADRCConfig(**FULL_ORDER_ESO)``.
-FULL_ORDER_ESO = {"eso_order": "full", "b0_scale": 0.7906, "omega_c_rp": 14.0, "omega_c_xy": 4.0,
-                  "omega_c_yaw": 1.465, "omega_c_z": 4.8, "omega_o_rp": 70.84,
-                  "omega_o_xy": 14.23, "omega_o_yaw": 26.99, "omega_o_z": 15.18}
+FULL_ORDER_ESO = {"eso_order": "full", "b0_scale": 0.7906, "omega_c_rp": 15.75,
+                  "omega_c_xy": 2.812, "omega_c_yaw": 2.344, "omega_c_z": 4.268,
+                  "omega_o_rp": 79.67, "omega_o_xy": 12.65, "omega_o_yaw": 16.87,
+                  "omega_o_z": 13.5}
 
 
 # --- building blocks ---------------------------------------------------------------------
