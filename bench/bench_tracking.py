@@ -176,13 +176,15 @@ TUNE_START = {
     "pid": {"kp_xy": 4.0, "ki_xy": 1.0, "kd_xy": 3.6, "kp_z": 6.0, "ki_z": 3.0, "kd_z": 4.5,
             "kp_rp": 200.0, "ki_rp": 50.0, "kd_rp": 24.0, "kp_yaw": 40.0, "kd_yaw": 10.0,
             "d_cutoff_pos_hz": 30.0, "d_cutoff_att_hz": 60.0},
-    # LQR's weights give those bandwidths only jointly (the Riccati gains couple them): these
-    # put its fastest pole of each channel at PID's and LADRC's start, xy 2.5, z 3, roll/pitch
-    # 14 and yaw 6 rad/s (quad_control.tuning.loop_rates); the earlier start (q_att_rp 4,
-    # q_att_yaw 4) began at 9.4 and 3.0 rad/s there.
-    "lqr": {"q_pos_xy": 267.0, "q_vel_xy": 4.0, "q_int_xy": 4.0, "q_pos_z": 9.5, "q_vel_z": 0.473,
-            "q_int_z": 10.0, "q_att_rp": 207.0, "q_rate_rp": 0.05, "r_torque_rp": 50.0,
-            "q_att_yaw": 66.4, "r_torque_yaw": 50.0, "rate_cutoff_pos_hz": 30.0,
+    # LQR's weights set its loops only jointly (the Riccati gains couple them): these are the
+    # weights whose cascade realisation has PID's start gains, (kp, kd, ki) of every channel
+    # fitted by least squares (quad_control.tuning.channel_gains; roll/pitch has no integral in
+    # LQR's design, yaw within 12 %), so both searches start from the same loops. The
+    # earlier start (q_att_rp 4, q_rate_rp 0.05) began with an attitude loop of 9.4 rad/s at
+    # damping 0.71, and the search from it ended with a tilt overshoot it could not remove.
+    "lqr": {"q_pos_xy": 62.6, "q_vel_xy": 37.0, "q_int_xy": 7.11, "q_pos_z": 1.01, "q_vel_z": 0.928,
+            "q_int_z": 1.01, "q_att_rp": 120.0, "q_rate_rp": 3.01, "r_torque_rp": 50.0,
+            "q_att_yaw": 84.9, "r_torque_yaw": 50.0, "rate_cutoff_pos_hz": 30.0,
             "rate_cutoff_att_hz": 60.0},
     # Every LADRC observer at 4 x its loop's bandwidth, inside the usual 3-5 x rule
     # (quad_control.tuning.MIN_OBSERVER_SEPARATION).
