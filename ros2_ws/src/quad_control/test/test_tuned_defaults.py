@@ -4,9 +4,8 @@ control rate can realise.
 config/tuned_gains.yaml is written by ``python bench/bench_tracking.py --tune --tuned-file ...``
 (one entry per controller variant). The config dataclasses' defaults and
 ``ladrc.FULL_ORDER_ESO`` must equal its gains: a rerun of the tuning that finds other gains, or
-a hand edit of a default, fails here until the two agree again. An entry marked
-``not_adopted`` (with the reason) is a result whose gains failed a by-construction test and were
-not shipped. The 10-minute search itself is not rerun by any test.
+a hand edit of a default, fails here until the two agree again. The 10-minute search itself is
+not rerun by any test (tests/test_tune_controllers.py flies a tiny one).
 """
 import math
 
@@ -54,11 +53,6 @@ def defaults_of(variant):
 def test_defaults_equal_the_tuning_result(tuned, variant):
     entry = tuned[variant]
     assert entry["options"] == VARIANTS[variant][1]
-    if "not_adopted" in entry:
-        # A result that fails a by-construction test is recorded, not shipped, and says why.
-        assert isinstance(entry["not_adopted"], str) and len(entry["not_adopted"]) > 20
-        assert any(defaults_of(variant)[k] != v for k, v in entry["gains"].items())
-        return
     defaults = defaults_of(variant)
     for knob, value in entry["gains"].items():
         assert defaults[knob] == value, f"{variant}.{knob}: default {defaults[knob]} != tuned {value}"
@@ -75,14 +69,8 @@ def test_every_controller_had_the_same_budget(tuned):
 
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
-def test_the_defaults_respect_the_control_rate(tuned, variant):
+def test_the_defaults_respect_the_control_rate(variant):
     name, _ = VARIANTS[variant]
-    if "not_adopted" in tuned[variant]:
-        # Not this protocol's gains: shown, not asserted (the README's "Tuning" names them).
-        controller = make_controller(name, load_vehicle(), RATE,
-                                     FULL_ORDER_ESO if variant == "ladrc_full" else None)
-        pytest.skip(f"{variant}: defaults from the earlier protocol; checks: "
-                    f"{sampling_violations(controller) or 'none violated'}")
     config = FULL_ORDER_ESO if variant == "ladrc_full" else None
     controller = make_controller(name, load_vehicle(), RATE, config)
     assert sampling_violations(controller) == []
