@@ -2,9 +2,9 @@ description: Paper Table 4 - PID / LQR / LADRC (and LADRC's observer variants) o
 differs_from_paper: >-
   The paper's vehicle, spiral speed and pulse set are unpublished; this flies quad_bringup's
   scenarios/tracking/paper_spiral.yaml (3 turns, R 5 m, z 3 -> 10 m in 40 s, four torque pulses, true mass x1.1 and
-  inertia x1.15 unknown to the controllers) on quadstack's plant, with quad_control's default gains (PID and both LADRC observers from the constrained tuning on the
-  training set quad_control/config/tuning_flights.yaml, LQR from the earlier two-flight
-  protocol, quad_control README "Tuning"; never this spiral, plant, pulse set or seed). noise none is the paper's ideal
+  inertia x1.15 unknown to the controllers) on quadstack's plant, with quad_control's default gains (PID, LQR and both LADRC observers from one constrained tuning protocol on
+  the training set quad_control/config/tuning_flights.yaml, quad_control README "Tuning";
+  never this spiral, plant, pulse set or seed). noise none is the paper's ideal
   sensing (deterministic: one flight per controller, n = 1); mocap adds white odometry noise (rotorpy's
   motion-capture densities) over 10 seeds. Two control-law forms: ours (reference velocity and acceleration fed
   forward) and the paper's eq. 38 (feedforward false: the law sees the reference position only), with the same gains

@@ -2,7 +2,8 @@ description: Does LADRC still win? Five controllers x spiral 40/25/21 s x odomet
 differs_from_paper: >-
   Beyond the paper, which flies one 40 s spiral with ideal sensors. Spiral durations 40 s (the
   paper's), 25 s and 21 s: 21 s is the fastest the vehicle still follows on the nominal plant
-  (every controller's MAE below 2 cm there; at 20 s the needed 6.9 m/s^2 centripetal
+  (with exact odometry and motors as modelled PID, LQR and LADRC within about 2 cm there, the
+  full-order LESO not; at 20 s the needed 6.9 m/s^2 centripetal
   acceleration exceeds the cascade's 6 m/s^2 limit and all three drift off the spiral by about
   4 m, at 19 s PID crashes). Pulse times scale with the duration (the scenario's 8/16/24/32 s
   of 40 s) and each pulse start is jittered by up to +-1 s per seed, so every seed meets the
@@ -10,9 +11,8 @@ differs_from_paper: >-
   densities: 5.6 mm, 5.6 cm/s, 0.32 deg, 0.0056 rad/s per sample at 250 Hz) and gps_imu
   (an RTK-GNSS + MEMS-IMU estimate: 2 cm, 5 cm/s, 0.5 deg, 0.005 rad/s), white per sample
   (quad_sim.odometry.OdometryNoise.level has the sources; the plant-side odometry model the plant node
-  publishes with). The gains are quad_control's defaults (PID and both LADRC observers from the constrained tuning on
-  the training set, LQR from the earlier two-flight protocol, quad_control README
-  "Tuning"); the written-down training set quad_control/config/tuning_flights.yaml holds none of these
+  publishes with). The gains are quad_control's defaults (PID, LQR and both LADRC observers from one constrained tuning
+  protocol on the training set, quad_control README "Tuning"); the written-down training set quad_control/config/tuning_flights.yaml holds none of these
   flights (a test checks it). In-pulse metrics (pulse_mae_*, pulse_peak_max,
   pulse_recovery_max): windows from each pulse's start to its end + 2 s, cut at the next pulse; recovered = back
   within 2x the 95th percentile of the error norm over the second before (at least 1 mm). Motor lag: the plant's time constant x1
