@@ -292,9 +292,11 @@ def step_penalty(training, name, overrides, steps):
     first step flown with each documented option (:func:`option_penalty`)."""
     from quad_campaign.trials import fly_track
 
+    if not steps:
+        return 0.0
     max_tilt = CONFIGS[name](**(overrides or {})).max_tilt
-    penalty = option_penalty(name, overrides, steps[0]) if steps else 0.0
-    ranges = command_ranges(log_controller(name, overrides)) if steps else None   # the same for every flight
+    penalty = option_penalty(name, overrides, steps[0])
+    ranges = command_ranges(log_controller(name, overrides))   # the same for every flight
     for flight in steps:
         m, log = fly_track({**flight.params, **trial_params(name, overrides)}, flight.seed)
         if m["crashed"]:

@@ -104,7 +104,7 @@ def _start_when_matched(node, odom_subscribers: int, subscriptions=()) -> None:
     status = []
     sub = node.create_subscription(SimStatus, 'status', status.append, 10)
     spin_until(node.executor, lambda: status and status[-1].odom_subscribers >= odom_subscribers
-               and status[-1].cmd_publishers >= 1 and all(sub.get_publisher_count() >= 1 for sub in subscriptions),
+               and status[-1].cmd_publishers >= 1 and all(s.get_publisher_count() >= 1 for s in subscriptions),
                30.0, what='plant, controller and test matched')
     node.destroy_subscription(sub)
     client = node.create_client(Trigger, 'start')

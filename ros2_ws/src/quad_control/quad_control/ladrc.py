@@ -34,7 +34,7 @@ Both were tuned with the same search and budget as PID and LQR (bench/bench_trac
 --tune, the constrained training-set protocol, quad_control README "Tuning"). On the paper's spiral with
 its four pulses and exact odometry (the paper's setting) the reduced-order LADRC has the lowest
 MAE of the three controllers on every axis (1.35/1.42/0.20 mm against PID 2.92/2.97/0.56); with
-the full-order LESO (4.43/4.47/1.24 mm) it loses to PID on every axis.
+the full-order LESO (6.15/6.68/0.85 mm) it loses to PID on every axis.
 
 Linear state-error feedback (eq. 38, with the reference derivatives fed forward)::
 
