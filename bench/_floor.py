@@ -40,6 +40,23 @@ _STAMP = struct.Struct('<iI')   # header.stamp sec, nanosec: the first field aft
 _STAMP_END = 4 + _STAMP.size
 
 
+def _telemetry(role: str) -> list:
+    """(message type, topic, serialised bytes) of what the loop publishes per step beside its
+    lockstep message: the plant /clock and disturbance, the controller reference and
+    tracking_error (pose, /tf and status are decimated in the loop and left out here)."""
+    from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    from rclpy.serialization import serialize_message
+
+    if role == 'driver':
+        wrench = WrenchStamped()
+        wrench.header.frame_id = 'base_link'
+        return [(Clock, '/clock', serialize_message(Clock())), (WrenchStamped, 'disturbance', serialize_message(wrench))]
+    pose, error = PoseStamped(), Vector3Stamped()
+    pose.header.frame_id = error.header.frame_id = 'world'
+    return [(PoseStamped, 'reference', serialize_message(pose)), (Vector3Stamped, 'tracking_error', serialize_message(error))]
+
+
 def _payloads() -> tuple[bytes, bytes]:
     """Serialised Odometry and ThrustTorque with the plant's and controller's frame names."""
     from nav_msgs.msg import Odometry
@@ -60,7 +77,7 @@ class _Endpoint:
     """One process's node, its publisher of pre-serialised bytes and its one raw subscription
     waited on with a bare wait set."""
 
-    def __init__(self, role: str):
+    def __init__(self, role: str, telemetry: bool = False):
         import rclpy
         from nav_msgs.msg import Odometry
         from quad_msgs.msg import ThrustTorque
@@ -79,6 +96,9 @@ class _Endpoint:
             self.pub = self.node.create_publisher(ThrustTorque, 'cmd', STREAM_QOS)
             self.sub = self.node.create_subscription(Odometry, 'odom', lambda _: None, LOCKSTEP_QOS, raw=True)
             self.payload = cmd_bytes
+        # With ``telemetry``: also what the loop publishes per step, after the lockstep message
+        self.extra = [(self.node.create_publisher(kind, topic, STREAM_QOS).publish, data)
+                      for kind, topic, data in (_telemetry(role) if telemetry else [])]
         self.context = self.node.context
         self.wait_set = rclpy_implementation.WaitSet(1, 0, 0, 0, 0, 0, self.context.handle)
 
@@ -100,15 +120,17 @@ class _Endpoint:
         self.rclpy.try_shutdown()
 
 
-def _echo() -> None:
+def _echo(telemetry: bool) -> None:
     """Answer every odometry with the command bytes, stamped like it, until SIGINT."""
-    end = _Endpoint('echo')
-    publish, head, tail = end.pub.publish, end.payload[:4], end.payload[_STAMP_END:]
+    end = _Endpoint('echo', telemetry)
+    publish, head, tail, extra = end.pub.publish, end.payload[:4], end.payload[_STAMP_END:], end.extra
     try:
         while end.context.ok():
             odom = end.wait_and_take(500_000_000)
             if odom is not None:
                 publish(head + odom[4:_STAMP_END] + tail)
+                for publish_extra, data in extra:
+                    publish_extra(data)
     except (KeyboardInterrupt, end.rclpy.executors.ExternalShutdownException):
         pass
     finally:
@@ -123,10 +145,10 @@ def process_cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def _drive(round_trips: int, echo_pid: int | None) -> dict:
+def _drive(round_trips: int, echo_pid: int | None, telemetry: bool = False) -> dict:
     """Time `round_trips` round trips after WARM_UP; prints and returns the figures, with the
     CPU both processes spent per round trip (the echo's if `echo_pid` is given)."""
-    end = _Endpoint('driver')
+    end = _Endpoint('driver', telemetry)
     try:
         deadline = time.monotonic() + MATCH_TIMEOUT
         while end.pub.get_subscription_count() == 0 or end.sub.get_publisher_count() == 0:
@@ -157,6 +179,8 @@ def _drive(round_trips: int, echo_pid: int | None) -> dict:
                 echo0 = process_cpu_seconds(echo_pid) if echo_pid else 0.0
             stamp = _STAMP.pack(0, done)
             publish(head + stamp + tail)
+            for publish_extra, data in end.extra:
+                publish_extra(data)
         elapsed = time.perf_counter() - t0
         cpu = time.process_time() - cpu0 + (process_cpu_seconds(echo_pid) - echo0 if echo_pid else 0.0)
         return {'round_trips_per_s': round_trips / elapsed, 'round_trips': round_trips,
@@ -166,18 +190,20 @@ def _drive(round_trips: int, echo_pid: int | None) -> dict:
         end.close()
 
 
-def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0) -> dict:
-    """One measurement of the transport floor (two fresh processes on `env`'s ROS domain):
+def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0, telemetry: bool = False) -> dict:
+    """One measurement of the transport floor (two fresh processes on `env`'s ROS domain;
+    with ``telemetry`` each also publishes the loop's per-step telemetry, raw, see ``_telemetry``):
     ``round_trips_per_s``, ``cpu_us_per_round_trip`` (both processes, all threads; /proc
     counts in 10 ms ticks, so take a few thousand round trips), ``resends``, ``stale_answers``."""
     from quad_bringup.launch import NodeProcess
 
     here = str(Path(__file__).resolve())
-    echo = subprocess.Popen([sys.executable, here, '--role', 'echo'], env=env, start_new_session=True,
+    flag = ['--telemetry'] if telemetry else []
+    echo = subprocess.Popen([sys.executable, here, '--role', 'echo', *flag], env=env, start_new_session=True,
                             stdin=subprocess.DEVNULL)
     try:
         out = subprocess.run([sys.executable, here, '--role', 'driver', '--round-trips', str(round_trips),
-                              '--echo-pid', str(echo.pid)],
+                              '--echo-pid', str(echo.pid), *flag],
                              env=env, capture_output=True, text=True, timeout=timeout)
         if out.returncode != 0:
             raise RuntimeError(f'floor driver failed (exit {out.returncode}): {out.stderr.strip()[-2000:]}')
@@ -192,17 +218,19 @@ def main() -> int:
                         help='run one side (internal; without it: measure the floor once on a leased domain)')
     parser.add_argument('--round-trips', type=int, default=3000, help='round trips timed after the warm-up')
     parser.add_argument('--echo-pid', type=int, default=None, help='(driver) count this process\'s CPU too')
+    parser.add_argument('--telemetry', action='store_true',
+                        help='also publish the loop\'s per-step telemetry (/clock, disturbance, reference, tracking_error)')
     args = parser.parse_args()
     if args.role == 'echo':
-        _echo()
+        _echo(args.telemetry)
         return 0
     if args.role == 'driver':
-        print(json.dumps(_drive(args.round_trips, args.echo_pid)), flush=True)
+        print(json.dumps(_drive(args.round_trips, args.echo_pid, args.telemetry)), flush=True)
         return 0
     from quad_bringup.launch import DomainLease, ros_environment
 
     with DomainLease() as lease:
-        result = floor_round_trips(ros_environment(lease.domain_id), args.round_trips)
+        result = floor_round_trips(ros_environment(lease.domain_id), args.round_trips, telemetry=args.telemetry)
     rate = result['round_trips_per_s']
     print(f'transport floor: {rate:.0f} round trips/s ({rate / 250:.2f}x real time at 250 Hz), '
           f'{result["cpu_us_per_round_trip"]:.0f} us CPU per round trip, {result["resends"]} re-sends')

@@ -8,6 +8,9 @@ on this machine's loopback (own leased ROS_DOMAIN_ID):
   serialised bytes of an Odometry and a ThrustTorque, each waiting on its one subscription
   with a bare wait set, no executor, with the loop's QoS (quad_util.qos: reliable writers,
   best-effort LOCKSTEP_QOS readers): what the middleware allows at all;
+* the same floor with the loop's per-step telemetry: each side also publishes, raw, what the
+  loop publishes every step beside its lockstep message (the plant /clock and disturbance,
+  the controller reference and tracking_error): what the loop's message count costs;
 * ping-pong (the second reference): two bare rclpy processes (default executor, typed
   messages) bouncing the loop's message types, nav_msgs/Odometry one way and
   quad_msgs/ThrustTorque back: what plain rclpy code makes of the same transport;
@@ -17,7 +20,10 @@ on this machine's loopback (own leased ROS_DOMAIN_ID):
   simulated time, so the probe itself takes next to no CPU from the two cores it measures).
 
 Also printed: the CPU both processes of the floor and of the loop spend per round trip / step
-(user + system, all threads, /proc), the figure the machine's load disturbs least.
+(user + system, all threads, /proc), the figure the machine's load disturbs least; and the
+loop's arithmetic alone, in this process without ROS (the plant core's step at 1 kHz physics
+and the LADRC law, as the two nodes run them, one after the other like the lockstep), beside
+the time per step the 0.85 goal leaves for it over the floor with telemetry.
 
 Goals, each as the median of the ratios of the back-to-back pairs of one repeat: lockstep /
 floor >= 0.85 (issue #16), lockstep / ping-pong >= 0.67 (issue: plant node).
@@ -146,6 +152,29 @@ def status_step_rate(env: dict, nodes: list[NodeProcess], n: int, log_dir: Path,
         rclpy.try_shutdown(context=context)
 
 
+def cores_alone_us(steps: int = 2500) -> float:
+    """us per step of the loop's arithmetic without ROS: the plant core's ``Simulator.step``
+    for one control period and the default controller's ``update`` (LADRC, the spiral's
+    references computed beforehand, as the controller node prepares them off the critical path)."""
+    from quad_control.references import Spiral, SpiralConfig
+    from quad_control.registry import make_controller
+    from quad_sim.dynamics import Simulator
+    from quad_sim.state import QuadState
+    from quad_sim.vehicle import VehicleParams, hover_rotor_speeds
+
+    vehicle, dt = VehicleParams(), 1.0 / 250.0
+    spiral = Spiral(SpiralConfig())
+    references = [spiral(k * dt) for k in range(steps + 200)]
+    start = QuadState.at_rest(spiral(0.0).position.tolist(), 0.0, hover_rotor_speeds(vehicle))
+    simulator, controller = Simulator(vehicle, initial_state=start), make_controller('ladrc', vehicle)
+    for k in range(200):   # warm-up: numba's kernels loaded, caches filled
+        simulator.step(controller.update(simulator.time, simulator.state, references[k]), dt)
+    t0 = time.perf_counter()
+    for k in range(200, 200 + steps):
+        simulator.step(controller.update(simulator.time, simulator.state, references[k]), dt)
+    return 1e6 * (time.perf_counter() - t0) / steps
+
+
 def lockstep(env: dict, n: int, log_dir: Path) -> dict:
     """Steps/s of the plant <-> controller loop over `n` steps, and the CPU both spend per step."""
     return status_step_rate(env, [
@@ -161,10 +190,12 @@ def main() -> int:
     parser.add_argument('--repeats', type=int, default=7, help='alternating measurements of each')
     args = parser.parse_args()
     floor_name = 'transport floor (raw bytes, bare wait sets)'
+    telemetry_name = 'floor + the loop\'s per-step telemetry'
     pong_name = 'bare ping-pong (Odometry -> ThrustTorque)'
     loop_name = 'plant <-> controller lockstep'
-    rows = {floor_name: [], pong_name: [], loop_name: []}
-    cpu = {floor_name: [], loop_name: []}   # us of CPU per round trip / step, both processes
+    rows = {floor_name: [], telemetry_name: [], pong_name: [], loop_name: []}
+    cpu = {floor_name: [], telemetry_name: [], loop_name: []}   # us of CPU per round trip / step, both processes
+    cores = []   # us per step of the plant core + LADRC law alone, no ROS (this process)
     print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     with DomainLease() as lease:
         env = ros_environment(lease.domain_id)
@@ -173,12 +204,17 @@ def main() -> int:
             floor = floor_round_trips(env, args.steps)
             rows[floor_name].append(floor['round_trips_per_s'])
             cpu[floor_name].append(floor['cpu_us_per_round_trip'])
+            floor_telemetry = floor_round_trips(env, args.steps, telemetry=True)
+            rows[telemetry_name].append(floor_telemetry['round_trips_per_s'])
+            cpu[telemetry_name].append(floor_telemetry['cpu_us_per_round_trip'])
             rows[pong_name].append(ping_pong(env, args.steps))
             loop = lockstep(env, args.steps, log_dir)
             rows[loop_name].append(loop['steps_per_s'])
             cpu[loop_name].append(loop['cpu_us_per_step'])
+            cores.append(cores_alone_us())
             floor, pong, loop = (rows[name][-1] for name in (floor_name, pong_name, loop_name))
-            print(f'repeat {r + 1}/{args.repeats}: floor {floor:.0f}/s, ping-pong {pong:.0f}/s, '
+            print(f'repeat {r + 1}/{args.repeats}: floor {floor:.0f}/s (with telemetry '
+                  f'{rows[telemetry_name][-1]:.0f}/s), ping-pong {pong:.0f}/s, '
                   f'lockstep {loop:.0f} steps/s; lockstep / floor {loop / floor:.2f}, '
                   f'/ ping-pong {loop / pong:.2f}; CPU per round trip / step: floor {cpu[floor_name][-1]:.0f} us, '
                   f'lockstep {cpu[loop_name][-1]:.0f} us (load {os.getloadavg()[0]:.2f})', flush=True)
@@ -197,6 +233,15 @@ def main() -> int:
         of_medians = medians[loop_name] / medians[reference]
         print(f'lockstep / {reference.split(" (")[0]}: median of paired ratios {paired:.2f} '
               f'(goal >= {goal:.2f}: {"met" if paired >= goal else "NOT met"}), ratio of medians {of_medians:.2f}')
+    # Where the time per step goes, per repeat: the floor with the loop's telemetry is what the
+    # transport costs; the rest is the loop's own work, of which the arithmetic is a part.
+    transport = statistics.median(1e6 / v for v in rows[telemetry_name])
+    budget = statistics.median(1e6 / (0.85 * a) - 1e6 / b for a, b in zip(rows[floor_name], rows[telemetry_name]))
+    own = statistics.median(1e6 / a - 1e6 / b for a, b in zip(rows[loop_name], rows[telemetry_name]))
+    print(f'per step: the floor with the loop\'s telemetry takes {transport:.0f} us; the 0.85 goal leaves '
+          f'{budget:.0f} us beyond it for the loop\'s own work, which takes {own:.0f} us; of that, the '
+          f'arithmetic alone (plant core at 1 kHz physics + LADRC law, no ROS, this process) '
+          f'{statistics.median(cores):.0f} us')
     print(f'load average after: {os.getloadavg()[0]:.2f}')
     return 0
 
