@@ -137,6 +137,50 @@ def _echo(telemetry: bool) -> None:
         end.close()
 
 
+SINK_TOPICS = ('odom', 'cmd', '/clock', 'disturbance', 'reference', 'tracking_error')
+SINK_BATCH = 0.02        # s between the sink's wake-ups, as the recorder's default batch_period
+
+
+def _sink() -> None:
+    """The lightest recorder: reliable raw subscriptions (the recorder's QoS) to the loop's six
+    per-step topics, waited on with one bare wait set every SINK_BATCH s at nice 5 like the
+    recorder, every ready message taken and dropped (nothing decoded or written), until SIGINT."""
+    import os
+
+    import rclpy
+    from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import ThrustTorque
+    from quad_util.qos import STREAM_QOS
+    from rclpy.impl.implementation_singleton import rclpy_implementation
+    from rosgraph_msgs.msg import Clock
+
+    os.nice(5)
+    rclpy.init()
+    node = rclpy.create_node('floor_sink')
+    types = (Odometry, ThrustTorque, Clock, WrenchStamped, PoseStamped, Vector3Stamped)
+    subs = [node.create_subscription(kind, topic, lambda _: None, STREAM_QOS, raw=True)
+            for kind, topic in zip(types, SINK_TOPICS)]
+    wait_set = rclpy_implementation.WaitSet(len(subs), 0, 0, 0, 0, 0, node.context.handle)
+    try:
+        while node.context.ok():
+            wait_set.clear_entities()
+            for sub in subs:
+                with sub.handle:
+                    wait_set.add_subscription(sub.handle)
+            wait_set.wait(500_000_000)
+            for sub in subs:
+                with sub.handle:
+                    while sub.handle.take_message(sub.msg_type, True) is not None:
+                        pass
+            time.sleep(SINK_BATCH)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def process_cpu_seconds(pid: int) -> float:
     """User + system CPU s of process `pid`, all its threads (/proc/<pid>/stat)."""
     import os
@@ -145,13 +189,15 @@ def process_cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def _drive(round_trips: int, echo_pid: int | None, telemetry: bool = False) -> dict:
+def _drive(round_trips: int, echo_pid: int | None, telemetry: bool = False, sink: bool = False) -> dict:
     """Time `round_trips` round trips after WARM_UP; prints and returns the figures, with the
     CPU both processes spent per round trip (the echo's if `echo_pid` is given)."""
     end = _Endpoint('driver', telemetry)
     try:
         deadline = time.monotonic() + MATCH_TIMEOUT
-        while end.pub.get_subscription_count() == 0 or end.sub.get_publisher_count() == 0:
+        readers = 2 if sink else 1    # the echo, and the sink when there is one
+        while (end.pub.get_subscription_count() < readers or end.sub.get_publisher_count() == 0
+               or (sink and end.node.count_subscribers('tracking_error') == 0)):
             if time.monotonic() > deadline:
                 raise RuntimeError('the floor echo process never matched')
             time.sleep(0.01)
@@ -190,15 +236,19 @@ def _drive(round_trips: int, echo_pid: int | None, telemetry: bool = False) -> d
         end.close()
 
 
-def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0, telemetry: bool = False) -> dict:
+def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0, telemetry: bool = False,
+                      sink: bool = False) -> dict:
     """One measurement of the transport floor (two fresh processes on `env`'s ROS domain;
-    with ``telemetry`` each also publishes the loop's per-step telemetry, raw, see ``_telemetry``):
+    with ``telemetry`` each also publishes the loop's per-step telemetry, raw, see ``_telemetry``;
+    with ``sink`` a third process takes every message of the six per-step topics, see ``_sink``):
     ``round_trips_per_s``, ``cpu_us_per_round_trip`` (both processes, all threads; /proc
     counts in 10 ms ticks, so take a few thousand round trips), ``resends``, ``stale_answers``."""
     from quad_bringup.launch import NodeProcess
 
     here = str(Path(__file__).resolve())
-    flag = ['--telemetry'] if telemetry else []
+    flag = (['--telemetry'] if telemetry else []) + (['--sink'] if sink else [])
+    sink_process = (subprocess.Popen([sys.executable, here, '--role', 'sink'], env=env, start_new_session=True,
+                                     stdin=subprocess.DEVNULL) if sink else None)
     echo = subprocess.Popen([sys.executable, here, '--role', 'echo', *flag], env=env, start_new_session=True,
                             stdin=subprocess.DEVNULL)
     try:
@@ -210,27 +260,35 @@ def floor_round_trips(env: dict, round_trips: int, timeout: float = 300.0, telem
         return json.loads(out.stdout.strip().splitlines()[-1])
     finally:
         NodeProcess('floor_echo', [], Path('/dev/null'), env, echo).stop()
+        if sink_process is not None:
+            NodeProcess('floor_sink', [], Path('/dev/null'), env, sink_process).stop()
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--role', choices=['driver', 'echo'], default=None,
+    parser.add_argument('--role', choices=['driver', 'echo', 'sink'], default=None,
                         help='run one side (internal; without it: measure the floor once on a leased domain)')
     parser.add_argument('--round-trips', type=int, default=3000, help='round trips timed after the warm-up')
     parser.add_argument('--echo-pid', type=int, default=None, help='(driver) count this process\'s CPU too')
     parser.add_argument('--telemetry', action='store_true',
                         help='also publish the loop\'s per-step telemetry (/clock, disturbance, reference, tracking_error)')
+    parser.add_argument('--sink', action='store_true',
+                        help='with a third process taking every message of the six per-step topics (the lightest recorder)')
     args = parser.parse_args()
     if args.role == 'echo':
         _echo(args.telemetry)
         return 0
+    if args.role == 'sink':
+        _sink()
+        return 0
     if args.role == 'driver':
-        print(json.dumps(_drive(args.round_trips, args.echo_pid, args.telemetry)), flush=True)
+        print(json.dumps(_drive(args.round_trips, args.echo_pid, args.telemetry, args.sink)), flush=True)
         return 0
     from quad_bringup.launch import DomainLease, ros_environment
 
     with DomainLease() as lease:
-        result = floor_round_trips(ros_environment(lease.domain_id), args.round_trips, telemetry=args.telemetry)
+        result = floor_round_trips(ros_environment(lease.domain_id), args.round_trips, telemetry=args.telemetry,
+                                   sink=args.sink)
     rate = result['round_trips_per_s']
     print(f'transport floor: {rate:.0f} round trips/s ({rate / 250:.2f}x real time at 250 Hz), '
           f'{result["cpu_us_per_round_trip"]:.0f} us CPU per round trip, {result["resends"]} re-sends')

@@ -13,9 +13,15 @@ Each repeat measures, back to back on this machine's loopback:
   every step's messages are in it (zero loss: one odometry, clock, disturbance per step, one
   cmd, reference and tracking_error per answered step).
 
+* the recorded floor: the same floor publishing the loop's per-step telemetry too, with a
+  third bare process taking every message of the six per-step topics with the recorder's
+  reliable QoS and batching (``_floor._sink``: nothing decoded or written): what recording
+  every message costs the transport before any of the stack's own work.
+
 Goals: the mission's steps/s at least 0.7 x the floor's round trips/s, as the median of the
 ratios of the back-to-back pairs (issue #16), and at least 4x real time (issue: orchestration),
-with every message recorded.
+with every message recorded. The recorded floor / floor is printed beside it: the ratio no
+mission that records every message can pass.
 Run from a shell with `source scripts/env.sh`:  python bench/bench_mission.py [--repeats 3]
 """
 from __future__ import annotations
@@ -51,7 +57,9 @@ def main() -> int:
     print(f'load average before: {os.getloadavg()[0]:.2f}', flush=True)
     for r in range(args.repeats):
         with DomainLease() as lease:
-            floor = floor_round_trips(ros_environment(lease.domain_id), args.floor_round_trips)['round_trips_per_s']
+            env = ros_environment(lease.domain_id)
+            floor = floor_round_trips(env, args.floor_round_trips)['round_trips_per_s']
+            recorded = floor_round_trips(env, args.floor_round_trips, telemetry=True, sink=True)['round_trips_per_s']
         out = Path(tempfile.mkdtemp(prefix='bench_mission_'))
         try:
             (result,) = mission.run(scn, [args.controller], out, duration=args.duration, progress=False)
@@ -61,8 +69,9 @@ def main() -> int:
             total = sum(result.topics.values())
             steps_per_s = steps / result.wall_time
             rows.append((result.sim_time, result.wall_time, result.real_time_factor, steps_per_s, floor,
-                         steps_per_s / floor, result.catch_up_time, total, lossless))
-            print(f'run {r + 1}: floor {floor:.0f} round trips/s; {result.sim_time:.1f} s simulated in '
+                         steps_per_s / floor, result.catch_up_time, total, lossless, recorded / floor))
+            print(f'run {r + 1}: floor {floor:.0f} round trips/s (recorded floor {recorded:.0f}/s, '
+                  f'{recorded / floor:.2f}); {result.sim_time:.1f} s simulated in '
                   f'{result.wall_time:.1f} s, {steps_per_s:.0f} steps/s (x{result.real_time_factor:.2f}), '
                   f'/ floor {steps_per_s / floor:.2f}, recorder caught up {result.catch_up_time:.1f} s later, '
                   f'{total} messages (load {os.getloadavg()[0]:.2f})', flush=True)
@@ -72,15 +81,16 @@ def main() -> int:
             if lossless:
                 shutil.rmtree(out, ignore_errors=True)
     print(f'\n{"run":>4} {"sim s":>7} {"wall s":>7} {"RTF":>6} {"steps/s":>8} {"floor/s":>8} {"/floor":>7} '
-          f'{"catch-up s":>10} {"messages":>9}  every step recorded')
-    for i, (sim, wall, rtf, sps, floor, ratio, catch_up, total, lossless) in enumerate(rows, 1):
+          f'{"catch-up s":>10} {"messages":>9}  every step recorded  recorded floor / floor')
+    for i, (sim, wall, rtf, sps, floor, ratio, catch_up, total, lossless, recorded) in enumerate(rows, 1):
         print(f'{i:>4} {sim:7.1f} {wall:7.1f} {rtf:6.2f} {sps:8.0f} {floor:8.0f} {ratio:7.2f} {catch_up:10.1f} '
-              f'{total:9d}  {"yes" if lossless else "NO"}')
+              f'{total:9d}  {"yes" if lossless else "NO":<19}  {recorded:.2f}')
     rtf = statistics.median(r[2] for r in rows)
     paired = statistics.median(r[5] for r in rows)
     lossless = all(r[8] for r in rows)
     print(f'\nmission / transport floor: median of paired ratios {paired:.2f} (goal >= {FLOOR_GOAL}: '
-          f'{"met" if paired >= FLOOR_GOAL and lossless else "NOT met"})')
+          f'{"met" if paired >= FLOOR_GOAL and lossless else "NOT met"}); the recorded floor alone: '
+          f'{statistics.median(r[9] for r in rows):.2f} of the floor')
     print(f'median real-time factor {rtf:.2f} (goal >= {RTF_GOAL} with zero loss: '
           f'{"met" if rtf >= RTF_GOAL and lossless else "NOT met"})')
     print(f'load average after: {os.getloadavg()[0]:.2f}')
