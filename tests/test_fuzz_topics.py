@@ -72,13 +72,15 @@ FLOATS = st.one_of(st.sampled_from([math.nan, math.inf, -math.inf, 1e308, -1e308
                    st.floats(allow_nan=True, allow_infinity=True))
 
 
-def _odom_bytes(step: int, values=None) -> bytes:
+def _odom_bytes(step: int, values=None, stamp=None) -> bytes:
+    """Serialised odometry of `step` (or stamped `stamp` = (sec, nanosec)), at rest at 1 m or
+    carrying `values` (quad_util.cdr.read_odometry's 13 numbers)."""
     from nav_msgs.msg import Odometry
     from rclpy.serialization import serialize_message
 
     msg = Odometry()
     ns = step * PERIOD_NS
-    msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 10**9, ns % 10**9
+    msg.header.stamp.sec, msg.header.stamp.nanosec = (ns // 10**9, ns % 10**9) if stamp is None else stamp
     msg.header.frame_id, msg.child_frame_id = 'world', 'base_link'
     p, o = msg.pose.pose.position, msg.pose.pose.orientation
     p.z, o.w = 1.0, 1.0
@@ -340,10 +342,20 @@ def controller_faults():
             return Counter({'odom.answered': 1, 'odom.backwards': 1})
         return ('wrong_stamp', act)
 
+    def impossible_stamp(stamp):
+        def act(partner):
+            # Before 0 s, or not a valid Time: at no step, so never answered (this crashed the
+            # node once: the step it derived could not be written back into a command).
+            partner.pub.publish(_odom_bytes(0, stamp=stamp))
+            return Counter({'odom.bad_stamp': 1})
+        return ('impossible_stamp', act)
+
     return st.one_of(
         byte_faults(valid).map(bytes_fault),
         st.lists(FLOATS, min_size=13, max_size=13).map(value_fault),
         st.one_of(st.integers(2, 10**6), st.integers(-10**6, -2)).map(stamp_fault),
+        st.one_of(st.tuples(st.integers(-2**31, -1), st.integers(0, 2**32 - 1)),
+                  st.tuples(st.integers(0, 2**31 - 1), st.integers(10**9, 2**32 - 1))).map(impossible_stamp),
     )
 
 

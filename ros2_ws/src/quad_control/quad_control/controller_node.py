@@ -350,6 +350,12 @@ class ControllerNode(Node):
         except MalformedMessage as exc:
             self._invalid(f'unreadable odometry ({len(data)} B, {exc}); ignored', exc.kind)
             return
+        if sec < 0 or nanosec >= 1_000_000_000:
+            # Simulated time starts at 0 and a Time's nanosec is below 1e9: no step has this stamp
+            # (and no command could carry its step back).
+            self._invalid(f'odometry stamped {sec} s {nanosec} ns: not a step of simulated time; ignored',
+                          'bad_stamp')
+            return
         stamp_ns = sec * 1_000_000_000 + nanosec
         step = round(stamp_ns / self.period_ns)
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
@@ -422,7 +428,8 @@ class ControllerNode(Node):
     def status_values(self) -> dict[str, int]:
         """The counters ``~/status`` carries: ``odom.answered``, ``odom.resent_answers``,
         ``odom.backwards`` (plant resets seen), ``odom.<kind>`` for rejected odometry (the
-        ``quad_util.cdr.REJECT_KINDS`` and those of ``unusable_odometry``), ``command.non_finite`` (the law
+        ``quad_util.cdr.REJECT_KINDS``, ``bad_stamp`` (before 0 s, or nanosec >= 1e9) and those of
+        ``unusable_odometry``), ``command.non_finite`` (the law
         overflowed; the failsafe went out), ``path.accepted``, ``path.refused`` and
         ``path.<kind>``; every one since start."""
         return dict(self.counts)
