@@ -199,6 +199,12 @@ def test_inject_disturbance_refuses_what_it_cannot_mean(launch, rclpy_node):
         assert not bad.success and 'finite' in bad.message, bad.message
     past = pulse(0.1)
     assert not past.success and 'in the past' in past.message, past.message
+    # Sampled once per 1 ms physics step: a shorter pulse could never act.
+    brief = pulse(1e3, duration=1e-12)
+    assert not brief.success and 'shorter than one physics step (0.001 s at 1000 Hz)' in brief.message, brief.message
+    assert pulse(1e3, duration=1e-3).success
+    far = pulse(1e300, duration=1e300)     # never acts, but means something: said in a few digits
+    assert far.success and '[1e+300, 2e+300)' in far.message and len(far.message) < 300, far.message
     heavy = pulse(-1.0, force=(0.0, 0.0, 3.0 * 1.5 * 9.81))     # 3 x the weight; the limit is 2 x
     assert not heavy.success and '|force| 44.15 exceeds the limit 2 x 14.71 = 29.43' in heavy.message, heavy.message
     spun = pulse(-1.0, torque=(0.0, 0.0, 1.0))                   # beyond 2 x the yaw authority
@@ -225,6 +231,16 @@ def test_invalid_parameter_fails_at_start_naming_it(launch):
     # rclpy's own reason for a value outside the descriptor's range: what `ros2 param set` answers.
     assert 'invalid configuration: Parameter physics_rate_hz out of range Min: 50.0, Max: 20000.0, value: -5.0' \
         in plant.log_tail()
+
+
+def test_disturbance_file_with_a_pulse_shorter_than_a_physics_step_is_refused(launch, tmp_path):
+    schedule = tmp_path / 'brief.yaml'
+    schedule.write_text('pulses:\n  - {start: 1.0, duration: 0.0005, torque: [0.3, 0, 0]}\n')
+    plant = launch('quad_sim', 'plant', '--ros-args', '-p', f'disturbance_file:={schedule}')
+    wait_for(lambda: plant.poll() is not None, 30.0, what='the plant to refuse its schedule')
+    assert plant.poll() != 0
+    assert (f"invalid configuration: disturbance_file = '{schedule}': pulse at 1 s: duration: 0.0005 s is "
+            'shorter than one physics step (0.001 s at 1000 Hz)') in plant.log_tail(), plant.log_tail()
 
 
 def _stamp(ns: int):

@@ -348,6 +348,16 @@ def state_derivative(params: VehicleParams, state: QuadState, rotor_setpoints,
     return out
 
 
+def check_pulse_duration(pulse: Pulse, physics_rate_hz: float) -> None:
+    """ValueError if ``pulse`` is shorter than one physics step: pulses are sampled once per
+    step (at its midpoint), so a shorter one could fall between two samples and never act, or
+    act for a whole step, by where it starts."""
+    dt = 1.0 / float(physics_rate_hz)
+    if pulse.duration < dt * (1.0 - 1e-9):
+        raise ValueError(f"duration: {pulse.duration:.6g} s is shorter than one physics step ({dt:g} s at "
+                         f"{physics_rate_hz:g} Hz): the plant samples pulses once per step and could miss it")
+
+
 class Simulator:
     """Fixed-step RK4 quadrotor plant; deterministic (same inputs -> bit-identical outputs).
 
@@ -373,6 +383,8 @@ class Simulator:
         self.config = config
         self.dt = config.dt
         self.disturbances = disturbances if disturbances is not None else DisturbanceSchedule()
+        for pulse in self.disturbances.pulses:
+            self._check_pulse(pulse)
         self.injected = DisturbanceSchedule()
         self._initial_state = (initial_state.copy() if initial_state is not None
                                else QuadState.at_rest())
@@ -467,10 +479,14 @@ class Simulator:
             if duration is None:
                 raise ValueError("add_pulse: duration is required")
             pulse = Pulse(float(start), duration, force, torque)
+        self._check_pulse(pulse)
         if pulse.start < 0.0:
             pulse = Pulse(self.time, pulse.duration, pulse.force, pulse.torque)
         self.injected.add(pulse)
         return pulse
+
+    def _check_pulse(self, pulse: Pulse) -> None:
+        check_pulse_duration(pulse, self.config.physics_rate_hz)
 
     def disturbance_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Total (force (3,) N world, torque (3,) N*m body) of scheduled and injected pulses."""

@@ -79,7 +79,7 @@ from rosgraph_msgs.msg import Clock
 from tf2_msgs.msg import TFMessage
 
 from .disturbance import DisturbanceSchedule, Pulse, PulseLimits, load_paper_schedule, load_schedule
-from .dynamics import PlantConfig, Simulator
+from .dynamics import PlantConfig, Simulator, check_pulse_duration
 from .lockstep import Verdict, WorldClock
 from .odometry import Odometer, OdometryNoise
 from .state import QuadState, WrenchCommand, rotate_inverse
@@ -184,6 +184,11 @@ GROUPS = {'': PlantParameters, 'disturbance_limits': PulseLimits, 'odometry_nois
 VEHICLE_GROUPS = {'': VehicleParameters, 'disturbance_limits': PulseLimits, 'odometry_noise': OdometryNoise}
 
 
+def _seconds(value: float) -> str:
+    """A time in s for a message: to the ms, or in exponent form when that would be a long number."""
+    return f'{value:.3f}' if abs(value) < 1e7 else f'{value:.6g}'
+
+
 def load_disturbances(source: str) -> DisturbanceSchedule:
     """The schedule a ``disturbance_file`` value names (OSError/ValueError if it cannot load)."""
     if not source:
@@ -276,6 +281,11 @@ class PlantNode(Node):
                 raise ValueError(f"disturbance_file = {source!r}: {exc}") from None
             except ValueError as exc:
                 raise ValueError(f"disturbance_file = {source!r}: {exc}") from None
+        for pulse in self._loaded[source].pulses:
+            try:
+                check_pulse_duration(pulse, configs[''].physics_rate_hz)
+            except ValueError as exc:
+                raise ValueError(f"disturbance_file = {source!r}: pulse at {pulse.start:g} s: {exc}") from None
 
     def _apply(self, changes) -> None:
         p = self.params['']
@@ -347,8 +357,10 @@ class PlantNode(Node):
     def _refuse(self, verdict: Verdict, step: int, stamp_ns: int) -> None:
         """Count a lockstep command that does not answer the pending step."""
         if verdict is Verdict.BAD_STAMP:
-            self._reject(f'command for step {step} is stamped {stamp_ns * 1e-9:.4f} s, not step x '
-                         f'{self.period:g} s: are plant and controller on the same control_rate_hz?', 'rate')
+            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+            self._reject(f'command for step {step} is stamped {sec} s {nanosec} ns, not step x {self.period:g} s '
+                         f'= {step * self.period_ns} ns: are plant and controller on the same control_rate_hz?',
+                         'rate')
         elif verdict is Verdict.BEFORE_RESET:
             # The answer to odometry published before the latest reset, still in flight.
             self.stale += 1
@@ -528,7 +540,7 @@ class PlantNode(Node):
                 raise ValueError(f'every field must be finite, got start {pulse.start}, duration '
                                  f'{pulse.duration}, force {_vec(pulse.force)}, torque {_vec(pulse.torque)}')
             if 0.0 <= pulse.start < now:
-                raise ValueError(f'start {pulse.start:.3f} s is in the past (simulated time is {now:.3f} s); '
+                raise ValueError(f'start {_seconds(pulse.start)} s is in the past (simulated time is {now:.3f} s); '
                                  'give a later time, or a negative start for "now"')
             start = now if pulse.start < 0.0 else pulse.start
             scheduled = Pulse(start, pulse.duration, _vec(pulse.force), _vec(pulse.torque))
@@ -539,10 +551,10 @@ class PlantNode(Node):
             response.success, response.message = False, f'pulse refused: {exc}'
             return response
         response.success = True
-        when = 'now' if pulse.start < 0.0 else f'in {scheduled.start - now:.3f} s'
-        response.message = (f'pulse scheduled {when}: [{scheduled.start:.3f}, {scheduled.end:.3f}) s of simulated '
-                            f'time, force {list(scheduled.force)} N (world), torque {list(scheduled.torque)} N*m '
-                            f'(body); {size}')
+        when = 'now' if pulse.start < 0.0 else f'in {_seconds(scheduled.start - now)} s'
+        response.message = (f'pulse scheduled {when}: [{_seconds(scheduled.start)}, {_seconds(scheduled.end)}) s of '
+                            f'simulated time, force {list(scheduled.force)} N (world), torque {list(scheduled.torque)} '
+                            f'N*m (body); {size}')
         self.get_logger().info(response.message)
         return response
 

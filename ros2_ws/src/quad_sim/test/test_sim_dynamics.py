@@ -299,6 +299,23 @@ def test_add_pulse_at_run_time_and_reset_semantics():
     assert len(sim.injected) == 0
 
 
+def test_pulses_shorter_than_a_physics_step_are_refused():
+    # Sampled at each physics step's midpoint, a shorter pulse would act for a whole step or not
+    # at all, by where it starts (1 us at 10.1 ms fell between two samples: never applied).
+    p = load_vehicle()
+    sim = Simulator(p, AIR, initial_state=hover_state(p))
+    with pytest.raises(ValueError, match=r"shorter than one physics step \(0.001 s at 1000 Hz\)"):
+        sim.add_pulse(0.0101, 1e-6, torque=(0.5, 0, 0))
+    with pytest.raises(ValueError, match="shorter than one physics step"):
+        Simulator(p, PlantConfig(physics_rate_hz=500.0),
+                  disturbances=DisturbanceSchedule([Pulse(0.1, 0.0015, torque=(0.3, 0, 0))]))
+    # One step exactly acts for exactly one step.
+    sim.add_pulse(0.0100, 0.001, torque=(0.4, 0, 0))
+    sim.step(WrenchCommand(p.hover_thrust), 0.008)
+    info = sim.step(WrenchCommand(p.hover_thrust), 0.004)
+    assert info.disturbance_torque[0] == pytest.approx(0.1)     # 1 of the step's 4 ms
+
+
 def test_small_angle_option_matches_only_near_level():
     p = load_vehicle()
     exact = PlantConfig(ground=False)
