@@ -7,32 +7,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from quad_bringup.waiting import spin_until, wait_for
+from quad_bringup.waiting import call, set_parameter, spin_until, wait_for
 
 SPIRAL_START = ['-p', 'initial_position:=[5.0, 0.0, 3.0]']
 #: RIHS01 type hash of tf2_msgs/msg/TFMessage in ROS 2 Jazzy (see test_mission.TF_MESSAGE_HASH).
 TF_MESSAGE_HASH = 'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
-
-
-def call(node, srv_type, name: str, request, timeout: float = 30.0):
-    client = node.create_client(srv_type, name)
-    try:
-        assert client.wait_for_service(timeout_sec=timeout), f'{name} is not offered'
-        future = client.call_async(request)
-        spin_until(node.executor, future.done, timeout, what=f'the answer of {name}')
-        return future.result()
-    finally:
-        node.destroy_client(client)
-
-
-def set_parameter(node, target: str, name: str, value):
-    """`ros2 param set TARGET NAME VALUE`: one SetParameters call; its SetParametersResult."""
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-
-    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    (result,) = call(node, SetParameters, f'{target}/set_parameters', request).results
-    return result
 
 
 def describe(node, target: str, *names: str):

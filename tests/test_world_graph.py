@@ -153,3 +153,56 @@ def test_bad_vehicle_lists_fail_at_start_naming_them(launch, vehicles, error):
     wait_for(lambda: world.poll() is not None, 30.0, what='the world to refuse')
     assert world.poll() != 0
     assert error in world.log_tail(20)
+
+
+def test_a_world_vehicles_reset_reaches_its_controller_on_the_step_it_lands(launch, rclpy_node, tmp_path):
+    """On the running clock the odometry cannot show a reset: the world announces it on the
+    vehicle's 'resets', its controller resets on exactly that step, applies the reference it was
+    told to take at the next reset, and starts its reference clock there; the other vehicle's
+    controller is untouched."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from geometry_msgs.msg import PoseStamped
+    from quad_bringup.waiting import call, set_parameter
+    from quad_msgs.srv import ResetSim
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Header
+
+    pair = ('uav1', 'uav2')
+    params = _params_file(tmp_path, 'reset', {ns: {'initial_position': [5.0, 0.0, 3.0]} for ns in pair})
+    qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+    references, events, status = [], [], {}
+    rclpy_node.create_subscription(PoseStamped, '/uav2/reference', references.append, qos)
+    rclpy_node.create_subscription(Header, '/uav2/resets', events.append, qos)
+    for ns in pair:
+        rclpy_node.create_subscription(DiagnosticStatus, f'/{ns}/controller/status',
+                                       lambda m, ns=ns: status.__setitem__(ns, {v.key: v.value for v in m.values}),
+                                       qos)
+    launch('quad_sim', 'world', '--ros-args', '-p', f'vehicles:=[{", ".join(pair)}]', '--params-file', params)
+    wait_for(lambda: all(rclpy_node.count_publishers(f'/{ns}/odom') == 1 for ns in pair), 30.0, what='the world')
+    controllers = [launch('quad_control', 'controller', '--ros-args', '-r', f'__ns:=/{ns}') for ns in pair]
+    spin_until(rclpy_node.executor, lambda: len(references) > 300, 60.0, what='300 steps')
+
+    for name, value in (('reference', 'hover'), ('hover.position', [0.0, 6.0, 2.0])):
+        assert set_parameter(rclpy_node, '/uav2/controller', name, value).successful
+    request = ResetSim.Request()
+    request.position.x, request.position.y, request.position.z = 0.0, 6.0, 2.0
+    answer = call(rclpy_node, ResetSim, '/uav2/reset', request)
+    assert answer.success and 'the clock runs on' in answer.message, answer.message
+    spin_until(rclpy_node.executor, lambda: events, 30.0, what="the world's announcement on /uav2/resets")
+    at = events[0].stamp.sec * 10**9 + events[0].stamp.nanosec
+    spin_until(rclpy_node.executor, lambda: any(_ns(r) > at + 10**9 for r in references), 60.0,
+               what='1 s of flight after the reset')
+    spin_until(rclpy_node.executor, lambda: status.get('uav2', {}).get('resets.applied') == '1', 10.0,
+               what='the controller to count the reset')
+    before = [r for r in references if _ns(r) < at]
+    after = [r for r in references if _ns(r) >= at]
+    position = lambda r: (r.pose.position.x, r.pose.position.y, r.pose.position.z)  # noqa: E731
+    assert before and all(position(r) != (0.0, 6.0, 2.0) for r in before), 'the spiral until the reset'
+    assert after and all(position(r) == (0.0, 6.0, 2.0) for r in after), 'the new hover from its very step on'
+    assert 'resets.applied' not in status.get('uav1', {'resets.applied': '?'}), 'uav1 was not reset'
+    assert 'plant reset announced: the vehicle was re-placed at step' in controllers[1].log_tail(20)
+    assert all(process.alive() for process in controllers)
+
+
+def _ns(stamped) -> int:
+    return stamped.header.stamp.sec * 10**9 + stamped.header.stamp.nanosec

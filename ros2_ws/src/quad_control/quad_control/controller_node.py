@@ -44,6 +44,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ControllerSwitch, ThrustTorque
+from std_msgs.msg import Header
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from quad_util.cdr import (CdrLayout, MalformedMessage, StampedWriter, deserialize_other, read_odometry,
@@ -174,8 +175,13 @@ class ControllerNode(Node):
         self.reference = reference_from(self.params.configs)
         self._schedule = p.schedule
         self._schedule_base = self.kind
+        # Simulated time at which the reference's and the switch schedule's clocks start: 0, or
+        # the stamp of a world vehicle's re-placement (its reset on the running clock).
+        self._time_origin_ns = 0
+        self._replaced_at_ns = None     # stamp of a re-placement announced on 'resets', not yet reached
+        self._last_replacement_ns = -1  # stamp of the last re-placement applied
         self._next_switch = 0
-        self._next_switch_ns = _switch_ns(self._schedule, 0)
+        self._next_switch_ns = self._switch_at(0)
         self._pending = None            # (controller, type, reason, changed) taken over at the next step
         self.last_command = None        # WrenchCommand answering the last step
 
@@ -190,6 +196,9 @@ class ControllerNode(Node):
         # Raw, so that bytes rclpy could not read are counted here rather than dropped silently
         # inside the DDS take. Always subscribed: the reference mode may become 'path' at a reset.
         self.create_subscription(Path, 'path', self._on_path, LATCHED_QOS, raw=True)
+        # A world vehicle's resets (quad_sim: the stamp of its first odometry after one); also read
+        # directly before each odometry is answered, so a reset lands on its own step.
+        self.resets_sub = self.create_subscription(Header, 'resets', self._on_reset_event, LATCHED_QOS)
         self._watchdog_timer = self.create_timer(1.0 / p.failsafe_rate_hz, self._watchdog)
         self.status_pub = self.create_publisher(DiagnosticStatus, '~/status', LATCHED_QOS)
         self.create_timer(0.5, self.publish_status)
@@ -197,7 +206,7 @@ class ControllerNode(Node):
 
         self.last_step = -1
         self.path_t0 = None   # s, simulated time the current path's clock started
-        self._prepared = (None, -1, None, None)   # (reference, stamp ns, path_t0, value): next step
+        self._prepared = (None, -1, None, 0, None)   # (reference, stamp ns, path_t0, origin, value): next step
         self.last_stamp_ns = None
         self.last_stamp = None
         self.last_odom_wall = time.monotonic()
@@ -258,9 +267,8 @@ class ControllerNode(Node):
         self._schedule = schedule
         self._schedule_base = self.kind
         now = -1 if stamp_ns is None else stamp_ns
-        self._next_switch = next((i for i in range(len(schedule)) if _switch_ns(schedule, i) > now),
-                                 len(schedule))
-        self._next_switch_ns = _switch_ns(schedule, self._next_switch)
+        self._next_switch = next((i for i in range(len(schedule)) if self._switch_at(i) > now), len(schedule))
+        self._next_switch_ns = self._switch_at(self._next_switch)
 
     def _take_over(self, step: int, stamp, t: float, state, reference) -> None:
         """Install the pending controller at this step, bumplessly from the last command."""
@@ -286,14 +294,45 @@ class ControllerNode(Node):
     def _scheduled_switch(self) -> None:
         when, kind = self._schedule[self._next_switch]
         self._next_switch += 1
-        self._next_switch_ns = _switch_ns(self._schedule, self._next_switch)
+        self._next_switch_ns = self._switch_at(self._next_switch)
         if kind != self.kind:
             self._pending = (self._controller(kind), kind, 'schedule', [f'switch_schedule@{when:g}s'])
             self.params.record('controller_type', kind)
 
-    def _on_reset(self, step: int) -> None:
-        self.get_logger().info(f'plant reset detected (step {self.last_step} -> {step}): resetting '
-                               'the controller')
+    def _switch_at(self, index: int) -> int | float:
+        """ns of simulated time of switch schedule entry `index`, on the clock started at the origin."""
+        return _switch_ns(self._schedule, index) + self._time_origin_ns
+
+    def _on_reset_event(self, msg: Header) -> None:
+        sec, nanosec = msg.stamp.sec, msg.stamp.nanosec
+        if sec < 0 or nanosec >= 1_000_000_000:
+            self._count('resets', 'bad_stamp', f"'resets' message stamped {sec} s {nanosec} ns; ignored")
+            return
+        stamp_ns = sec * 1_000_000_000 + nanosec
+        if stamp_ns > self._last_replacement_ns:
+            self._replaced_at_ns = max(stamp_ns, self._replaced_at_ns or 0)
+
+    def _take_reset_events(self) -> None:
+        sub = self.resets_sub
+        while True:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, False)
+            if taken is None:
+                return
+            self._on_reset_event(taken[0])
+
+    def _on_reset(self, step: int, origin_ns: int = 0) -> None:
+        """The plant was reset: a lone plant's clock went back to 0, or (``origin_ns``) a world
+        vehicle was re-placed from that stamp on, its clock running on."""
+        if origin_ns:
+            self.get_logger().info(f'plant reset announced: the vehicle was re-placed at step '
+                                   f'{origin_ns // self.period_ns} '
+                                   f'(t = {origin_ns * 1e-9:.3f} s): resetting the controller, its reference '
+                                   'and switch schedule start again from there')
+        else:
+            self.get_logger().info(f'plant reset detected (step {self.last_step} -> {step}): resetting '
+                                   'the controller')
+        self._time_origin_ns = origin_ns
         if self._pending_reference is not None:
             (self._reference_mode, self.reference), self._pending_reference = self._pending_reference, None
             self.get_logger().info('the new reference parameters apply from this reset on')
@@ -304,7 +343,7 @@ class ControllerNode(Node):
             self.controller, self.kind = self._controller(self._schedule_base), self._schedule_base
             self.params.record('controller_type', self.kind)
         self._next_switch = 0
-        self._next_switch_ns = _switch_ns(self._schedule, 0)
+        self._next_switch_ns = self._switch_at(0)
         self.controller.reset()
         self.last_command = None
         if isinstance(self.reference, PathReference):
@@ -365,9 +404,16 @@ class ControllerNode(Node):
                 self.cmd_pub.publish(self._cmd_bytes)
             self.counts['odom.resent_answers'] += 1
             return
+        self._take_reset_events()
         if step < self.last_step:
             self.counts['odom.backwards'] += 1
+            self._replaced_at_ns, self._last_replacement_ns = None, -1
             self._on_reset(step)
+        elif self._replaced_at_ns is not None and self._replaced_at_ns <= stamp_ns:
+            self.counts['resets.applied'] += 1
+            origin, self._replaced_at_ns = self._replaced_at_ns, None
+            self._last_replacement_ns = origin
+            self._on_reset(step, origin)
         if self.reference is None:
             if not self._said_waiting_for_path:
                 self._said_waiting_for_path = True
@@ -377,7 +423,7 @@ class ControllerNode(Node):
         self.last_step, self.last_stamp_ns, self.last_stamp = step, stamp_ns, stamp
         t = stamp_ns * 1e-9
         if isinstance(self.reference, PathReference) and self.path_t0 is None:
-            self.path_t0 = max(t, self.params['path'].departure_time)
+            self.path_t0 = max(t, self._time_origin_ns * 1e-9 + self.params['path'].departure_time)
         reference = self._reference_at(stamp_ns)
         state = self._state(values)
         if stamp_ns >= self._next_switch_ns:
@@ -402,17 +448,20 @@ class ControllerNode(Node):
         # The next step's reference, computed while the plant integrates rather than on the
         # lockstep's critical path (references are functions of time alone).
         next_ns = stamp_ns + self.period_ns
-        self._prepared = (self.reference, next_ns, self.path_t0,
+        self._prepared = (self.reference, next_ns, self.path_t0, self._time_origin_ns,
                           self.reference(self._reference_time(next_ns)))
 
     def _reference_time(self, stamp_ns: int) -> float:
-        """s on the reference's clock: simulated time, or time since the path arrived."""
-        t = stamp_ns * 1e-9
-        return t - self.path_t0 if isinstance(self.reference, PathReference) else t
+        """s on the reference's clock: simulated time since the origin (0, or a world vehicle's
+        re-placement), or time since the path's clock started."""
+        if isinstance(self.reference, PathReference):
+            return stamp_ns * 1e-9 - self.path_t0
+        return (stamp_ns - self._time_origin_ns) * 1e-9
 
     def _reference_at(self, stamp_ns: int):
-        source, prepared_ns, path_t0, prepared = self._prepared
-        if source is self.reference and prepared_ns == stamp_ns and path_t0 == self.path_t0:
+        source, prepared_ns, path_t0, origin, prepared = self._prepared
+        if (source is self.reference and prepared_ns == stamp_ns and path_t0 == self.path_t0
+                and origin == self._time_origin_ns):
             return prepared
         return self.reference(self._reference_time(stamp_ns))
 
@@ -431,13 +480,15 @@ class ControllerNode(Node):
         ``quad_util.cdr.REJECT_KINDS``, ``bad_stamp`` (before 0 s, or nanosec >= 1e9) and those of
         ``unusable_odometry``), ``command.non_finite`` (the law
         overflowed; the failsafe went out), ``path.accepted``, ``path.refused`` and
-        ``path.<kind>``; every one since start."""
+        ``path.<kind>``, ``resets.applied`` (a world vehicle's re-placements announced on 'resets')
+        and ``resets.bad_stamp``; every one since start."""
         return dict(self.counts)
 
     def publish_status(self) -> None:
         values = self.status_values()
         rejected = sum(n for key, n in values.items()
-                       if key.split('.')[1] not in ('answered', 'resent_answers', 'backwards', 'accepted'))
+                       if key.split('.')[1] not in ('answered', 'resent_answers', 'backwards', 'accepted',
+                                                    'applied'))
         msg = DiagnosticStatus(level=DiagnosticStatus.OK if not rejected else DiagnosticStatus.WARN,
                                name=self.get_fully_qualified_name(),
                                message=f'{self.kind}: {values.get("odom.answered", 0)} steps answered, '

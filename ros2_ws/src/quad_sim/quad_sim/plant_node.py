@@ -65,7 +65,9 @@ from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import SimStatus, ThrustTorque
 from quad_msgs.srv import InjectDisturbance, ResetSim
+from std_msgs.msg import Header
 from std_srvs.srv import Trigger
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from quad_util.cdr import (MalformedMessage, OdometryWriter, StampedWriter, TransformWriter, clock_bytes,
@@ -74,7 +76,7 @@ from quad_util.config import ON_RESET, READ_ONLY, check_settings, setting
 from quad_util.executor import HotPathExecutor
 from quad_util.node import ThrottledWarning, frame_prefix, run_node
 from quad_util.params import LiveParameters, ParameterError
-from quad_util.qos import LOCKSTEP_QOS, STREAM_QOS, TF_QOS, TF_STATIC_QOS
+from quad_util.qos import LATCHED_QOS, LOCKSTEP_QOS, STREAM_QOS, TF_QOS, TF_STATIC_QOS
 from rosgraph_msgs.msg import Clock
 from tf2_msgs.msg import TFMessage
 
@@ -244,6 +246,9 @@ class PlantNode(Node):
         self.status_pub = self.create_publisher(SimStatus, 'status', STREAM_QOS)
         self.tf_pub = self.create_publisher(TFMessage, '/tf', TF_QOS)
         self.tf_static_pub = self.create_publisher(TFMessage, '/tf_static', TF_STATIC_QOS)
+        # In a world of several the clock runs on through a reset, so the odometry's stamps cannot
+        # tell the controller: this says from which stamp the odometry is the re-placed vehicle's.
+        self.resets_pub = self.create_publisher(Header, 'resets', LATCHED_QOS)
         self._make_messages()
         # Raw: the loop reads the five numbers it needs straight from the CDR bytes (quad_util.cdr).
         self.cmd_sub = self.create_subscription(ThrustTorque, 'cmd', self._on_command, LOCKSTEP_QOS, raw=True)
@@ -385,7 +390,20 @@ class PlantNode(Node):
             self._replacement = None
             self.sim.reset(state, clear_injected=clear, keep_time=True)
             self._reset_loop()
+            self._announce_replacement()
         return info
+
+    def _announce_replacement(self) -> None:
+        """Publish on ``resets`` the stamp of the next odometry, the first of the re-placed
+        vehicle, and hold the loop until every reader has it: the controller must know before
+        that odometry arrives (a reliable sample acknowledged is in the reader's queue)."""
+        sec, nanosec = divmod((self.step + 1) * self.period_ns, 1_000_000_000)
+        event = Header(frame_id='world')
+        event.stamp.sec, event.stamp.nanosec = sec, nanosec
+        self.resets_pub.publish(event)
+        if not self.resets_pub.wait_for_all_acked(Duration(seconds=1.0)):
+            self.get_logger().warn("a reader of 'resets' did not acknowledge the reset within 1 s; its "
+                                   'controller may answer the re-placed vehicle one step late')
 
     def publish_results(self, info) -> None:
         """What follows the step's odometry: the disturbance, telemetry, counts, the crash log."""
