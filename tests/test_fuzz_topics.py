@@ -407,16 +407,16 @@ def test_controller_survives_any_odometry(launch, rclpy_node):
 
 # --- the controller's path, fuzzed by a planner stand-in -----------------------------------------
 
-def _path_bytes(points) -> bytes:
+def _path_bytes(points, frame: str = 'world', pose_frame: str = 'world') -> bytes:
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
     from rclpy.serialization import serialize_message
 
     msg = Path()
-    msg.header.frame_id = 'world'
+    msg.header.frame_id = frame
     for x, y, z in points:
         pose = PoseStamped()
-        pose.header.frame_id = 'world'
+        pose.header.frame_id = pose_frame
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = x, y, z
         pose.pose.orientation.w = 1.0
         msg.poses.append(pose)
@@ -448,6 +448,10 @@ def path_faults():
         st.lists(st.tuples(FLOATS, FLOATS, FLOATS), min_size=2, max_size=5).filter(
             lambda ps: not all(math.isfinite(v) for p in ps for v in p)).map(refused),  # non-finite
         st.lists(point, min_size=2, max_size=300).map(usable),
+        # In another frame (of the path or of a pose): the node holds no transform to 'world'.
+        st.tuples(st.sampled_from(['map', 'odom', 'uav1/base_link']), st.booleans()).map(
+            lambda c: ('other_frame', _path_bytes([(0.0, 0.0, 1.0), (3.0, 0.0, 1.0)],
+                                                  *((c[0], 'world') if c[1] else ('world', c[0]))), 'path.frame')),
     )
 
 

@@ -60,6 +60,7 @@ from .references import Hover, PathReference, Spiral, SpiralConfig, Step
 from .registry import CONFIGS, CONTROLLERS, make_controller, parse_switch_schedule
 
 REFERENCES = ('spiral', 'hover', 'step', 'path')
+WORLD_FRAME = 'world'   # the plant's odometry frame (quad_sim), that of every reference and path
 CONTROLLER_TYPES = tuple(sorted(CONTROLLERS))
 _SPIRAL = SpiralConfig()
 
@@ -357,6 +358,12 @@ class ControllerNode(Node):
         except MalformedMessage as exc:
             self._count('path', exc.kind, f'unreadable path ({len(data)} B, {exc}); ignored')
             return
+        frames = {msg.header.frame_id, *(ps.header.frame_id for ps in msg.poses)} - {'', WORLD_FRAME}
+        if frames:
+            # Positions are compared with the odometry's; the node holds no transforms.
+            self._count('path', 'frame', f"path in frame {', '.join(sorted(map(repr, frames)))}, not the "
+                        f"odometry's {WORLD_FRAME!r}: refused (publish it in {WORLD_FRAME!r})")
+            return
         points = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z] for ps in msg.poses])
         self._path_points = points
         if self._reference_mode == 'path':
@@ -518,8 +525,8 @@ class ControllerNode(Node):
         self._frame_id = prefix + 'base_link'
         self._cmd_bytes = None          # the last answer, re-sent as it was
         self._cmd_writer = StampedWriter(ThrustTorque, self._frame_id)
-        self._ref_writer = StampedWriter(PoseStamped, 'world')
-        self._err_writer = StampedWriter(Vector3Stamped, 'world')
+        self._ref_writer = StampedWriter(PoseStamped, WORLD_FRAME)
+        self._err_writer = StampedWriter(Vector3Stamped, WORLD_FRAME)
 
     def _publish(self, step, sec, nanosec, command, reference, state) -> None:
         tx, ty, tz = command.torque
