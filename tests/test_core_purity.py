@@ -19,7 +19,7 @@ SRC = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
 ROS_MODULES = {'quad_util': {'params', 'qos', 'executor', 'node'}, 'quad_planner': {'plan_client'}}
 # Modules that must be among the pure ones (so a rename cannot silently shrink the check).
 EXPECTED = {
-    'quad_util': {'quad_util.cdr', 'quad_util.config'},
+    'quad_util': {'quad_util.cdr', 'quad_util.cli', 'quad_util.config'},
     'quad_sim': {'quad_sim.state', 'quad_sim.vehicle', 'quad_sim.dynamics', 'quad_sim.disturbance',
                  'quad_sim.lockstep', 'quad_sim.odometry'},
     'quad_control': {'quad_control.pid', 'quad_control.lqr', 'quad_control.ladrc', 'quad_control.scenario'},

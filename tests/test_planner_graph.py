@@ -130,6 +130,35 @@ def test_plan_client_calls_the_service_from_another_process(planner, ros_env, tm
     assert bad.returncode != 0 and 'UNKNOWN_ALGORITHM' in bad.stderr
 
 
+def test_plan_client_refuses_numbers_outside_their_fields(planner, ros_env):
+    """The seed and the budgets are uint32 fields of PlanPath.Request, the coordinates and the timeout
+    must be finite: anything else is an argparse error naming the option and its range (exit 2),
+    before any call; not rclpy's OverflowError traceback, nor a seed silently wrapped to 0."""
+    process, _ = planner
+    quick = ['--algorithm', 'pso', '--max-iterations', '2', '--population', '4']
+    uint32 = 'allowed 0..4294967295 (a uint32 field of PlanPath)'
+    cases = [(['--seed', '-1'], '--seed', uint32), (['--seed', '4294967296'], '--seed', uint32),
+             (['--max-iterations', '-5'], '--max-iterations', uint32),
+             (['--population', '4294967296'], '--population', uint32),
+             (['--seed', '1.5'], '--seed', 'expected an integer in 0..4294967295'),
+             (['--start', 'nan', '100', '20'], '--start', 'not a finite number'),
+             (['--goal', '740', 'inf', '40'], '--goal', 'not a finite number'),
+             (['--timeout', '0'], '--timeout', 'allowed > 0'), (['--timeout', 'nan'], '--timeout', 'not a finite number')]
+    for extra, option, why in cases:
+        done = subprocess.run(['ros2', 'run', 'quad_planner', 'plan_client', *quick, *extra], capture_output=True,
+                              text=True, env=ros_env, timeout=120)
+        assert done.returncode == 2, (extra, done.returncode, done.stdout, done.stderr)
+        assert f'plan_client: error: argument {option}: ' in done.stderr and why in done.stderr, (extra, done.stderr)
+        assert 'Traceback' not in done.stderr, extra
+    assert 'pso seed' not in process.log_tail(200), 'a refused option still reached the planner'
+    # The top of the range is a request like any other, its seed unchanged (a tiny budget may
+    # find no valid path: exit 1 is an answer too).
+    edge = subprocess.run(['ros2', 'run', 'quad_planner', 'plan_client', *quick, '--seed', '4294967295'],
+                          capture_output=True, text=True, env=ros_env, timeout=120)
+    assert edge.returncode in (0, 1) and 'Traceback' not in edge.stderr, edge.stderr
+    wait_for(lambda: 'pso seed 4294967295: ' in process.log_tail(200), 10.0, what="the planner's log of the request")
+
+
 def test_a_long_plan_does_not_block_parameter_calls(planner, rclpy_node):
     from rcl_interfaces.srv import ListParameters
 

@@ -5,8 +5,10 @@ An example of using the planner from your own node:
     ros2 run quad_planner plan_client --start 100 100 20 --goal 740 720 40 --algorithm pso --seed 3
 
 Prints the outcome (error code name, cost, length, clearance, time) and exits 0 on success,
-1 when the planner answered with an error, 2 when no planner answered. ``--json FILE`` also
-writes the whole response (path, waypoints, convergence) for scripts.
+1 when the planner answered with an error, 2 when no planner answered or for a bad option (a
+number outside its range: the seed and the budgets are uint32 fields, 0..4294967295; the
+coordinates and the timeout finite). ``--json FILE`` also writes the whole response (path,
+waypoints, convergence) for scripts.
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ import sys
 import rclpy
 from geometry_msgs.msg import Point
 from quad_msgs.srv import PlanPath
+from quad_util.cli import UINT32_MAX, integer, real
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
@@ -25,18 +28,29 @@ ERROR_NAMES = {getattr(PlanPath.Response, n): n for n in dir(PlanPath.Response)
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
+    # Every number is checked here (argparse names the option and exits 2): the uint32 fields of
+    # PlanPath.Request would otherwise overflow inside rclpy's serialiser, or wrap silently.
+    uint32 = 'a uint32 field of PlanPath'
     parser = argparse.ArgumentParser(prog='plan_client', description=__doc__.split('\n\n')[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--start', nargs=3, type=float, metavar=('X', 'Y', 'Z'), default=[100.0, 100.0, 20.0],
-                        help='start, m, world ENU (default: the default map start)')
-    parser.add_argument('--goal', nargs=3, type=float, metavar=('X', 'Y', 'Z'), default=[740.0, 720.0, 40.0],
-                        help='goal, m, world ENU (default: the default map goal)')
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog='exit codes: 0 success; 1 the planner answered with an error; 2 no '
+                                            'planner answered, or a bad option')
+    parser.add_argument('--start', nargs=3, type=real(), metavar=('X', 'Y', 'Z'), default=[100.0, 100.0, 20.0],
+                        help='start, m, world ENU, finite (default: the default map start)')
+    parser.add_argument('--goal', nargs=3, type=real(), metavar=('X', 'Y', 'Z'), default=[740.0, 720.0, 40.0],
+                        help='goal, m, world ENU, finite (default: the default map goal)')
     parser.add_argument('--algorithm', default='', help='hamt_aisl_pso (default), pso, damt_pso, aisl_pso, ga, aco')
-    parser.add_argument('--seed', type=int, default=0, help='random seed (same seed, same path)')
-    parser.add_argument('--max-iterations', type=int, default=0, help='budget override (0: paper default)')
-    parser.add_argument('--population', type=int, default=0, help='population override (0: paper default)')
+    parser.add_argument('--seed', type=integer(0, UINT32_MAX, uint32), default=0,
+                        help=f'random seed, 0..{UINT32_MAX} (same seed, same path)')
+    parser.add_argument('--max-iterations', type=integer(0, UINT32_MAX, uint32), default=0,
+                        help=f'budget override, 0..{UINT32_MAX} (0: paper default; the planner refuses '
+                             'more than its cap)')
+    parser.add_argument('--population', type=integer(0, UINT32_MAX, uint32), default=0,
+                        help=f'population override, 0..{UINT32_MAX} (0: paper default; the planner refuses '
+                             'more than its cap)')
     parser.add_argument('--service', default='plan_path', help='service name (default: plan_path)')
-    parser.add_argument('--timeout', type=float, default=60.0, help='s to wait for the service and the answer')
+    parser.add_argument('--timeout', type=real(gt=0.0), default=60.0,
+                        help='s to wait for the service and the answer, finite and > 0 (default: 60)')
     parser.add_argument('--json', metavar='FILE', help='write the full response as JSON')
     return parser.parse_args(argv)
 
