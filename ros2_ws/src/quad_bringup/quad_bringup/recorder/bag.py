@@ -120,8 +120,36 @@ def read_metadata(folder: str | Path) -> dict:
     return info
 
 
+#: The 8 bytes every MCAP file starts with (and ends with, once finished): 0x89 "MCAP" "0" CR LF.
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+def check_mcap(path: str | Path) -> Path:
+    """``path`` if it starts with the MCAP magic; BagError ``<path>: not an MCAP file (why)`` if not.
+
+    Only the leading magic is checked: a file cut short by a killed recorder still starts with
+    it, and the readers take such a file up to its last complete record.
+    """
+    path = Path(path)
+    try:
+        with open(path, 'rb') as fh:
+            head = fh.read(len(MCAP_MAGIC))
+    except OSError as exc:
+        raise BagError(f'{path}: cannot read it ({exc.strerror or exc})') from None
+    if head != MCAP_MAGIC:
+        why = ('an empty file' if not head else
+               f'{len(head)} bytes, shorter than the {len(MCAP_MAGIC)}-byte MCAP magic' if len(head) < len(MCAP_MAGIC)
+               else f'it starts with {head!r} instead of the MCAP magic {MCAP_MAGIC!r}')
+        raise BagError(f'{path}: not an MCAP file ({why})')
+    return path
+
+
 def storage_files(path: str | Path) -> list[Path]:
-    """The MCAP file(s) of a recording given as a bag folder or as an ``.mcap`` file."""
+    """The MCAP file(s) of a recording given as a bag folder or as an ``.mcap`` file.
+
+    BagError (the message names the path and why) for a folder that is no bag, a storage file
+    that is missing, or a file that is not MCAP (:func:`check_mcap`).
+    """
     path = Path(path)
     if path.is_dir():
         info = read_metadata(path)
@@ -131,9 +159,9 @@ def storage_files(path: str | Path) -> list[Path]:
         missing = [str(f) for f in files if not f.is_file()]
         if not files or missing:
             raise BagError(f'{path}: storage file(s) missing: {missing or "none listed"}')
-        return files
+        return [check_mcap(f) for f in files]
     if path.is_file():
-        return [path]
+        return [check_mcap(path)]
     raise BagError(f'{path}: no such bag folder or MCAP file')
 
 
