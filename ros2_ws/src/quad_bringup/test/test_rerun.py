@@ -6,8 +6,10 @@ with real CDR from rclpy's serializer); test_recorder.py covers recordings made 
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
+import socket
 import subprocess
 from pathlib import Path
 
@@ -282,6 +284,71 @@ def test_replay_cli(sample, tmp_path):
     assert '/world/vehicle' in rrd_entities(out)
     bad = subprocess.run([*REPLAY, str(tmp_path / 'none.mcap')], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'no such bag folder or MCAP file' in bad.stderr
+
+
+def test_replay_refuses_what_is_not_mcap_with_its_reason(sample, tmp_path):
+    """A file that does not start with MCAP's magic is a bad argument (exit 2) naming the path,
+    not a traceback from the MCAP reader; the same for a bag folder whose storage file is not MCAP."""
+    cases = {'noise.mcap': bytes(range(256)) * 16, 'empty.mcap': b'', 'short.mcap': b'\x89MC',
+             'notes.txt': b'not a recording\n'}
+    for name, data in cases.items():
+        path = tmp_path / name
+        path.write_bytes(data)
+        out = tmp_path / f'{name}.rrd'
+        done = subprocess.run([*REPLAY, str(path), '--save', str(out)], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2, (name, done.stderr)
+        assert f'replay: error: {path}: not an MCAP file (' in done.stderr, (name, done.stderr)
+        assert 'Traceback' not in done.stderr and not out.exists(), name
+    from quad_bringup.recorder.bag import BagError, BagRecording, storage_files
+
+    folder = tmp_path / 'bag'
+    BagRecording(folder).close()
+    (folder / 'bag_0.mcap').write_bytes(cases['noise.mcap'])
+    with pytest.raises(BagError, match='bag_0.mcap: not an MCAP file'):
+        storage_files(folder)
+    done = subprocess.run([*REPLAY, str(folder), '--save', str(tmp_path / 'bag.rrd')], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and 'bag_0.mcap: not an MCAP file (it starts with' in done.stderr, done.stderr
+    # A real recording still passes the check, and so does one cut short (it keeps its leading magic).
+    assert storage_files(sample) == [sample]
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(sample.read_bytes()[:len(sample.read_bytes()) // 2])
+    assert storage_files(cut) == [cut]
+
+
+def _display_without_a_server() -> str:
+    """An X display name no server listens on here (no socket of that number, abstract or not)."""
+    sockets = Path('/proc/net/unix').read_text() if Path('/proc/net/unix').exists() else ''
+    number = next(n for n in range(57, 200) if f'/tmp/.X11-unix/X{n}' not in sockets
+                  and not Path(f'/tmp/.X11-unix/X{n}').exists())
+    return f':{number}'
+
+
+def _listening(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(1.0)
+        return s.connect_ex(('127.0.0.1', port)) == 0
+
+
+@pytest.mark.skipif(_listening(9876), reason='a Rerun viewer listens on 127.0.0.1:9876 here: a replay without '
+                    '--save streams to it, so "no viewer" cannot be set up')
+def test_replay_without_save_says_when_no_viewer_can_be_reached(sample, tmp_path):
+    """No --save and no viewer: a clear error suggesting --save and exit 3 (exit 1 means a recording
+    without odometry or reference), not the SDK's gRPC RuntimeError seconds later."""
+    env = {k: v for k, v in os.environ.items() if k not in ('DISPLAY', 'WAYLAND_DISPLAY', 'WAYLAND_SOCKET')}
+    for extra in ([], ['--importer']):
+        done = subprocess.run([*REPLAY, str(sample), *extra], capture_output=True, text=True, env=env, timeout=60)
+        assert done.returncode == 3, done.stderr
+        assert 'replay: error: no Rerun viewer listens on 127.0.0.1:9876 and there is no display' in done.stderr
+        assert '--save FILE.rrd' in done.stderr and 'Traceback' not in done.stderr
+    # A display nothing serves: the viewer is started, never listens, and the replay says so.
+    env['DISPLAY'] = _display_without_a_server()
+    done = subprocess.run([*REPLAY, str(sample)], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 3, done.stderr
+    assert 'the Rerun viewer started for this replay did not listen on 127.0.0.1:9876' in done.stderr
+    assert '--save FILE.rrd' in done.stderr and 'Traceback' not in done.stderr
+    shown = subprocess.run([*REPLAY, '--help'], capture_output=True, text=True, timeout=60).stdout
+    assert '3 no --save and no Rerun viewer could\nbe reached' in shown and '1 the recording lacks odometry' in shown
 
 
 @pytest.mark.skipif(not Path('/usr/share/vulkan/icd.d').is_dir() or shutil.which('rerun') is None,

@@ -6,6 +6,10 @@ and log-time timelines, the map and the planned path as static data; convert wri
 """
 from __future__ import annotations
 
+import os
+import shutil
+import socket
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -226,15 +230,59 @@ def _log_disturbance_arrows(rr, run: RunData, recording, config: ReplayConfig, a
     return entities
 
 
+#: Where a Rerun viewer listens for the SDK (rerun's default); a replay without a file streams there.
+VIEWER_PORT = 9876
+
+
+class ViewerUnavailable(RuntimeError):
+    """No Rerun viewer could be reached to stream a recording to; the message says why."""
+
+
+def viewer_listening(port: int = VIEWER_PORT) -> bool:
+    """Whether something accepts connections on 127.0.0.1:``port`` (a running viewer)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(1.0)
+        return s.connect_ex(('127.0.0.1', port)) == 0
+
+
+def viewer_obstacle(port: int = VIEWER_PORT) -> str | None:
+    """Why no viewer can be reached here, found without starting one; None when a viewer
+    listens on ``port`` or one may be started (a display and the ``rerun`` executable)."""
+    if viewer_listening(port):
+        return None
+    where = f'no Rerun viewer listens on 127.0.0.1:{port}'
+    if sys.platform.startswith('linux') and not any(os.environ.get(v) for v in
+                                                     ('DISPLAY', 'WAYLAND_DISPLAY', 'WAYLAND_SOCKET')):
+        return f'{where} and there is no display to open one on (DISPLAY and WAYLAND_DISPLAY are unset)'
+    if shutil.which('rerun') is None:
+        return f'{where} and there is no `rerun` executable on PATH to start one'
+    return None
+
+
+def _connect_viewer(recording, port: int = VIEWER_PORT) -> None:
+    """Stream ``recording`` to the viewer on ``port``, starting one if none listens;
+    ViewerUnavailable instead of the SDK's gRPC errors seconds later, at the first flush."""
+    problem = viewer_obstacle(port)
+    if problem:
+        raise ViewerUnavailable(problem)
+    if not viewer_listening(port):
+        recording.spawn(port=port, connect=False)   # returns once the viewer listens, or after ~6 s
+        if not viewer_listening(port):
+            raise ViewerUnavailable(f'the Rerun viewer started for this replay did not listen on 127.0.0.1:{port} '
+                                    '(could it not open a window?)')
+    recording.connect_grpc(f'rerun+http://127.0.0.1:{port}/proxy')
+
+
 def _open_recording(application_id: str, mcap_path, rrd_path, spawn: bool, caller: str):
-    """A recording stream named after the MCAP, saving to `rrd_path` or spawning a viewer."""
+    """A recording stream named after the MCAP, saving to `rrd_path` or streaming to a viewer
+    (started if none runs; ViewerUnavailable if none can be reached)."""
     import rerun as rr
 
     recording = rr.RecordingStream(application_id, recording_id=Path(mcap_path).stem)
     if rrd_path is not None:
         recording.save(str(rrd_path))
     elif spawn:
-        recording.spawn()
+        _connect_viewer(recording)
     else:
         raise ValueError(f'{caller} needs rrd_path or spawn=True')
     return recording
