@@ -188,6 +188,33 @@ def test_bad_scenarios_and_existing_outputs_are_refused(tmp_path, ros_env):
                           timeout=60).stdout.count('--controller') >= 1
 
 
+def test_numbers_outside_their_range_are_refused_before_anything_starts(tmp_path, ros_env):
+    """--domain-id beyond ROS 2's 0..232 (Linux) once gave only an RTPS 'port number is too high'
+    error, exit 1 and an empty output folder; every number is now checked by argparse: exit 2,
+    the option and its range named, no process started, nothing created."""
+    cases = [(['--domain-id', '300'], "argument --domain-id: 300 is out of range: allowed 0..232 (ROS 2's valid "
+                                      'domain IDs on Linux)'),
+             (['--domain-id', '-1'], 'argument --domain-id: -1 is out of range: allowed 0..232'),
+             (['--seed', '-1'], 'argument --seed: -1 is out of range: allowed 0..4294967295'),
+             (['--seed', '4294967296'], 'argument --seed: 4294967296 is out of range'),
+             (['--duration', 'inf'], 'argument --duration: inf is not a finite number; allowed > 0'),
+             (['--duration', '0'], 'argument --duration: 0 is out of range: allowed > 0'),
+             (['--vehicles', '0'], 'argument --vehicles: 0 is out of range: allowed >= 1'),
+             (['--vehicles', '2', '--departure-spacing', 'nan'], 'argument --departure-spacing: nan is not a finite'),
+             (['--vehicles', '2', '--departure-spacing', '-1'], 'argument --departure-spacing: -1 is out of range')]
+    for i, (extra, message) in enumerate(cases):
+        out = tmp_path / f'out{i}'
+        result = subprocess.run([*MISSION, '--scenario', 'smoke', '--output', str(out), *extra],
+                                capture_output=True, text=True, env=ros_env, timeout=120)
+        assert result.returncode == 2, (extra, result.stderr)
+        assert f'mission: error: {message}' in result.stderr, (extra, result.stderr)
+        assert not out.exists(), f'{extra}: {out} was created'
+        assert 'RTPS' not in result.stderr and 'Traceback' not in result.stderr, extra
+    assert processes_on_domain(300) == []
+    shown = subprocess.run([*MISSION, '--help'], capture_output=True, text=True, env=ros_env, timeout=60).stdout
+    assert '0..232 (the valid range on Linux' in ' '.join(shown.split())
+
+
 def command_jumps(commands, switch_steps, window: int = 50):
     """For each switch step s: (J, R) with J = |u_s - u_(s-1)| per component (thrust, torque x, y,
     z) and R the outgoing controller's largest per-step change over the `window` steps before

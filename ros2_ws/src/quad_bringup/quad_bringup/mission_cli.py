@@ -12,6 +12,9 @@ Open the results with `rerun <folder>/run.rrd` (3D scene and time series on simu
 The raw MCAP opens in Rerun's own importer with the shipped layout:
 `ros2 run quad_bringup replay <folder>/bag --importer --save run_mcap.rrd && rerun run_mcap.rrd`;
 `ros2 bag info <folder>/bag` (a real rosbag2) describes the bag.
+
+Exit codes: 0 every flight finished without a crash; 1 a flight failed or crashed; 2 an invalid
+scenario or option (a number outside its range: nothing is started or created); 130 Ctrl-C.
 """
 import argparse
 import sys
@@ -19,6 +22,11 @@ import time
 from pathlib import Path
 
 from quad_bringup import scenario as scenarios
+from quad_util.cli import UINT32_MAX, integer, real
+
+#: ROS_DOMAIN_ID values that work on Linux: DDS's port arithmetic (7400 + 250 x domain + ...)
+#: leaves the 16-bit port space above 232 ("Calculated port number is too high").
+MAX_DOMAIN_ID = 232
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,24 +39,27 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--controller', default=None, choices=['pid', 'lqr', 'ladrc', 'all'],
                         help="flight controller; 'all' flies pid, lqr and ladrc in turn and prints a "
                              "Table-4-style comparison (default: the scenario's, ladrc)")
-    parser.add_argument('--seed', type=int, default=None,
-                        help="planner seed for a planned mission (default: the scenario's); same seed, same path")
-    parser.add_argument('--duration', type=float, default=None,
-                        help='simulated seconds to fly (default: the whole reference)')
+    parser.add_argument('--seed', type=integer(0, UINT32_MAX, 'the uint32 seed of PlanPath'), default=None,
+                        help=f"planner seed for a planned mission, 0..{UINT32_MAX} (default: the scenario's); "
+                             'same seed, same path')
+    parser.add_argument('--duration', type=real(gt=0.0), default=None,
+                        help='simulated seconds to fly, finite and > 0 (default: the whole reference)')
     parser.add_argument('--output', type=Path, default=None,
                         help='output folder (default: runs/<scenario>-<date-time> in the current directory); never '
                              'silently overwritten')
     parser.add_argument('--force', action='store_true', help='replace an existing output folder')
-    parser.add_argument('--domain-id', type=int, default=None,
-                        help='ROS_DOMAIN_ID to use (default: a free one leased for this run)')
-    parser.add_argument('--vehicles', type=int, default=None, metavar='N',
-                        help='fly N vehicles uav1..uavN together in one world (quad_sim world: one clock, '
+    parser.add_argument('--domain-id', type=integer(0, MAX_DOMAIN_ID, "ROS 2's valid domain IDs on Linux"),
+                        default=None,
+                        help=f'ROS_DOMAIN_ID to use, 0..{MAX_DOMAIN_ID} (the valid range on Linux; default: a free '
+                             'one leased for this run)')
+    parser.add_argument('--vehicles', type=integer(1), default=None, metavar='N',
+                        help='fly N >= 1 vehicles uav1..uavN together in one world (quad_sim world: one clock, '
                              'lockstep), one controller each, one recording; a planned mission plans a path '
                              'per vehicle (seeds seed+0..N-1), a spiral is flown side by side. A scenario '
                              "may list its vehicles instead (vehicles: in quad_bringup/scenario.py)")
-    parser.add_argument('--departure-spacing', type=float, default=0.0, metavar='S',
+    parser.add_argument('--departure-spacing', type=real(ge=0.0), default=0.0, metavar='S',
                         help='with --vehicles on a planned mission: vehicle i hovers at its start until '
-                             'i*S s of simulated time, then its path starts (default 0: all at once)')
+                             'i*S s of simulated time, then its path starts; finite, >= 0 (default 0: all at once)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     return parser
 
@@ -68,8 +79,6 @@ def main(argv=None) -> int:
         if scenario.vehicles and args.controller:
             scenario = scenarios.with_controller(scenario, args.controller)
         controllers = ['pid', 'lqr', 'ladrc'] if args.controller == 'all' else [args.controller or scenario.controller]
-        if args.duration is not None and not args.duration > 0:
-            raise scenarios.ScenarioError(f'--duration must be positive, got {args.duration}')
         output = args.output or Path('runs') / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
         mission.prepare_output(output, args.force)
         flying = (', '.join(controllers) if not scenario.vehicles else
