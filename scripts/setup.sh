@@ -5,6 +5,7 @@
 #   3. install the pinned Python packages (ROS 2 Jazzy wheels included) from requirements.txt
 #   4. make the wheels' CMake export files point at this environment's Python and numpy headers
 #   5. build the colcon workspace ros2_ws (quad_msgs typesupport and the Python packages)
+#   6. compile the planner's numba kernels into their on-disk cache (keeps a cold compile out of the first plan)
 # Every step is idempotent: a second run reuses .venv and rebuilds only what changed.
 #
 # Usage: scripts/setup.sh [--bench] [--quiet]
@@ -18,11 +19,19 @@ VENV="$ROOT/.venv"
 WS="$ROOT/ros2_ws"
 BENCH=0
 QUIET=0
+# The help is the header comment: the lines after the shebang up to the first that is not a
+# comment, without their '# ' (so it cannot drift out of step with the header's length).
+usage() {
+  local line
+  { read -r line
+    while IFS= read -r line && [[ $line == '#'* ]]; do line=${line#\#}; printf '%s\n' "${line# }"; done
+  } < "${BASH_SOURCE[0]}"
+}
 for arg in "$@"; do
   case "$arg" in
     --bench) BENCH=1 ;;
     --quiet) QUIET=1 ;;
-    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) usage; exit 0 ;;
     *) echo "setup.sh: unknown option '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done

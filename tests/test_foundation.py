@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -143,3 +144,36 @@ def test_setup_names_a_missing_tool_and_changes_nothing(tmp_path):
     assert 'FAILED at step 1/6 (checking prerequisites)' in result.stderr
     assert 'cmake (Debian/Ubuntu: apt-get install cmake)' in result.stderr
     assert not (project / '.venv').exists()
+
+
+def _header_comment(text: str) -> list[str]:
+    """The comment lines after the shebang, up to the first line that is not a comment, without '# '."""
+    header = []
+    for line in text.splitlines()[1:]:
+        if not line.startswith('#'):
+            break
+        header.append(re.sub(r'^# ?', '', line))
+    return header
+
+
+def test_setup_help_is_exactly_its_header_and_lists_the_steps_it_runs(tmp_path):
+    """--help once printed a fixed line range (ending in `set -euo pipefail`) and listed 5 of 6 steps."""
+    script = ROOT / 'scripts' / 'setup.sh'
+    text = script.read_text()
+    header = _header_comment(text)
+    for flag in ('--help', '-h'):
+        shown = subprocess.run(['bash', str(script), flag], capture_output=True, text=True, timeout=30)
+        assert shown.returncode == 0, shown.stderr
+        assert shown.stdout.splitlines() == header
+    assert 'set -euo pipefail' not in shown.stdout
+    listed = [int(m.group(1)) for m in (re.match(r'\s+(\d+)\. ', line) for line in header) if m]
+    declared = int(re.search(r'^STEPS=(\d+)$', text, re.M).group(1))
+    run = len(re.findall(r'^step "', text, re.M))
+    assert listed == list(range(1, declared + 1)) and run == declared, (listed, declared, run)
+    # Robust to the header's length: a longer header is shown whole, and nothing after it.
+    longer = tmp_path / 'setup.sh'
+    lines = text.splitlines(keepends=True)
+    longer.write_text(lines[0] + lines[1] + '# An added line of the header.\n#\n' + ''.join(lines[2:]))
+    shown = subprocess.run(['bash', str(longer), '--help'], capture_output=True, text=True, timeout=30)
+    assert shown.stdout.splitlines() == _header_comment(longer.read_text())
+    assert 'An added line of the header.' in shown.stdout and shown.stdout.splitlines()[-1] == header[-1]
