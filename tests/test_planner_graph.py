@@ -197,3 +197,15 @@ def test_unknown_map_spec_fails_at_start_naming_it(launch):
     wait_for(lambda: planner.poll() is not None, 30.0, what='the planner to refuse its map')
     assert planner.poll() != 0
     assert "parameter 'map' = 'generated/train/999'" in planner.log_tail() and 'out of range' in planner.log_tail()
+
+
+def test_a_map_path_that_is_no_map_file_fails_at_start_saying_what_it_is(launch, tmp_path):
+    """`-p map:=/tmp` once said "map file '/tmp' not found" of a directory that exists."""
+    noise = tmp_path / 'noise.yaml'
+    noise.write_bytes(bytes(range(128, 256)))
+    for spec, said in ((str(tmp_path), 'is a directory, not a scenario YAML file'),
+                       (str(noise), 'is not a valid map: not UTF-8 text')):
+        planner = launch('quad_planner', 'planner', '--ros-args', '-p', f'map:={spec}')
+        wait_for(lambda: planner.poll() is not None, 30.0, what='the planner to refuse its map')
+        assert planner.poll() != 0
+        assert f"parameter 'map' = {spec!r}: map file {spec!r} {said}" in planner.log_tail(), planner.log_tail()

@@ -26,7 +26,7 @@ from typing import Mapping
 import yaml
 
 from .mapgen import MapGenConfig, config_from_dict, generate
-from .problem import BestKnown, PlanningProblem, available_maps, load_map, load_scenario, maps_dir
+from .problem import BestKnown, PlanningProblem, ScenarioError, available_maps, load_map, load_scenario, maps_dir
 
 __all__ = ["resolve_map", "list_maps", "available_splits", "load_splits", "splits_path", "Split", "Splits",
            "MAP_SPEC_HELP", "generated_best_known_path", "generated_best_known", "update_generated_best_known"]
@@ -228,13 +228,34 @@ def _generated(split: str | None, index_or_seed: int) -> PlanningProblem:
     return problem if best is None else problem.replace(best_known=best)
 
 
+def _load_map_file(text: str, path: Path) -> PlanningProblem:
+    """A scenario YAML path; ValueError saying what the path is when it is no map file."""
+    if path.is_dir():
+        raise ValueError(f"map file {text!r} is a directory, not a scenario YAML file")
+    if not path.exists():
+        raise ValueError(f"map file {text!r} not found")
+    if not path.is_file():
+        raise ValueError(f"map file {text!r} is not a regular file")
+    try:
+        return load_scenario(path)
+    except OSError as exc:
+        raise ValueError(f"map file {text!r} is not readable: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"map file {text!r} is not a valid map: not UTF-8 text (expected a scenario YAML "
+                         "file)") from None
+    except ScenarioError as exc:
+        reason = str(exc).removeprefix(f"{path}: ")        # some reasons name the file already
+        raise ScenarioError(f"map file {text!r} is not a valid map: {reason}") from None
+
+
 def resolve_map(spec: str) -> PlanningProblem:
     """The :class:`PlanningProblem` a map spec names (see the module docstring).
 
     Raises ``ValueError`` (unknown spec, with the valid forms and bundled
-    names), :class:`~quad_planner.problem.ScenarioError` /
-    :class:`~quad_planner.problem.PlanningError` for a bad YAML file, or
-    :class:`~quad_planner.mapgen.MapGenerationError`.
+    names; a path that is missing, a directory, not readable or not UTF-8 text),
+    :class:`~quad_planner.problem.ScenarioError` (``map file '<path>' is not a
+    valid map: ...``) / :class:`~quad_planner.problem.PlanningError` for a bad YAML
+    file, or :class:`~quad_planner.mapgen.MapGenerationError`.
     """
     text = str(spec).strip()
     if not text:
@@ -249,8 +270,6 @@ def resolve_map(spec: str) -> PlanningProblem:
         return load_map(text)
     path = Path(text).expanduser()
     if path.suffix in (".yaml", ".yml") or os.sep in text:
-        if not path.is_file():
-            raise ValueError(f"map file {text!r} not found")
-        return load_scenario(path)
+        return _load_map_file(text, path)
     raise ValueError(f"unknown map {text!r}; expected a {MAP_SPEC_HELP}; bundled maps: "
                      f"{', '.join(available_maps())}; splits: {', '.join(available_splits())}")

@@ -1,6 +1,9 @@
 """Seeded map generator, the train / held-out split and the one map resolver."""
 from __future__ import annotations
 
+import os
+import re
+
 import numpy as np
 import pytest
 import yaml
@@ -152,6 +155,39 @@ def test_resolve_map_takes_names_and_paths(tmp_path):
 def test_resolve_map_errors_say_what_is_valid(spec, match):
     with pytest.raises(ValueError, match=match):
         resolve_map(spec)
+
+
+def test_resolve_map_says_what_a_path_that_is_no_map_file_is(tmp_path):
+    """A directory, an unreadable file, binary data or YAML that is no map: each said as such
+    (a directory was once reported as 'not found')."""
+    with pytest.raises(ValueError, match=re.escape(f"map file '{tmp_path}' is a directory, not a scenario YAML file")):
+        resolve_map(str(tmp_path))
+    with pytest.raises(ValueError, match="is a directory"):
+        resolve_map(f"{tmp_path}{os.sep}")
+    with pytest.raises(ValueError, match="map file '/dev/null' is not a regular file"):
+        resolve_map("/dev/null")
+    # /proc/self/mem is a regular file whose first page cannot be read (EIO), even by root.
+    with pytest.raises(ValueError, match="map file '/proc/self/mem' is not readable: Input/output error"):
+        resolve_map("/proc/self/mem")
+    binary = tmp_path / "noise.yaml"
+    binary.write_bytes(bytes(range(128, 256)))
+    with pytest.raises(ValueError, match="is not a valid map: not UTF-8 text"):
+        resolve_map(str(binary))
+    text = tmp_path / "notes.yaml"
+    text.write_text("just a sentence\n")
+    with pytest.raises(ScenarioError, match=re.escape(f"map file '{text}' is not a valid map: top level must be a mapping")):
+        resolve_map(str(text))
+    with pytest.raises(ValueError, match="not found"):
+        resolve_map(str(tmp_path / "missing" / "map.yaml"))
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads a file whatever its mode")
+def test_resolve_map_says_a_file_it_may_not_read_is_not_readable(tmp_path):
+    path = tmp_path / "locked.yaml"
+    path.write_text(yaml.safe_dump(load_map("small").to_dict()))
+    path.chmod(0)
+    with pytest.raises(ValueError, match="is not readable: Permission denied"):
+        resolve_map(str(path))
 
 
 def write_splits(tmp_path, body):
