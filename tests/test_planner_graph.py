@@ -209,3 +209,47 @@ def test_a_map_path_that_is_no_map_file_fails_at_start_saying_what_it_is(launch,
         wait_for(lambda: planner.poll() is not None, 30.0, what='the planner to refuse its map')
         assert planner.poll() != 0
         assert f"parameter 'map' = {spec!r}: map file {spec!r} {said}" in planner.log_tail(), planner.log_tail()
+
+
+def test_default_algorithm_takes_any_letter_case_like_a_request_and_keeps_the_registry_name(launch, rclpy_node):
+    """A request's algorithm was taken in any case, `ros2 param set /planner default_algorithm PSO`
+    refused: both take it now, and the parameter keeps (and reports) 'pso'."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+    from quad_msgs.srv import PlanPath
+
+    process = launch('quad_planner', 'planner', '--ros-args', '-p', 'default_algorithm:=PSO')
+    plan_client = rclpy_node.create_client(PlanPath, 'plan_path')
+    assert plan_client.wait_for_service(timeout_sec=30.0), process.log_tail()
+    get, put, describe = (rclpy_node.create_client(kind, f'/planner/{name}') for kind, name in (
+        (GetParameters, 'get_parameters'), (SetParameters, 'set_parameters'), (DescribeParameters, 'describe_parameters')))
+    for client in (get, put, describe):
+        assert client.wait_for_service(timeout_sec=20.0)
+
+    def current() -> str:
+        return call(rclpy_node, get, GetParameters.Request(names=['default_algorithm'])).values[0].string_value
+
+    def set_to(text: str):
+        value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text)
+        request = SetParameters.Request(parameters=[Parameter(name='default_algorithm', value=value)])
+        return call(rclpy_node, put, request).results[0]
+
+    assert current() == 'pso', 'a start-up override keeps the registry name'
+    assert 'default algorithm pso' in process.log_tail(40)
+    result = set_to('GA')
+    assert result.successful, result.reason
+    assert current() == 'ga'
+    result = set_to(' Hamt_AISL_PSO ')
+    assert result.successful and current() == 'hamt_aisl_pso', result.reason
+    result = set_to('dijkstra')
+    assert not result.successful and current() == 'hamt_aisl_pso'
+    assert "default_algorithm = 'dijkstra' is invalid: allowed values are one of 'aco', 'aisl_pso'" in result.reason
+    (described,) = call(rclpy_node, describe, DescribeParameters.Request(names=['default_algorithm'])).descriptors
+    assert 'any letter case' in described.additional_constraints
+    # Requests the same way: 'PSO' plans with pso, an empty one with the default, each logged by its name.
+    assert set_to('Ga').successful
+    quick = dict(max_iterations=2, population_size=4)
+    for algorithm, seed, logged in (('PSO', 11, 'pso seed 11: '), ('', 12, 'ga seed 12: ')):
+        answer = call(rclpy_node, plan_client, request(algorithm=algorithm, seed=seed, **quick))
+        assert answer.error_code != PlanPath.Response.UNKNOWN_ALGORITHM, answer.message
+        wait_for(lambda: logged in process.log_tail(60), 10.0, what=f'the log line {logged!r}')

@@ -11,7 +11,8 @@ Latched topics (transient-local, so late subscribers and recordings get them):
   path       nav_msgs/Path                    the last successful smoothed path
 
 Parameters: ``default_algorithm`` and ``frame_id`` are live (checked like at start-up: an
-unknown algorithm is refused listing the valid ones); ``map`` is read-only.
+unknown algorithm is refused listing the valid ones; a known one is taken in any letter case,
+as in a request, and kept as the registry's lower-case name); ``map`` is read-only.
 
 Planning runs in its own callback group on a multi-threaded executor, so a long plan never
 blocks parameter services or other callbacks of the node.
@@ -45,8 +46,9 @@ class PlannerParameters:
 
     map: str = setting('default', f'map spec: {MAP_SPEC_HELP}; bundled maps: {", ".join(available_maps())}',
                        change=READ_ONLY)
+    # Any letter case, like a request's algorithm; kept (and reported) as the registry's name.
     default_algorithm: str = setting(DEFAULT_ALGORITHM, 'algorithm used when a request leaves it empty',
-                                     choices=tuple(sorted(OPTIMIZERS)))
+                                     choices=tuple(sorted(OPTIMIZERS)), fold_case=True)
     frame_id: str = setting('world', 'frame of the published path and markers (a change re-publishes '
                             'the obstacles)')
 
@@ -145,7 +147,7 @@ class PlannerNode(Node):
 
     def _on_plan(self, request: PlanPath.Request, response: PlanPath.Response):
         p = self.params['']
-        algorithm = request.algorithm.strip() or p.default_algorithm
+        algorithm = request.algorithm.strip().lower() or p.default_algorithm   # planning's own folding
         try:
             problem, override = self._problem_for(request)
             budget = {}

@@ -18,6 +18,9 @@ its node's parameter ranges are one set of numbers.
   ``LIVE``       at once (the node applies it at its next step);
   ``ON_RESET``   accepted now, applied at the next reset of the run (said in the description);
   ``READ_ONLY``  only at start-up (lockstep, rates, files): a set is refused.
+
+``fold_case=True`` (string choices only) accepts a choice in any letter case, with blanks
+around it, and keeps the choice itself: a registry name given as ``PSO`` is ``pso``.
 """
 from __future__ import annotations
 
@@ -44,7 +47,8 @@ class Setting:
     """What a field means and allows. Bounds: ``ge``/``le`` inclusive, ``gt``/``lt`` exclusive;
     ``length``: exact element count of an array value; ``items``: the element type of an
     array whose default is empty (ROS needs it to type the parameter); ``choices``: the allowed
-    values."""
+    values; ``fold_case``: string choices match whatever their letter case and surrounding
+    blanks, and the value kept is the choice itself (:meth:`canonical`)."""
 
     description: str
     unit: str = ''
@@ -56,10 +60,13 @@ class Setting:
     length: int | None = None
     change: str = LIVE
     items: type | None = None
+    fold_case: bool = False
 
     def __post_init__(self) -> None:
         if self.change not in CHANGES:
             raise ValueError(f'change must be one of {CHANGES}, got {self.change!r}')
+        if self.fold_case and not (self.choices and all(isinstance(c, str) and c == c.strip() for c in self.choices)):
+            raise ValueError('fold_case needs string choices without surrounding blanks')
         if self.ge is not None and self.gt is not None or self.le is not None and self.lt is not None:
             raise ValueError('give at most one lower (ge or gt) and one upper (le or lt) bound')
 
@@ -76,10 +83,21 @@ class Setting:
     def bounded(self) -> bool:
         return math.isfinite(self.low) or math.isfinite(self.high)
 
+    def canonical(self, value: Any) -> Any:
+        """With ``fold_case``, the choice a string names in any letter case (``' PSO'`` -> ``'pso'``);
+        otherwise, or when it names none, ``value`` itself."""
+        if self.fold_case and isinstance(value, str):
+            folded = value.strip().casefold()
+            for choice in self.choices:
+                if choice.casefold() == folded:
+                    return choice
+        return value
+
     def allowed(self) -> str:
         """The constraint in words: "one of 'a', 'b'", "> 0", "in [1.0, 5000.0]"."""
         if self.choices:
-            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+            return 'one of ' + ', '.join(repr(c) for c in self.choices) + (' (in any letter case)' if self.fold_case
+                                                                          else '')
         parts = []
         if self.gt is not None:
             parts.append(f'> {self.gt!r}')
@@ -105,7 +123,7 @@ class Setting:
     def check(self, name: str, value: Any) -> None:
         """Raise SettingError naming ``name`` unless ``value`` is allowed."""
         if self.choices:
-            if value not in self.choices:
+            if self.canonical(value) not in self.choices:
                 raise SettingError(f"{name} = {value!r} is invalid: allowed values are {self.allowed()}")
             return
         if self.length is not None and isinstance(value, (list, tuple)) and len(value) != self.length:
@@ -125,9 +143,9 @@ def _show(value) -> str:
 
 
 def setting(default, description: str, unit: str = '', *, ge=None, gt=None, le=None, lt=None,
-            choices=(), length=None, change: str = LIVE, items: type | None = None):
+            choices=(), length=None, change: str = LIVE, items: type | None = None, fold_case: bool = False):
     """A dataclass field with its Setting (see the module docstring)."""
-    spec = Setting(description, unit, ge, gt, le, lt, tuple(choices), length, change, items)
+    spec = Setting(description, unit, ge, gt, le, lt, tuple(choices), length, change, items, fold_case)
     if isinstance(default, list):
         raise TypeError('use a tuple default for an array setting (dataclass fields must be immutable)')
     return dataclasses.field(default=default, metadata={METADATA_KEY: spec})
@@ -142,9 +160,14 @@ def settings_of(config_type) -> dict[str, Setting]:
 
 def check_settings(config, prefix: str = '') -> None:
     """Check every field of ``config`` against its Setting; SettingError names the first bad one
-    as ``<prefix><field>``. Cores call it first thing in ``__post_init__``."""
+    as ``<prefix><field>``. Cores call it first thing in ``__post_init__``. A ``fold_case`` field
+    is set to its canonical choice first (``'PSO'`` is kept as ``'pso'``), frozen or not."""
     for name, spec in settings_of(config).items():
-        spec.check(prefix + name, getattr(config, name))
+        value = getattr(config, name)
+        canonical = spec.canonical(value)
+        if canonical is not value:
+            object.__setattr__(config, name, canonical)
+        spec.check(prefix + name, canonical)
 
 
 class Checked:

@@ -61,6 +61,26 @@ def _declare_empty_array(node, name: str, spec: Setting, full: ParameterDescript
     return value
 
 
+def _declare_canonical(node, name: str, spec: Setting, default: Any):
+    """Declare a ``fold_case`` parameter and keep the canonical choice as its value: a start-up
+    override ``PSO`` is shown as ``pso`` by ``ros2 param get``. (Declaring applies no pre-set
+    callback, so the value is set once more; a read-only one gets its read-only flag after that.)"""
+    from rclpy.parameter import Parameter
+
+    full = descriptor(spec, default)
+    writable = descriptor(spec, default)      # rclpy keeps the object it is given: a separate one
+    writable.read_only = False
+    value = node.declare_parameter(name, default, writable).value
+    canonical = spec.canonical(value)
+    if canonical != value:
+        node.set_parameters([Parameter(name, Parameter.Type.STRING, canonical)])
+        value = canonical
+    if full.read_only:
+        full.type = writable.type
+        node.set_descriptor(name, full)
+    return value
+
+
 class ParameterError(ValueError):
     """An invalid start-up configuration; the message is the reason a set would be refused with."""
 
@@ -70,7 +90,8 @@ def descriptor(spec: Setting, default: Any) -> ParameterDescriptor:
     d = ParameterDescriptor(description=spec.full_description(), read_only=spec.change == READ_ONLY)
     constraints = []
     if spec.choices:
-        constraints.append('one of: ' + ', '.join(str(c) for c in spec.choices))
+        constraints.append('one of: ' + ', '.join(str(c) for c in spec.choices)
+                           + (' (any letter case; the value kept is the name as listed)' if spec.fold_case else ''))
     elif spec.gt is not None or spec.lt is not None:
         constraints.append(spec.allowed())
     scalar = default[0] if isinstance(default, (list, tuple)) and default else default
@@ -150,6 +171,8 @@ class LiveParameters:
                 try:
                     if default == () and spec.items is not None:
                         value = _declare_empty_array(node, name, spec, descriptor(spec, default))
+                    elif spec.fold_case:
+                        value = _declare_canonical(node, name, spec, default)
                     else:
                         default = to_parameter_value(default)
                         value = node.declare_parameter(name, default, descriptor(spec, default)).value
@@ -172,6 +195,10 @@ class LiveParameters:
                 validate(dict(self.configs))
             except ValueError as exc:
                 raise ParameterError(str(exc)) from None
+        if any(spec.fold_case for _, _, spec in self._fields.values()):
+            # Before validation: a set of 'PSO' is stored, echoed and reported as 'pso'. (rclpy
+            # joins the lists of several pre-set callbacks, so a node registers no other.)
+            node.add_pre_set_parameters_callback(self._canonical_parameters)
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._on_post_set)
 
@@ -189,6 +216,18 @@ class LiveParameters:
             raise ValueError(f'{prefix}.{exc}' if prefix else str(exc)) from None
         except ValueError as exc:
             raise ValueError(f'{prefix}: {exc}' if prefix else str(exc)) from None
+
+    def _canonical_parameters(self, parameters):
+        """The parameters of a set with every ``fold_case`` value replaced by the choice it names."""
+        from rclpy.parameter import Parameter
+
+        out = []
+        for p in parameters:
+            spec = self._fields.get(p.name, (None, None, None))[2]
+            if spec is not None and spec.fold_case and isinstance(p.value, str) and spec.canonical(p.value) != p.value:
+                p = Parameter(p.name, Parameter.Type.STRING, spec.canonical(p.value))
+            out.append(p)
+        return out
 
     def _on_set(self, parameters) -> SetParametersResult:
         self._accepted = []

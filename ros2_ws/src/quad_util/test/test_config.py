@@ -55,3 +55,26 @@ def test_bounds_and_their_words():
         Setting('x', ge=0.0, gt=0.0)
     with pytest.raises(TypeError, match='tuple default'):
         setting([1.0], 'a list')
+
+
+@dataclass(frozen=True)
+class Named:
+    algorithm: str = setting('pso', 'algorithm', choices=('ga', 'pso'), fold_case=True)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
+def test_fold_case_choices_match_any_letter_case_and_keep_the_listed_name():
+    assert Named('GA').algorithm == 'ga' and Named(' Pso ').algorithm == 'pso'
+    assert Named() == Named('PSO')
+    with pytest.raises(SettingError, match=r"^algorithm = 'dijkstra' is invalid: allowed values are one of 'ga', "
+                                           r"'pso' \(in any letter case\)$"):
+        Named('dijkstra')
+    spec = settings_of(Named)['algorithm']
+    assert (spec.canonical('GA'), spec.canonical('nope'), spec.canonical(3)) == ('ga', 'nope', 3)
+    # Without fold_case the case matters, as before.
+    with pytest.raises(SettingError):
+        Loop(mode='FAST')
+    with pytest.raises(ValueError, match='fold_case needs string choices'):
+        setting('a', 'free text', fold_case=True)

@@ -117,3 +117,40 @@ def test_the_node_hook_refuses_with_its_reason(context):
     params.record('law', 'lqr')            # what the node chose itself, shown without checks
     assert node.get_parameter('law').value == 'lqr' and params[''].law == 'lqr'
     node.destroy_node()
+
+
+@dataclass(frozen=True)
+class Named:
+    algorithm: str = setting('pso', 'algorithm', choices=('ga', 'pso'), fold_case=True)
+    backend: str = setting('numba', 'backend', choices=('numba', 'numpy'), fold_case=True, change=READ_ONLY)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
+def test_fold_case_choices_are_taken_in_any_case_and_kept_as_listed(context):
+    """A set or a start-up override of 'GA' is accepted and the parameter holds 'ga' (what
+    `ros2 param get` then reports); an unknown name is refused listing the valid ones."""
+    seen = []
+    node = rclpy.create_node('fold_case_test', context=context, start_parameter_services=False,
+                             parameter_overrides=[Parameter('algorithm', value='GA'), Parameter('backend', value=' NumPy ')])
+    params = LiveParameters(node, {'': Named}, apply=seen.append)
+    assert (node.get_parameter('algorithm').value, params[''].algorithm) == ('ga', 'ga')
+    assert (node.get_parameter('backend').value, params[''].backend) == ('numpy', 'numpy')
+    assert node.describe_parameter('backend').read_only
+    assert 'any letter case' in node.describe_parameter('algorithm').additional_constraints
+    (result,) = node.set_parameters([Parameter('algorithm', value='PSO')])
+    assert result.successful, result.reason
+    assert node.get_parameter('algorithm').value == 'pso' == params[''].algorithm
+    assert seen[-1][0].fields == ('algorithm',)
+    (result,) = node.set_parameters([Parameter('algorithm', value='dijkstra')])
+    assert not result.successful
+    assert result.reason == "algorithm = 'dijkstra' is invalid: allowed values are one of 'ga', 'pso' (in any letter case)"
+    assert node.get_parameter('algorithm').value == 'pso'
+    assert not node.set_parameters([Parameter('backend', value='NUMBA')])[0].successful   # read-only all the same
+    node.destroy_node()
+    other = rclpy.create_node('fold_case_test_2', context=context, start_parameter_services=False,
+                              parameter_overrides=[Parameter('algorithm', value='dijkstra')])
+    with pytest.raises(ParameterError, match="algorithm = 'dijkstra' is invalid"):
+        LiveParameters(other, {'': Named})
+    other.destroy_node()
