@@ -119,7 +119,9 @@ def plan_requests():
     return st.tuples(points, points,
                      st.one_of(*[st.sampled_from(['', 'pso', 'ga', 'aco', 'damt_pso', 'aisl_pso', 'hamt_aisl_pso'])] * 4,
                                st.text(max_size=20)),
-                     st.integers(0, 2**32 - 1), st.booleans(), st.lists(obstacle, max_size=20),
+                     st.integers(0, 2**32 - 1), st.booleans(),
+                     # Half without obstacles: with override_map false that is the only plannable request.
+                     st.one_of(st.just([]), st.lists(obstacle, min_size=1, max_size=20)),
                      points, points, budget, st.one_of(st.just(0), st.integers(2, 6), st.integers(10**6, 2**32 - 1))
                      ).map(build)
 
@@ -151,6 +153,9 @@ def test_planner_answers_every_request(launch, rclpy_node):
             assert codes[answer.error_code] in ('INVALID_REQUEST', 'UNKNOWN_ALGORITHM', 'BUDGET_EXCEEDED'), \
                 answer.message
         assert codes[answer.error_code] != 'INTERNAL_ERROR', answer.message
+        if request.obstacles and not request.override_map:
+            # Obstacles count only with override_map: refused, never silently ignored.
+            assert codes[answer.error_code] == 'INVALID_REQUEST' and 'override_map' in answer.message, answer.message
 
     plans()
     _print('planner plan_path error codes', counts)

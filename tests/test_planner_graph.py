@@ -84,6 +84,8 @@ def bad_requests():
         ('unknown obstacle type', request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0), override_map=True,
                                           obstacles=[_obstacle(7, (50.0, 50.0, 0.0), 10.0)], **box),
          R.INVALID_REQUEST),
+        ('obstacles without override_map', request(obstacles=[_obstacle(Obstacle.CYLINDER, (50.0, 50.0, 0.0), 10.0,
+                                                                    30.0)]), R.INVALID_REQUEST),
         ('override with a real obstacle', request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0),
                                                   override_map=True, obstacles=[
                                                       _obstacle(Obstacle.CYLINDER, (50.0, 50.0, 0.0), 10.0, 30.0)],
@@ -100,6 +102,25 @@ def test_every_bad_request_gets_its_code_and_the_node_stays_up(planner, rclpy_no
         assert answer.message, f'{what}: an error without a message'
         assert process.alive(), f'planner died on {what}:\n{process.log_tail()}'
     assert call(rclpy_node, client, request(seed=1)).success
+
+
+def test_obstacles_without_override_map_are_refused_not_ignored(planner, rclpy_node):
+    """Obstacles in a request with override_map false were dropped without a word (the plan was
+    in the node's map): now INVALID_REQUEST saying where obstacles count."""
+    from geometry_msgs.msg import Point
+    from quad_msgs.msg import Obstacle
+    from quad_msgs.srv import PlanPath
+
+    _, client = planner
+    wall = [_obstacle(Obstacle.CYLINDER, (50.0, 50.0, 0.0), 10.0, 30.0)]
+    answer = call(rclpy_node, client, request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0), obstacles=wall))
+    assert (answer.success, answer.error_code) == (False, PlanPath.Response.INVALID_REQUEST), answer.message
+    assert 'obstacles are only used with override_map true' in answer.message
+    # The same obstacles with override_map true are planned around.
+    box = dict(bounds_min=Point(x=0.0, y=0.0, z=0.0), bounds_max=Point(x=100.0, y=100.0, z=50.0))
+    answer = call(rclpy_node, client, request(start=(10.0, 10.0, 10.0), goal=(90.0, 90.0, 20.0), obstacles=wall,
+                                              override_map=True, **box))
+    assert answer.success, answer.message
 
 
 def test_latched_obstacles_and_path_reach_a_late_subscriber(planner, rclpy_node):

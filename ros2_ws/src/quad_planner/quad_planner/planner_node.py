@@ -1,7 +1,8 @@
 """`ros2 run quad_planner planner`: the HAMT-AISL-PSO path-planning service.
 
 Service ``plan_path`` (quad_msgs/srv/PlanPath): start, goal, algorithm (empty = hamt_aisl_pso),
-seed, optional map override and budget -> success, error_code (the srv constants), message,
+seed, optional map override (obstacles given without ``override_map`` are refused with
+INVALID_REQUEST, not ignored) and budget -> success, error_code (the srv constants), message,
 the smoothed path (nav_msgs/Path in ``world``), raw waypoints, cost, length, clearance,
 curvature, convergence curve, evaluations and planning time. Every request gets an answer;
 bad input is an error code and a message, never a dead node.
@@ -136,6 +137,11 @@ class PlannerNode(Node):
         start = [request.start.x, request.start.y, request.start.z]
         goal = [request.goal.x, request.goal.y, request.goal.z]
         if not request.override_map:
+            if request.obstacles:
+                # Planning in the node's map would drop them without a word: refuse instead.
+                raise ValueError(f'{len(request.obstacles)} obstacle(s) given with override_map false: obstacles '
+                                 'are only used with override_map true (set it to plan among them, or leave '
+                                 "obstacles empty to plan in the planner's map)")
             return self.problem.replace(start=start, goal=goal), False
         obstacles = tuple(Obstacle.from_type_code(o.type, [o.center.x, o.center.y, o.center.z], o.radius, o.height)
                           for o in request.obstacles)
