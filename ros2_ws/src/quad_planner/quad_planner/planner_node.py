@@ -1,7 +1,8 @@
 """`ros2 run quad_planner planner`: the HAMT-AISL-PSO path-planning service.
 
 Service ``plan_path`` (quad_msgs/srv/PlanPath): start, goal, algorithm (empty = hamt_aisl_pso),
-seed, optional map override and budget -> success, error_code (the srv constants), message,
+seed, optional map override (obstacles given without ``override_map`` are refused with
+INVALID_REQUEST, not ignored) and budget -> success, error_code (the srv constants), message,
 the smoothed path (nav_msgs/Path in ``world``), raw waypoints, cost, length, clearance,
 curvature, convergence curve, evaluations and planning time. Every request gets an answer;
 bad input is an error code and a message, never a dead node.
@@ -11,7 +12,8 @@ Latched topics (transient-local, so late subscribers and recordings get them):
   path       nav_msgs/Path                    the last successful smoothed path
 
 Parameters: ``default_algorithm`` and ``frame_id`` are live (checked like at start-up: an
-unknown algorithm is refused listing the valid ones); ``map`` is read-only.
+unknown algorithm is refused listing the valid ones; a known one is taken in any letter case,
+as in a request, and kept as the registry's lower-case name); ``map`` is read-only.
 
 Planning runs in its own callback group on a multi-threaded executor, so a long plan never
 blocks parameter services or other callbacks of the node.
@@ -45,8 +47,9 @@ class PlannerParameters:
 
     map: str = setting('default', f'map spec: {MAP_SPEC_HELP}; bundled maps: {", ".join(available_maps())}',
                        change=READ_ONLY)
+    # Any letter case, like a request's algorithm; kept (and reported) as the registry's name.
     default_algorithm: str = setting(DEFAULT_ALGORITHM, 'algorithm used when a request leaves it empty',
-                                     choices=tuple(sorted(OPTIMIZERS)))
+                                     choices=tuple(sorted(OPTIMIZERS)), fold_case=True)
     frame_id: str = setting('world', 'frame of the published path and markers (a change re-publishes '
                             'the obstacles)')
 
@@ -134,6 +137,11 @@ class PlannerNode(Node):
         start = [request.start.x, request.start.y, request.start.z]
         goal = [request.goal.x, request.goal.y, request.goal.z]
         if not request.override_map:
+            if request.obstacles:
+                # Planning in the node's map would drop them without a word: refuse instead.
+                raise ValueError(f'{len(request.obstacles)} obstacle(s) given with override_map false: obstacles '
+                                 'are only used with override_map true (set it to plan among them, or leave '
+                                 "obstacles empty to plan in the planner's map)")
             return self.problem.replace(start=start, goal=goal), False
         obstacles = tuple(Obstacle.from_type_code(o.type, [o.center.x, o.center.y, o.center.z], o.radius, o.height)
                           for o in request.obstacles)
@@ -145,7 +153,7 @@ class PlannerNode(Node):
 
     def _on_plan(self, request: PlanPath.Request, response: PlanPath.Response):
         p = self.params['']
-        algorithm = request.algorithm.strip() or p.default_algorithm
+        algorithm = request.algorithm.strip().lower() or p.default_algorithm   # planning's own folding
         try:
             problem, override = self._problem_for(request)
             budget = {}
