@@ -35,9 +35,11 @@ FUZZ = settings(derandomize=True, database=None, deadline=None, max_examples=20,
 
 # --- payload classes (shared by every topic) ---------------------------------------------------
 
-def byte_faults(valid: bytes):
+def byte_faults(valid: bytes, walks_big_endian: bool = False):
     """(class, bytes, expected reject kind or None for 'never delivered') strategies built
-    around one valid serialised message of the topic's type."""
+    around one valid serialised message of the topic's type. ``walks_big_endian``: the reader
+    checks big-endian plain CDR field by field too (``CdrLayout.check``: the controller's path,
+    the recorder), where the loop's direct readers hand it to rclpy (``read_raw``)."""
     def bad_header(pair):
         head, tail = pair
         return ('garbage_random', head + tail, 'encapsulation')
@@ -50,7 +52,7 @@ def byte_faults(valid: bytes):
     headers = st.binary(min_size=2, max_size=2).filter(lambda h: h not in KNOWN_HEADERS)
     return st.one_of(
         st.just(('empty', b'', None)),
-        st.binary(min_size=1, max_size=3).map(lambda b: ('short', b, _short_kind(b))),
+        st.binary(min_size=1, max_size=3).map(lambda b: ('short', b, _short_kind(b, walks_big_endian))),
         st.tuples(headers, st.binary(min_size=2, max_size=4096)).map(bad_header),
         # Not within 4 B of the end: RTPS pads a payload to a multiple of 4 with zeros, which
         # would give a message back.
@@ -60,11 +62,11 @@ def byte_faults(valid: bytes):
     )
 
 
-def _short_kind(data: bytes) -> str:
+def _short_kind(data: bytes, walks_big_endian: bool = False) -> str:
     """What 1-3 bytes are on arrival: RTPS pads them to a 4-byte 'header' with zeros."""
     header = (data + bytes(4))[:2]
-    if header == b'\x00\x01':
-        return 'truncated'            # a plain CDR header and nothing after it
+    if header == b'\x00\x01' or (walks_big_endian and header == b'\x00\x00'):
+        return 'truncated'            # a plain CDR header the reader walks, and nothing after it
     return 'garbage' if header in KNOWN_HEADERS else 'encapsulation'
 
 
@@ -443,7 +445,7 @@ def path_faults():
         return ('path_points', _path_bytes(points), 'path.accepted' if ok else 'path.refused')
 
     return st.one_of(
-        byte_faults(valid).map(bytes_fault),
+        byte_faults(valid, walks_big_endian=True).map(bytes_fault),
         st.lists(point, max_size=1).map(refused),                                    # 0 or 1 point
         st.lists(st.tuples(FLOATS, FLOATS, FLOATS), min_size=2, max_size=5).filter(
             lambda ps: not all(math.isfinite(v) for p in ps for v in p)).map(refused),  # non-finite
@@ -549,7 +551,8 @@ def test_recorder_refuses_bad_payloads_and_keeps_every_step(launch, processes, r
 
     @FUZZ
     @given(st.lists(st.sampled_from(['/odom', '/cmd']).flatmap(
-        lambda topic: byte_faults(valid[topic]).map(lambda case: (topic, *case))), min_size=1, max_size=20))
+        lambda topic: byte_faults(valid[topic], walks_big_endian=True).map(lambda case: (topic, *case))),
+        min_size=1, max_size=20))
     def batch(faults):
         rates[0].append(steps_per_s(0.15))
         queue = list(faults)
