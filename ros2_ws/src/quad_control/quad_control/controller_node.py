@@ -44,7 +44,6 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import ControllerSwitch, ThrustTorque
-from std_msgs.msg import Header
 from quad_sim.state import QuadState, rotate
 from quad_sim.vehicle import load_vehicle
 from quad_util.cdr import (CdrLayout, MalformedMessage, StampedWriter, deserialize_other, read_odometry,
@@ -55,6 +54,7 @@ from quad_util.node import ThrottledWarning, frame_prefix, run_node
 from quad_util.params import LiveParameters
 from quad_util.qos import LATCHED_QOS, LOCKSTEP_QOS, STREAM_QOS
 from rclpy.node import Node
+from std_msgs.msg import Header
 
 from .references import Hover, PathReference, Spiral, SpiralConfig, Step
 from .registry import CONFIGS, CONTROLLERS, make_controller, parse_switch_schedule
@@ -311,7 +311,8 @@ class ControllerNode(Node):
             return
         stamp_ns = sec * 1_000_000_000 + nanosec
         if stamp_ns > self._last_replacement_ns:
-            self._replaced_at_ns = max(stamp_ns, self._replaced_at_ns or 0)
+            # Two announced before the first is reached: the vehicle starts over at the later.
+            self._replaced_at_ns = stamp_ns if self._replaced_at_ns is None else max(stamp_ns, self._replaced_at_ns)
 
     def _take_reset_events(self) -> None:
         sub = self.resets_sub
