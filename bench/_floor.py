@@ -137,30 +137,28 @@ def _echo(telemetry: bool) -> None:
         end.close()
 
 
-SINK_TOPICS = ('odom', 'cmd', '/clock', 'disturbance', 'reference', 'tracking_error')
 SINK_BATCH = 0.02        # s between the sink's wake-ups, as the recorder's default batch_period
 
 
 def _sink() -> None:
     """The lightest recorder: reliable raw subscriptions (the recorder's QoS) to the loop's six
-    per-step topics, waited on with one bare wait set every SINK_BATCH s at nice 5 like the
-    recorder, every ready message taken and dropped (nothing decoded or written), until SIGINT."""
+    per-step topics (odom, cmd and both sides' ``_telemetry``), waited on with one bare wait set
+    every SINK_BATCH s at nice 5 like the recorder, every ready message taken and dropped
+    (nothing decoded or written), until SIGINT."""
     import os
 
     import rclpy
-    from geometry_msgs.msg import PoseStamped, Vector3Stamped, WrenchStamped
     from nav_msgs.msg import Odometry
     from quad_msgs.msg import ThrustTorque
     from quad_util.qos import STREAM_QOS
     from rclpy.impl.implementation_singleton import rclpy_implementation
-    from rosgraph_msgs.msg import Clock
 
     os.nice(5)
     rclpy.init()
     node = rclpy.create_node('floor_sink')
-    types = (Odometry, ThrustTorque, Clock, WrenchStamped, PoseStamped, Vector3Stamped)
-    subs = [node.create_subscription(kind, topic, lambda _: None, STREAM_QOS, raw=True)
-            for kind, topic in zip(types, SINK_TOPICS)]
+    topics = [(Odometry, 'odom'), (ThrustTorque, 'cmd')]
+    topics += [(kind, topic) for role in ('driver', 'echo') for kind, topic, _ in _telemetry(role)]
+    subs = [node.create_subscription(kind, topic, lambda _: None, STREAM_QOS, raw=True) for kind, topic in topics]
     wait_set = rclpy_implementation.WaitSet(len(subs), 0, 0, 0, 0, 0, node.context.handle)
     try:
         while node.context.ok():

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from quad_bringup.waiting import spin_until, wait_for
+from quad_bringup.waiting import call, set_parameter, spin_until, wait_for
 from quad_sim.testing import odom_row
 
 VEHICLES = ('uav1', 'uav2', 'uav3')
@@ -162,7 +162,6 @@ def test_a_world_vehicles_reset_reaches_its_controller_on_the_step_it_lands(laun
     controller is untouched."""
     from diagnostic_msgs.msg import DiagnosticStatus
     from geometry_msgs.msg import PoseStamped
-    from quad_bringup.waiting import call, set_parameter
     from quad_msgs.srv import ResetSim
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Header

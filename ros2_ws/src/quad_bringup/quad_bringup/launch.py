@@ -18,6 +18,9 @@ from pathlib import Path
 
 # Domain IDs handed out by DomainLease; 0 and the default 42 of scripts/env.sh stay free for users.
 DOMAIN_RANGE = range(120, 230)
+#: The largest ROS_DOMAIN_ID that works on Linux: DDS's port arithmetic (7400 + 250 x domain + ...)
+#: leaves the 16-bit port space above it ("Calculated port number is too high").
+MAX_DOMAIN_ID = 232
 _LOCK_DIR = Path(os.environ.get('QUADSTACK_LOCK_DIR', '/tmp/quadstack-domains'))
 
 

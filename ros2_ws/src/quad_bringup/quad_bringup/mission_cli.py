@@ -22,11 +22,8 @@ import time
 from pathlib import Path
 
 from quad_bringup import scenario as scenarios
+from quad_bringup.launch import MAX_DOMAIN_ID
 from quad_util.cli import UINT32_MAX, integer, real
-
-#: ROS_DOMAIN_ID values that work on Linux: DDS's port arithmetic (7400 + 250 x domain + ...)
-#: leaves the 16-bit port space above 232 ("Calculated port number is too high").
-MAX_DOMAIN_ID = 232
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -306,10 +306,10 @@ class ControllerNode(Node):
 
     def _on_reset_event(self, msg: Header) -> None:
         sec, nanosec = msg.stamp.sec, msg.stamp.nanosec
-        if sec < 0 or nanosec >= 1_000_000_000:
+        stamp_ns = simulated_ns(sec, nanosec)
+        if stamp_ns is None:
             self._count('resets', 'bad_stamp', f"'resets' message stamped {sec} s {nanosec} ns; ignored")
             return
-        stamp_ns = sec * 1_000_000_000 + nanosec
         if stamp_ns > self._last_replacement_ns:
             # Two announced before the first is reached: the vehicle starts over at the later.
             self._replaced_at_ns = stamp_ns if self._replaced_at_ns is None else max(stamp_ns, self._replaced_at_ns)
@@ -397,13 +397,12 @@ class ControllerNode(Node):
         except MalformedMessage as exc:
             self._invalid(f'unreadable odometry ({len(data)} B, {exc}); ignored', exc.kind)
             return
-        if sec < 0 or nanosec >= 1_000_000_000:
-            # Simulated time starts at 0 and a Time's nanosec is below 1e9: no step has this stamp
-            # (and no command could carry its step back).
+        stamp_ns = simulated_ns(sec, nanosec)
+        if stamp_ns is None:
+            # No step has this stamp (and no command could carry its step back).
             self._invalid(f'odometry stamped {sec} s {nanosec} ns: not a step of simulated time; ignored',
                           'bad_stamp')
             return
-        stamp_ns = sec * 1_000_000_000 + nanosec
         step = round(stamp_ns / self.period_ns)
         if step == self.last_step and stamp_ns == self.last_stamp_ns:
             # The plant re-sent the step we answered: our answer may have been lost (the
@@ -556,6 +555,14 @@ class ControllerNode(Node):
         cmd.step = self.last_step
         cmd.thrust = float(command.thrust)
         self.cmd_pub.publish(cmd)
+
+
+def simulated_ns(sec: int, nanosec: int) -> int | None:
+    """ns of simulated time a stamp names, or None if it names none: simulated time starts at 0
+    and a Time's nanosec is below 1e9."""
+    if sec < 0 or nanosec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nanosec
 
 
 def _switch_ns(schedule, index: int) -> int | float:

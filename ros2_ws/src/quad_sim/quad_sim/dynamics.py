@@ -384,7 +384,7 @@ class Simulator:
         self.dt = config.dt
         self.disturbances = disturbances if disturbances is not None else DisturbanceSchedule()
         for pulse in self.disturbances.pulses:
-            self._check_pulse(pulse)
+            check_pulse_duration(pulse, config.physics_rate_hz)
         self.injected = DisturbanceSchedule()
         self._initial_state = (initial_state.copy() if initial_state is not None
                                else QuadState.at_rest())
@@ -479,14 +479,11 @@ class Simulator:
             if duration is None:
                 raise ValueError("add_pulse: duration is required")
             pulse = Pulse(float(start), duration, force, torque)
-        self._check_pulse(pulse)
+        check_pulse_duration(pulse, self.config.physics_rate_hz)
         if pulse.start < 0.0:
             pulse = Pulse(self.time, pulse.duration, pulse.force, pulse.torque)
         self.injected.add(pulse)
         return pulse
-
-    def _check_pulse(self, pulse: Pulse) -> None:
-        check_pulse_duration(pulse, self.config.physics_rate_hz)
 
     def disturbance_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Total (force (3,) N world, torque (3,) N*m body) of scheduled and injected pulses."""
